@@ -443,7 +443,11 @@ pub fn parse_problems(src: &str, source_name: &str) -> Result<Vec<Problem>, Data
     })?;
     let mut names = HashSet::new();
     for p in &file.problem {
-        p.validate()?;
+        p.validate().map_err(|e| DataError::ProblemFile {
+            source_name: source_name.to_string(),
+            line: None,
+            message: e.to_string(),
+        })?;
         if !names.insert(p.name.as_str()) {
             return Err(DataError::ProblemFile {
                 source_name: source_name.to_string(),
