@@ -186,6 +186,27 @@ impl Dataset {
         target: &str,
         inputs: Option<&[String]>,
     ) -> Result<Dataset, DataError> {
+        let (names, columns, target_values) = read_csv(reader, source_name, Some(target), inputs)?;
+        Ok(Dataset { names, columns, target: target_values, target_name: target.to_string(), integer: false })
+    }
+
+    /// Reads just the named input columns of a CSV file (no target needed): what applying a
+    /// saved model to new data takes. Other columns are ignored.
+    pub fn read_columns(path: &Path, inputs: &[String]) -> Result<Vec<Vec<f64>>, DataError> {
+        let file = File::open(path)
+            .map_err(|source| DataError::Io { path: path.to_path_buf(), action: "read", source })?;
+        let (_, columns, _) = read_csv(file, &path.display().to_string(), None, Some(inputs))?;
+        Ok(columns)
+    }
+}
+
+/// Reads a CSV source: (input names, input columns, target column — empty without target).
+fn read_csv<R: Read>(
+    reader: R,
+    source_name: &str,
+    target: Option<&str>,
+    inputs: Option<&[String]>,
+) -> Result<(Vec<String>, Vec<Vec<f64>>, Vec<f64>), DataError> {
         let src = source_name.to_string();
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(true)
@@ -212,16 +233,22 @@ impl Dataset {
             }
         }
         let available = || header.iter().map(|h| format!("'{h}'")).collect::<Vec<_>>().join(", ");
-        let Some(&target_col) = position.get(target) else {
-            return Err(DataError::MissingColumn {
-                source_name: src.clone(),
-                role: "target",
-                column: target.to_string(),
-                available: available(),
-            });
+        let target_col = match target {
+            Some(target) => match position.get(target) {
+                Some(&c) => Some(c),
+                None => {
+                    return Err(DataError::MissingColumn {
+                        source_name: src.clone(),
+                        role: "target",
+                        column: target.to_string(),
+                        available: available(),
+                    });
+                }
+            },
+            None => None,
         };
         let input_cols: Vec<usize> = match inputs {
-            None => (0..header.len()).filter(|&i| i != target_col).collect(),
+            None => (0..header.len()).filter(|&i| Some(i) != target_col).collect(),
             Some(sel) => {
                 let mut cols = Vec::with_capacity(sel.len());
                 for name in sel {
@@ -233,7 +260,7 @@ impl Dataset {
                             available: available(),
                         });
                     };
-                    if c == target_col {
+                    if Some(c) == target_col {
                         return Err(DataError::BadSelection {
                             source_name: src,
                             message: format!("input selection includes the target column '{name}'"),
@@ -253,12 +280,13 @@ impl Dataset {
         if input_cols.is_empty() {
             return Err(DataError::BadSelection {
                 source_name: src,
-                message: format!("no input columns (only the target '{target}')"),
+                message: format!("no input columns (only the target '{}')", target.unwrap_or("")),
             });
         }
 
         let mut columns: Vec<Vec<f64>> = vec![Vec::new(); input_cols.len()];
         let mut target_values = Vec::new();
+        let mut rows = 0usize;
         let mut record = csv::StringRecord::new();
         loop {
             match rdr.read_record(&mut record) {
@@ -279,19 +307,18 @@ impl Dataset {
             for (k, &c) in input_cols.iter().enumerate() {
                 columns[k].push(cell(c)?);
             }
-            target_values.push(cell(target_col)?);
+            if let Some(t) = target_col {
+                target_values.push(cell(t)?);
+            }
+            rows += 1;
         }
-        if target_values.is_empty() {
+        if rows == 0 {
             return Err(DataError::NoData { source_name: src });
         }
-        Ok(Dataset {
-            names: input_cols.iter().map(|&c| header[c].clone()).collect(),
-            columns,
-            target: target_values,
-            target_name: target.to_string(),
-            integer: false,
-        })
-    }
+        Ok((input_cols.iter().map(|&c| header[c].clone()).collect(), columns, target_values))
+}
+
+impl Dataset {
 
     /// Writes the dataset as CSV (inputs in order, then the target) to a file.
     pub fn to_csv(&self, path: &Path) -> Result<(), DataError> {
