@@ -7,13 +7,20 @@
 
 pub mod cases;
 pub mod data;
+pub mod disasm;
 pub mod effective;
 pub mod evaluator;
+pub mod evolve;
 pub mod fitness;
+pub mod init;
 pub mod interp;
 pub mod isa;
 pub mod machine;
+pub mod model;
+pub mod objective;
 pub mod program;
+pub mod selection;
+pub mod variation;
 
 pub use cases::Cases;
 pub use evaluator::{BackendKind, EvalStats, Evaluator, InterpPath, Interpreter};
@@ -21,3 +28,8 @@ pub use fitness::{FitnessSpec, Metric, Score, TargetStats};
 pub use isa::{Instr, Op, Operand};
 pub use machine::{Kind, MachineSpec, Value};
 pub use program::Program;
+pub use evolve::{Evolution, EvolutionError, GpParams, ParamError, SelectionKind, StepReport};
+pub use model::{Model, ModelError};
+pub use objective::{Objective, Regression};
+pub use selection::{GenerationalTournament, Mating, Selection, SteadyStateTournament};
+pub use variation::{BitFlipMutation, ImmediateMutation, LinearVariation, TwoPointCrossover, Variation};
