@@ -21,6 +21,10 @@ use crate::world::{Body, RContact, RELEASE_TOL, TOUCH_TOL, Target, WallSeg, Worl
 use crate::geometry::DVec2;
 use parry2d::query::PointQuery;
 
+/// Penetration (m) below which another correction pass is not worth it; f32 queries leave
+/// residues of ~1e-8 m that would otherwise force every pass to run.
+const SLOP: f64 = 1e-6;
+
 #[inline]
 fn robot_seg(c: DVec2, r: f64, s: &WallSeg) -> (DVec2, f64) {
     let p = v64(s.seg.project_local_point(v32(c), true).point);
@@ -59,6 +63,7 @@ impl World {
             b.push_force = 0.0;
             b.vel = DVec2::ZERO;
             b.omega = 0.0;
+            b.moved = b.moved && self.steps == 0;
         }
         self.scratch_vel.clear();
         for r in &self.robots {
@@ -150,6 +155,7 @@ impl World {
                 b.pose.x += b.vel.x * dt;
                 b.pose.y += b.vel.y * dt;
                 b.pose.theta = wrap_angle(b.pose.theta + b.omega * dt);
+                b.moved = true;
             }
         }
 
@@ -173,13 +179,13 @@ impl World {
             let c = self.robots[ri].pose.position();
             let rad = self.robots[ri].spec.radius;
             let reach = rad + margin;
-            for s in &self.segs {
+            for (si, s) in self.segs.iter().enumerate() {
                 if !s.near(c, reach) {
                     continue;
                 }
                 let (n, dist) = robot_seg(c, rad, s);
                 if dist <= margin {
-                    self.contacts.push(RContact { target: Target::Wall(s.wall), n, dist, point: c + n * rad });
+                    self.contacts.push(RContact { target: Target::Wall(s.wall), seg: si as u32, n, dist, point: c + n * rad });
                 }
             }
             for (bi, b) in self.bodies.iter().enumerate() {
@@ -188,7 +194,7 @@ impl World {
                 }
                 let (n, dist) = robot_body(c, rad, b);
                 if dist <= margin {
-                    self.contacts.push(RContact { target: Target::Body(bi as u32), n, dist, point: c + n * rad });
+                    self.contacts.push(RContact { target: Target::Body(bi as u32), seg: 0, n, dist, point: c + n * rad });
                 }
             }
             for (rj, o) in self.robots.iter().enumerate() {
@@ -200,7 +206,7 @@ impl World {
                 let dist = len - rad - o.spec.radius;
                 if dist <= margin {
                     let n = if len > 1e-12 { d / len } else { DVec2::X };
-                    self.contacts.push(RContact { target: Target::Robot(rj as u32), n, dist, point: c + n * rad });
+                    self.contacts.push(RContact { target: Target::Robot(rj as u32), seg: 0, n, dist, point: c + n * rad });
                 }
             }
             let end = self.contacts.len();
@@ -233,7 +239,7 @@ impl World {
         for _ in 0..iters {
             let mut moved = false;
             for b in &mut self.bodies {
-                if b.fixed {
+                if b.fixed || !b.moved {
                     continue;
                 }
                 for s in &self.segs {
@@ -246,7 +252,7 @@ impl World {
                         let shift = v64(ct.normal1) * ct.dist as f64;
                         b.pose.x += shift.x;
                         b.pose.y += shift.y;
-                        moved = true;
+                        moved |= (ct.dist as f64) < -SLOP;
                     }
                 }
             }
@@ -255,7 +261,7 @@ impl World {
                 for j in i + 1..nb {
                     let (lo, hi) = self.bodies.split_at_mut(j);
                     let (bi, bj) = (&mut lo[i], &mut hi[0]);
-                    if bi.pose.position().distance(bj.pose.position()) > bi.bound_r + bj.bound_r {
+                    if !(bi.moved || bj.moved) || bi.pose.position().distance(bj.pose.position()) > bi.bound_r + bj.bound_r {
                         continue;
                     }
                     let wi = if bi.fixed { 0.0 } else { 1.0 / bi.mass };
@@ -273,7 +279,9 @@ impl World {
                         bi.pose.y += n.y * fi;
                         bj.pose.x -= n.x * fj;
                         bj.pose.y -= n.y * fj;
-                        moved = true;
+                        bi.moved |= fi > 0.0;
+                        bj.moved |= fj > 0.0;
+                        moved |= (ct.dist as f64) < -SLOP;
                     }
                 }
             }
@@ -287,7 +295,7 @@ impl World {
                     let (n, dist) = robot_body(c, rad, b);
                     if dist < 0.0 {
                         c += n * dist;
-                        moved = true;
+                        moved |= dist < -SLOP;
                     }
                 }
                 for (rj, o) in self.robots.iter().enumerate() {
@@ -301,17 +309,20 @@ impl World {
                         // Each robot takes half; the other one moves its half on its own turn.
                         let n = if len > 1e-12 { d / len } else { DVec2::X };
                         c += n * (dist * 0.5 - 1e-9);
-                        moved = true;
+                        moved |= dist < -SLOP;
                     }
                 }
-                for s in &self.segs {
-                    if !s.near(c, rad) {
+                // The detection margin exceeds one substep of travel, so any wall this robot can
+                // have reached is already in its contact list.
+                let (a, z) = self.robots[ri].contacts;
+                for ct in &self.contacts[a as usize..z as usize] {
+                    if !matches!(ct.target, Target::Wall(_)) {
                         continue;
                     }
-                    let (n, dist) = robot_seg(c, rad, s);
+                    let (n, dist) = robot_seg(c, rad, &self.segs[ct.seg as usize]);
                     if dist < 0.0 {
                         c += n * dist;
-                        moved = true;
+                        moved |= dist < -SLOP;
                     }
                 }
                 let r = &mut self.robots[ri];

@@ -23,7 +23,11 @@ impl DVec2 {
         self.x * o.x + self.y * o.y
     }
     pub fn length(self) -> f64 {
-        self.x.hypot(self.y)
+        // Not hypot(): it is ~10x slower and the range here cannot overflow.
+        self.dot(self).sqrt()
+    }
+    pub fn length_squared(self) -> f64 {
+        self.dot(self)
     }
     pub fn distance(self, o: DVec2) -> f64 {
         (self - o).length()

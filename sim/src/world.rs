@@ -89,6 +89,8 @@ pub(crate) struct Body {
     pub push_factor: f64,
     pub vel: DVec2,
     pub omega: f64,
+    /// Moved during this substep (only moved bodies need wall/body overlap checks).
+    pub moved: bool,
 }
 
 #[derive(Clone, Debug)]
@@ -110,6 +112,8 @@ impl WallSeg {
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct RContact {
     pub target: Target,
+    /// Segment index for wall contacts (a wall has many segments).
+    pub seg: u32,
     pub n: DVec2,
     /// Signed gap, negative when penetrating.
     pub dist: f64,
@@ -214,6 +218,8 @@ fn make_body(kind: BodyKind, index: usize, cfg: &BodyConfig) -> Body {
         push_factor: 0.0,
         vel: DVec2::ZERO,
         omega: 0.0,
+        // Configs may place bodies overlapping walls; let the first step resolve that.
+        moved: true,
     }
 }
 
