@@ -1,0 +1,156 @@
+//! Command-line definition and dispatch. Each subcommand's work lives in its own module; this
+//! file only parses flags, sets up the thread pool and turns errors into exit codes.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+use evojit_engine::{BackendKind, Kind, Metric};
+
+use crate::error::{CliError, CliResult};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "evojit",
+    version,
+    about = "JIT-compiling linear GP and evolutionary robotics",
+    long_about = "JIT-compiling linear genetic programming and evolutionary robotics.\n\n\
+                  Without a subcommand, runs the built-in demo job and shows its result."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Symbolic regression on a built-in problem or a CSV file.
+    Regress(RegressArgs),
+    /// List the built-in symbolic-regression problems.
+    List,
+    /// Apply a saved model to a CSV file: one prediction per row on stdout.
+    Eval(EvalArgs),
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct RegressArgs {
+    /// A built-in problem (see `evojit list`).
+    #[arg(long, conflicts_with = "data", required_unless_present = "data")]
+    pub problem: Option<String>,
+    /// Training data: a CSV file with a header row.
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Name of the target column in --data.
+    #[arg(long, requires = "data")]
+    pub target: Option<String>,
+    /// Test data (same columns as --data).
+    #[arg(long, requires = "data")]
+    pub test: Option<PathBuf>,
+    /// Register machine: i32 (the paper's) or f32. Default: i32 for integer problems, else f32.
+    #[arg(long, value_parser = parse_kind)]
+    pub machine: Option<Kind>,
+    /// Evaluation backend.
+    #[arg(long, default_value = "auto", value_parser = parse_backend)]
+    pub backend: BackendKind,
+    /// Random seed: the same seed gives the same run, whatever the thread count.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub threads: Option<u16>,
+    /// Population size.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(4..=10_000_000))]
+    pub population: Option<u64>,
+    /// Stop after this many generation equivalents (population-many evaluations each).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub generations: Option<u64>,
+    /// Stop after this many program evaluations.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub evaluations: Option<u64>,
+    /// Stop after this many seconds of wall time.
+    #[arg(long, value_parser = parse_seconds)]
+    pub time_limit: Option<f64>,
+    /// Maximum program length in instructions (1..=1024).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub max_len: Option<u64>,
+    /// Error measure: sae (sum of absolute errors) or mse. Default: sae on i32, mse on f32.
+    #[arg(long, value_parser = parse_metric)]
+    pub metric: Option<Metric>,
+    /// Turn off linear scaling (on by default for f32 with mse).
+    #[arg(long)]
+    pub no_scaling: bool,
+    /// Function set, comma separated (e.g. add,sub,mul,div,sin,cos).
+    #[arg(long, value_delimiter = ',')]
+    pub ops: Option<Vec<String>>,
+    /// Results folder (model.json, log.ndjson, header.json).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object on stdout at the end instead of the report.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// A model file written by `evojit regress`.
+    pub model: PathBuf,
+    /// A CSV file with a header row holding (at least) the model's input columns.
+    pub data: PathBuf,
+    /// Evaluation backend.
+    #[arg(long, default_value = "interp", value_parser = parse_backend)]
+    pub backend: BackendKind,
+}
+
+fn parse_kind(s: &str) -> Result<Kind, String> {
+    s.parse()
+}
+
+fn parse_backend(s: &str) -> Result<BackendKind, String> {
+    s.parse()
+}
+
+fn parse_metric(s: &str) -> Result<Metric, String> {
+    s.parse()
+}
+
+fn parse_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("'{s}' is not a positive number of seconds")),
+    }
+}
+
+/// Entry point of the binary.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> CliResult<()> {
+    match cli.command {
+        None => crate::regress::demo(),
+        Some(Command::Regress(args)) => {
+            init_threads(args.threads)?;
+            crate::regress::run(&args)
+        }
+        Some(Command::List) => crate::regress::list(),
+        Some(Command::Eval(args)) => crate::regress::eval(&args),
+    }
+}
+
+/// Sizes rayon's global pool. Results never depend on it; only speed does.
+pub fn init_threads(threads: Option<u16>) -> CliResult<()> {
+    if let Some(n) = threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n as usize)
+            .build_global()
+            .map_err(|e| CliError::Internal(anyhow::anyhow!("cannot start {n} threads: {e}")))?;
+    }
+    Ok(())
+}
