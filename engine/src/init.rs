@@ -68,3 +68,12 @@ pub fn random_population(
 ) -> Vec<Program> {
     (0..size).map(|_| random_program(machine, min_len, max_len, rng)).collect()
 }
+
+/// The generator type of every random choice in evojit.
+pub type Rng = Xoshiro256PlusPlus;
+
+/// The generator every random choice of evojit uses, seeded the one way evojit seeds it
+/// (for crates that do not depend on `rand_xoshiro` themselves).
+pub fn rng(seed: u64) -> Xoshiro256PlusPlus {
+    <Xoshiro256PlusPlus as rand::SeedableRng>::seed_from_u64(seed)
+}
