@@ -1,0 +1,1 @@
+//! Measurement routines (filled in below).

@@ -1,0 +1,509 @@
+//! Batch compilation and the [`Evaluator`] implementations of the linear backend.
+//!
+//! A batch (a generation's new programs) is compiled in parallel: each rayon worker builds IR
+//! and runs `Context::compile` into a byte buffer with its own `Context`; the bytes (which have
+//! no relocations, see `codegen`) are then copied into one `JITModule`, finalised once.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use cranelift_codegen::Context;
+use cranelift_codegen::control::ControlPlane;
+use cranelift_codegen::ir::Signature;
+use cranelift_frontend::FunctionBuilderContext;
+use evojit_engine::cases::Cases;
+use evojit_engine::evaluator::{EvalStats, Evaluator};
+use evojit_engine::fitness::{self, FitnessSpec, LANES, LaneSums, Score, TargetStats, Terms};
+use evojit_engine::interp::Prepared;
+use evojit_engine::isa::Instr;
+use evojit_engine::machine::MachineSpec;
+use evojit_engine::program::Program;
+use rayon::prelude::*;
+
+use super::codegen::{self, Args, Entry, JitValue, WIDTH};
+use crate::arena::{self, CodeBatch, CodeBytes};
+use crate::settings::{Isa, IsaError, JitSettings};
+
+/// Why a batch could not be compiled (never expected for valid programs; evaluators fall back
+/// to the interpreter).
+#[derive(Debug, thiserror::Error)]
+pub enum JitError {
+    #[error("code generation failed: {0}")]
+    Codegen(String),
+    #[error("generated code needs relocations")]
+    Relocations,
+    #[error(transparent)]
+    Module(#[from] cranelift_module::ModuleError),
+}
+
+/// Compiles linear programs for the host.
+pub struct Compiler {
+    isa: Isa,
+    settings: JitSettings,
+    sig: Signature,
+}
+
+impl Compiler {
+    pub fn new(settings: JitSettings) -> Result<Compiler, IsaError> {
+        let isa = settings.isa()?;
+        let sig = codegen::signature(isa.default_call_conv());
+        Ok(Compiler { isa, settings, sig })
+    }
+
+    pub fn settings(&self) -> &JitSettings {
+        &self.settings
+    }
+
+    /// Compiles effective instruction sequences (each valid on `machine`) into one batch.
+    pub fn compile_batch<T: JitValue>(
+        &self,
+        machine: &MachineSpec,
+        codes: &[&[Instr]],
+        entry: Entry,
+    ) -> Result<Vec<CompiledProgram<T>>, JitError> {
+        let groups = self.settings.groups;
+        let cc = self.isa.default_call_conv();
+        let bytes: Vec<CodeBytes> = codes
+            .par_iter()
+            .map_init(
+                || (Context::new(), FunctionBuilderContext::new()),
+                |(ctx, fctx), code| {
+                    ctx.clear();
+                    codegen::build::<T>(&mut ctx.func, fctx, code, machine, entry, groups, cc, self.isa.frontend_config());
+                    let compiled = ctx
+                        .compile(&*self.isa, &mut ControlPlane::default())
+                        .map_err(|e| JitError::Codegen(format!("{:?}", e.inner)))?;
+                    if !compiled.buffer.relocs().is_empty() {
+                        return Err(JitError::Relocations);
+                    }
+                    Ok(CodeBytes {
+                        bytes: compiled.code_buffer().to_vec(),
+                        alignment: compiled.buffer.alignment as u64,
+                    })
+                },
+            )
+            .collect::<Result<_, _>>()?;
+        let (batch, addrs) = arena::load_batch(&self.isa, &self.sig, &bytes)?;
+        let batch = Arc::new(batch);
+        Ok(addrs
+            .into_iter()
+            .zip(codes)
+            .map(|(addr, code)| CompiledProgram {
+                addr,
+                _batch: batch.clone(),
+                groups,
+                n_inputs: machine.inputs.len(),
+                n_outputs: machine.outputs.len(),
+                entry,
+                eff_len: code.len(),
+                _t: std::marker::PhantomData,
+            })
+            .collect())
+    }
+}
+
+/// One compiled program. Keeps its batch's code memory alive.
+pub struct CompiledProgram<T> {
+    addr: usize,
+    _batch: Arc<CodeBatch>,
+    groups: usize,
+    n_inputs: usize,
+    n_outputs: usize,
+    entry: Entry,
+    eff_len: usize,
+    _t: std::marker::PhantomData<fn() -> T>,
+}
+
+impl<T: JitValue> CompiledProgram<T> {
+    pub fn entry(&self) -> Entry {
+        self.entry
+    }
+
+    /// Number of effective instructions compiled.
+    pub fn effective_len(&self) -> usize {
+        self.eff_len
+    }
+
+    fn block(&self) -> usize {
+        WIDTH * self.groups
+    }
+
+    /// # Safety
+    /// `args` must describe columns of at least `args.n` values for every input (and output
+    /// or target, per entry kind) of the machine the program was compiled for.
+    unsafe fn call(&self, args: &Args) {
+        // SAFETY: `addr` is the entry of a finalised function with this signature, alive
+        // while `_batch` is.
+        let f: extern "C" fn(*const Args) = unsafe { std::mem::transmute(self.addr) };
+        f(args);
+    }
+
+    fn check(&self, cases: &Cases<T>) {
+        assert!(
+            cases.inputs.len() >= self.n_inputs && cases.inputs.iter().all(|c| c.len() == cases.len()),
+            "cases have {} input columns, the machine reads {}",
+            cases.inputs.len(),
+            self.n_inputs
+        );
+    }
+
+    /// Zero-padded copies of the last `n - start` cases of each column, one block long.
+    fn padded(&self, cols: &[Vec<T>], start: usize) -> Vec<Vec<T>> {
+        cols.iter()
+            .map(|c| {
+                let mut v = vec![T::default(); self.block()];
+                v[..c.len() - start].copy_from_slice(&c[start..]);
+                v
+            })
+            .collect()
+    }
+
+    /// The fused reduction of output 0 against the target (a `Fused` program).
+    pub fn sums(&self, cases: &Cases<T>) -> LaneSums {
+        let Entry::Fused(terms) = self.entry else {
+            panic!("sums() needs a program compiled with Entry::Fused");
+        };
+        self.check(cases);
+        assert_eq!(cases.target.len(), cases.len(), "fitness needs a target column");
+        let n = cases.len();
+        let main = n - n % self.block();
+        let fns = codegen::fn_table();
+        let mut buf = [0.0f64; 3 * LANES];
+        if main > 0 {
+            let cols: Vec<*const u8> = cases.inputs.iter().map(|c| c.as_ptr().cast()).collect();
+            let args = Args {
+                inputs: cols.as_ptr(),
+                outputs: std::ptr::null(),
+                target: cases.target.as_ptr().cast(),
+                sums: buf.as_mut_ptr(),
+                n: main,
+                lane_base: 0,
+                fns: fns.as_ptr(),
+            };
+            // SAFETY: every column has `n >= main` values (checked above).
+            unsafe { self.call(&args) };
+        }
+        let mut sums = LaneSums::new(terms);
+        for (t, lanes) in sums.sums.iter_mut().enumerate() {
+            lanes.copy_from_slice(&buf[t * LANES..(t + 1) * LANES]);
+        }
+        if main < n {
+            // The tail runs through the same code on a zero-padded block; each padded case
+            // lands in its own lane of a scratch buffer (a block is at most 16 cases), and only
+            // the real cases' lanes are added, in case order. A lane that received one term
+            // from zero holds `0.0 + t`, which adds exactly like `t` because lane sums are
+            // never -0.0.
+            let inputs = self.padded(&cases.inputs, main);
+            let target = self.padded(std::slice::from_ref(&cases.target), main);
+            let cols: Vec<*const u8> = inputs.iter().map(|c| c.as_ptr().cast()).collect();
+            let mut scratch = [0.0f64; 3 * LANES];
+            let args = Args {
+                inputs: cols.as_ptr(),
+                outputs: std::ptr::null(),
+                target: target[0].as_ptr().cast(),
+                sums: scratch.as_mut_ptr(),
+                n: self.block(),
+                lane_base: main % LANES,
+                fns: fns.as_ptr(),
+            };
+            // SAFETY: padded columns hold exactly one block.
+            unsafe { self.call(&args) };
+            for case in main..n {
+                let lane = case % LANES;
+                for (t, lanes) in sums.sums.iter_mut().enumerate() {
+                    lanes[lane] += scratch[t * LANES + lane];
+                }
+            }
+        }
+        sums
+    }
+
+    /// Every output on every case, `result[output][case]` (a `Predict` program).
+    pub fn predict(&self, cases: &Cases<T>) -> Vec<Vec<T>> {
+        assert_eq!(self.entry, Entry::Predict, "predict() needs a program compiled with Entry::Predict");
+        self.check(cases);
+        let n = cases.len();
+        let main = n - n % self.block();
+        let fns = codegen::fn_table();
+        let mut out = vec![vec![T::default(); n]; self.n_outputs];
+        if main > 0 {
+            let cols: Vec<*const u8> = cases.inputs.iter().map(|c| c.as_ptr().cast()).collect();
+            let outs: Vec<*mut u8> = out.iter_mut().map(|c| c.as_mut_ptr().cast()).collect();
+            let args = Args {
+                inputs: cols.as_ptr(),
+                outputs: outs.as_ptr(),
+                target: std::ptr::null(),
+                sums: std::ptr::null_mut(),
+                n: main,
+                lane_base: 0,
+                fns: fns.as_ptr(),
+            };
+            // SAFETY: all columns have `n >= main` values.
+            unsafe { self.call(&args) };
+        }
+        if main < n {
+            let inputs = self.padded(&cases.inputs, main);
+            let cols: Vec<*const u8> = inputs.iter().map(|c| c.as_ptr().cast()).collect();
+            let mut tail = vec![vec![T::default(); self.block()]; self.n_outputs];
+            let outs: Vec<*mut u8> = tail.iter_mut().map(|c| c.as_mut_ptr().cast()).collect();
+            let args = Args {
+                inputs: cols.as_ptr(),
+                outputs: outs.as_ptr(),
+                target: std::ptr::null(),
+                sums: std::ptr::null_mut(),
+                n: self.block(),
+                lane_base: 0,
+                fns: fns.as_ptr(),
+            };
+            // SAFETY: padded columns hold exactly one block.
+            unsafe { self.call(&args) };
+            for (o, t) in out.iter_mut().zip(&tail) {
+                o[main..].copy_from_slice(&t[..n - main]);
+            }
+        }
+        out
+    }
+}
+
+#[derive(Default)]
+struct Counters {
+    interpreted: AtomicU64,
+    compiled: AtomicU64,
+    compile_ns: AtomicU64,
+}
+
+impl Counters {
+    fn get(&self) -> EvalStats {
+        EvalStats {
+            interpreted: self.interpreted.load(Ordering::Relaxed),
+            compiled: self.compiled.load(Ordering::Relaxed),
+            compile_ns: self.compile_ns.load(Ordering::Relaxed),
+        }
+    }
+}
+
+/// Always compiles (falls back to the interpreter only if code generation fails).
+pub struct JitEvaluator {
+    compiler: Compiler,
+    counters: Counters,
+}
+
+impl JitEvaluator {
+    /// The default settings on the host.
+    pub fn new() -> JitEvaluator {
+        JitEvaluator::with_settings(JitSettings::default()).expect("cranelift supports the host")
+    }
+
+    pub fn with_settings(settings: JitSettings) -> Result<JitEvaluator, IsaError> {
+        Ok(JitEvaluator {
+            compiler: Compiler::new(settings)?,
+            counters: Counters::default(),
+        })
+    }
+
+    pub fn compiler(&self) -> &Compiler {
+        &self.compiler
+    }
+
+    /// Compiles a batch, timing it into the stats. `None` if code generation failed.
+    pub fn compile<T: JitValue>(
+        &self,
+        machine: &MachineSpec,
+        codes: &[&[Instr]],
+        entry: Entry,
+    ) -> Option<Vec<CompiledProgram<T>>> {
+        if codes.is_empty() {
+            return Some(Vec::new());
+        }
+        let t = Instant::now();
+        let result = self.compiler.compile_batch::<T>(machine, codes, entry);
+        self.counters.compile_ns.fetch_add(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
+        match result {
+            Ok(c) => {
+                self.counters.compiled.fetch_add(c.len() as u64, Ordering::Relaxed);
+                Some(c)
+            }
+            Err(e) => {
+                debug_assert!(false, "JIT failed on valid programs: {e}");
+                None
+            }
+        }
+    }
+
+    /// Scores programs whose effective code is given (`None` = invalid); `compile[k]` says
+    /// whether program `k` is compiled or interpreted.
+    fn score_codes<T: JitValue>(
+        &self,
+        machine: &MachineSpec,
+        codes: &[Option<Vec<Instr>>],
+        compile: &[bool],
+        cases: &Cases<T>,
+        target: &TargetStats,
+        spec: &FitnessSpec,
+    ) -> Vec<Score> {
+        let picked: Vec<usize> = (0..codes.len()).filter(|&k| compile[k] && codes[k].is_some()).collect();
+        let slices: Vec<&[Instr]> = picked.iter().map(|&k| codes[k].as_deref().unwrap_or(&[])).collect();
+        let mut compiled: Vec<Option<CompiledProgram<T>>> = (0..codes.len()).map(|_| None).collect();
+        if let Some(progs) = self.compile::<T>(machine, &slices, Entry::Fused(spec.terms())) {
+            for (k, p) in picked.into_iter().zip(progs) {
+                compiled[k] = Some(p);
+            }
+        }
+        let interpreted = codes
+            .iter()
+            .zip(&compiled)
+            .filter(|(c, p)| c.is_some() && p.is_none())
+            .count();
+        self.counters.interpreted.fetch_add(interpreted as u64, Ordering::Relaxed);
+        codes
+            .par_iter()
+            .zip(compiled.par_iter())
+            .map(|(code, prog)| match (code, prog) {
+                (None, _) => Score::WORST,
+                (Some(_), Some(p)) => fitness::finish(spec, &p.sums(cases), target),
+                (Some(code), None) => {
+                    let sums = Prepared::<T>::new(code, machine).sums_batched(cases, spec);
+                    fitness::finish(spec, &sums, target)
+                }
+            })
+            .collect()
+    }
+
+    fn predict_code<T: JitValue>(
+        &self,
+        machine: &MachineSpec,
+        code: &[Instr],
+        compile: bool,
+        cases: &Cases<T>,
+    ) -> Vec<Vec<T>> {
+        if compile && let Some(mut p) = self.compile::<T>(machine, &[code], Entry::Predict) {
+            return p.pop().expect("one program").predict(cases);
+        }
+        self.counters.interpreted.fetch_add(1, Ordering::Relaxed);
+        let mut out = vec![vec![T::default(); cases.len()]; machine.outputs.len()];
+        Prepared::<T>::new(code, machine).predict_batched(cases, &mut out);
+        out
+    }
+}
+
+impl Default for JitEvaluator {
+    fn default() -> Self {
+        JitEvaluator::new()
+    }
+}
+
+fn effective_codes(machine: &MachineSpec, programs: &[&Program]) -> Vec<Option<Vec<Instr>>> {
+    programs.par_iter().map(|p| p.effective(machine).ok()).collect()
+}
+
+impl<T: JitValue> Evaluator<T> for JitEvaluator {
+    fn name(&self) -> &'static str {
+        "jit"
+    }
+
+    fn score(
+        &self,
+        machine: &MachineSpec,
+        programs: &[&Program],
+        cases: &Cases<T>,
+        target: &TargetStats,
+        spec: &FitnessSpec,
+    ) -> Vec<Score> {
+        let codes = effective_codes(machine, programs);
+        let compile = vec![true; codes.len()];
+        self.score_codes(machine, &codes, &compile, cases, target, spec)
+    }
+
+    fn predict(&self, machine: &MachineSpec, program: &Program, cases: &Cases<T>) -> Vec<Vec<T>> {
+        match program.effective(machine) {
+            Ok(code) => self.predict_code(machine, &code, true, cases),
+            Err(_) => vec![vec![T::default(); cases.len()]; machine.outputs.len()],
+        }
+    }
+
+    fn stats(&self) -> EvalStats {
+        self.counters.get()
+    }
+}
+
+/// Default break-even work (effective instructions × cases) below which [`AutoEvaluator`]
+/// interprets. Measured with `evojit_jit::bench` on the development machine (see
+/// `jit/README` numbers in the crate docs): compiling a program costs roughly as much as
+/// interpreting it on this many instruction-cases.
+pub const DEFAULT_BREAK_EVEN_WORK: u64 = 16_000;
+
+/// Per program: compiles when `effective_len × cases ≥ threshold`, interprets otherwise.
+/// The decision depends only on the program and the case count (never on timing), so results
+/// and statistics are reproducible on any machine.
+pub struct AutoEvaluator {
+    jit: JitEvaluator,
+    threshold: u64,
+}
+
+impl AutoEvaluator {
+    pub fn new() -> AutoEvaluator {
+        AutoEvaluator::with_threshold(JitEvaluator::new(), DEFAULT_BREAK_EVEN_WORK)
+    }
+
+    pub fn with_threshold(jit: JitEvaluator, threshold: u64) -> AutoEvaluator {
+        AutoEvaluator { jit, threshold }
+    }
+
+    pub fn threshold(&self) -> u64 {
+        self.threshold
+    }
+
+    /// The decision for one program.
+    pub fn should_compile(&self, effective_len: usize, cases: usize) -> bool {
+        (effective_len as u64).saturating_mul(cases as u64) >= self.threshold
+    }
+}
+
+impl Default for AutoEvaluator {
+    fn default() -> Self {
+        AutoEvaluator::new()
+    }
+}
+
+impl<T: JitValue> Evaluator<T> for AutoEvaluator {
+    fn name(&self) -> &'static str {
+        "auto"
+    }
+
+    fn score(
+        &self,
+        machine: &MachineSpec,
+        programs: &[&Program],
+        cases: &Cases<T>,
+        target: &TargetStats,
+        spec: &FitnessSpec,
+    ) -> Vec<Score> {
+        let codes = effective_codes(machine, programs);
+        let compile: Vec<bool> = codes
+            .iter()
+            .map(|c| c.as_ref().is_some_and(|c| self.should_compile(c.len(), cases.len())))
+            .collect();
+        self.jit.score_codes(machine, &codes, &compile, cases, target, spec)
+    }
+
+    fn predict(&self, machine: &MachineSpec, program: &Program, cases: &Cases<T>) -> Vec<Vec<T>> {
+        match program.effective(machine) {
+            Ok(code) => {
+                let compile = self.should_compile(code.len(), cases.len());
+                self.jit.predict_code(machine, &code, compile, cases)
+            }
+            Err(_) => vec![vec![T::default(); cases.len()]; machine.outputs.len()],
+        }
+    }
+
+    fn stats(&self) -> EvalStats {
+        self.jit.counters.get()
+    }
+}
+
+/// Keeps `Terms` reachable for callers building `Entry::Fused` by hand.
+pub fn fused_entry(spec: &FitnessSpec) -> Entry {
+    let terms: Terms = spec.terms();
+    Entry::Fused(terms)
+}

@@ -1,0 +1,10 @@
+//! The linear-GP backend: register-machine programs compiled to SIMD loops over all cases.
+//!
+//! [`codegen`] builds the IR of one program, [`evaluator`] compiles batches in parallel and
+//! implements [`evojit_engine::Evaluator`] for always-JIT and auto (break-even) evaluation.
+
+pub mod codegen;
+pub mod evaluator;
+
+pub use codegen::{Entry, JitValue};
+pub use evaluator::{AutoEvaluator, CompiledProgram, Compiler, DEFAULT_BREAK_EVEN_WORK, JitError, JitEvaluator};

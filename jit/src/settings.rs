@@ -1,0 +1,71 @@
+//! Cranelift settings and the host ISA, shared by every backend of this crate.
+//!
+//! The defaults are the measured best for GP workloads, where a generation compiles hundreds
+//! of short-lived functions: compile time matters as much as code quality (see `bench`).
+
+use std::sync::Arc;
+
+use cranelift_codegen::isa::OwnedTargetIsa;
+use cranelift_codegen::settings::{self, Configurable};
+
+/// Code-generation knobs. `Default` is what the evaluators use.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct JitSettings {
+    /// Cranelift `opt_level = speed` (egraph optimisations) instead of `none`.
+    pub opt_speed: bool,
+    /// Cranelift `regalloc_algorithm = single_pass` instead of `backtracking`: much faster
+    /// compilation, at the price of more spills.
+    pub single_pass: bool,
+    /// Run the IR verifier (on in debug builds, so tests catch malformed IR).
+    pub verifier: bool,
+    /// Independent groups of 4 cases interleaved per loop iteration (1, 2 or 4): hides the
+    /// latency of dependent vector instructions.
+    pub groups: usize,
+}
+
+impl Default for JitSettings {
+    fn default() -> Self {
+        JitSettings {
+            opt_speed: false,
+            single_pass: true,
+            verifier: cfg!(debug_assertions),
+            groups: 2,
+        }
+    }
+}
+
+/// Why the host cannot be targeted.
+#[derive(Debug, thiserror::Error)]
+pub enum IsaError {
+    #[error("cranelift does not support this host: {0}")]
+    Host(String),
+    #[error("cranelift setting rejected: {0}")]
+    Setting(String),
+}
+
+impl JitSettings {
+    /// The host ISA with these settings (native CPU features: SSE4.1 is needed for `pmulld`).
+    pub fn isa(&self) -> Result<OwnedTargetIsa, IsaError> {
+        let mut flags = settings::builder();
+        let set = |f: &mut settings::Builder, k: &str, v: &str| {
+            f.set(k, v).map_err(|e| IsaError::Setting(format!("{k}={v}: {e}")))
+        };
+        set(&mut flags, "opt_level", if self.opt_speed { "speed" } else { "none" })?;
+        set(
+            &mut flags,
+            "regalloc_algorithm",
+            if self.single_pass { "single_pass" } else { "backtracking" },
+        )?;
+        set(&mut flags, "enable_verifier", if self.verifier { "true" } else { "false" })?;
+        // Code is copied byte-for-byte into a JIT module: nothing may need relocation.
+        set(&mut flags, "is_pic", "false")?;
+        let builder = cranelift_native::builder().map_err(|e| IsaError::Host(e.to_string()))?;
+        let isa = builder
+            .finish(settings::Flags::new(flags))
+            .map_err(|e| IsaError::Host(e.to_string()))?;
+        Ok(isa)
+    }
+}
+
+/// Shared handle type of an ISA.
+pub type Isa = Arc<dyn cranelift_codegen::isa::TargetIsa>;

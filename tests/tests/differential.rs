@@ -1,0 +1,145 @@
+//! Differential property tests: the JIT against the scalar and batched interpreter, bit for bit.
+//!
+//! Random programs come from raw words through `isa::repair` and from valid fields; inputs mix
+//! edge values (0, ±1, INT_MIN/MAX, NaN, ±inf, ±0, subnormals, f32::MAX) with random ones;
+//! case counts 0..=37 exercise the SIMD body and the padded tail, plus some larger counts.
+//! Every op of each machine is enabled. Each proptest case checks predict and the three fused
+//! reductions (see `evojit_jit::diff::check`).
+
+use std::sync::LazyLock;
+
+use evojit_engine::isa::{self, Instr, Op, Operand};
+use evojit_engine::machine::{Kind, MachineSpec};
+use evojit_engine::{Cases, Program};
+use evojit_jit::{JitEvaluator, diff};
+use proptest::prelude::*;
+
+static JIT: LazyLock<JitEvaluator> = LazyLock::new(JitEvaluator::new);
+
+const INT_OPS: [Op; 9] = [Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Shl, Op::Shr, Op::And, Op::Or, Op::Xor];
+const FLOAT_OPS: [Op; 10] = [Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Sqrt, Op::Abs];
+
+const INT_EDGE: [i32; 14] = [0, 1, -1, i32::MIN, i32::MAX, i32::MIN + 1, 2, 31, 32, 33, -31, -32, 0x7fff, 8191];
+const FLOAT_EDGE: [f32; 22] = [
+    0.0,
+    -0.0,
+    1.0,
+    -1.0,
+    f32::NAN,
+    -f32::NAN,
+    f32::INFINITY,
+    f32::NEG_INFINITY,
+    1.0e-40,
+    -1.0e-40,
+    f32::MIN_POSITIVE,
+    f32::MAX,
+    f32::MIN,
+    0.5,
+    2.0,
+    1.0e-30,
+    88.7,
+    89.0,
+    -104.0,
+    3.14159265,
+    1.0e30,
+    -7.5,
+];
+
+fn machine(kind: Kind, calc: usize, inputs: usize, outputs: usize) -> MachineSpec {
+    MachineSpec {
+        kind,
+        calc_registers: calc,
+        inputs: (0..inputs).map(|k| format!("x{k}")).collect(),
+        outputs: (0..outputs).map(|k| format!("y{k}")).collect(),
+        ops: match kind {
+            Kind::I32 => INT_OPS.to_vec(),
+            Kind::F32 => FLOAT_OPS.to_vec(),
+        },
+        constants: match kind {
+            Kind::I32 => Vec::new(),
+            Kind::F32 => FLOAT_EDGE.to_vec(),
+        },
+    }
+}
+
+fn int_value() -> impl Strategy<Value = i32> {
+    prop_oneof![
+        3 => prop::sample::select(INT_EDGE.to_vec()),
+        2 => any::<i32>(),
+        2 => -40..40i32,
+    ]
+}
+
+fn float_value() -> impl Strategy<Value = f32> {
+    prop_oneof![
+        3 => prop::sample::select(FLOAT_EDGE.to_vec()),
+        1 => any::<u32>().prop_map(f32::from_bits),
+        2 => -10.0..10.0f32,
+    ]
+}
+
+fn case_count() -> impl Strategy<Value = usize> {
+    prop_oneof![8 => 0..=37usize, 2 => 38..=200usize, 1 => 500..=1100usize]
+}
+
+/// A word: raw random bits (to be repaired) or a valid instruction built from fields.
+fn word(kind: Kind) -> impl Strategy<Value = u32> {
+    let ops = match kind {
+        Kind::I32 => INT_OPS.to_vec(),
+        Kind::F32 => FLOAT_OPS.to_vec(),
+    };
+    prop_oneof![
+        1 => any::<u32>(),
+        3 => (prop::sample::select(ops), 0..32u8, 0..32u8, 0..32u8, any::<bool>(), 0..8192u16).prop_map(
+            |(op, dst, src1, r2, imm, v)| isa::encode(&Instr {
+                op,
+                dst,
+                src1,
+                src2: if imm { Operand::Imm(v) } else { Operand::Reg(r2) },
+            })
+        ),
+    ]
+}
+
+fn scenario<T: evojit_jit::JitValue + std::fmt::Debug>(
+    kind: Kind,
+    value: fn() -> BoxedStrategy<T>,
+) -> impl Strategy<Value = (MachineSpec, Program, Cases<T>)> {
+    (1..=6usize, 1..=4usize, 1..=3usize, case_count(), prop::collection::vec(word(kind), 0..=40)).prop_flat_map(
+        move |(calc, inputs, outputs, n, words)| {
+            let m = machine(kind, calc, inputs, outputs);
+            let code: Vec<u32> = words.iter().map(|&w| isa::repair(w, &m)).collect();
+            let program = Program::load(code, &m).expect("repaired words are valid");
+            (
+                Just(m),
+                Just(program),
+                prop::collection::vec(prop::collection::vec(value(), n), inputs),
+                prop::collection::vec(value(), n),
+            )
+        },
+    )
+    .prop_map(|(m, p, cols, target)| (m, p, Cases::new(cols, target).expect("equal columns")))
+}
+
+fn ints() -> BoxedStrategy<i32> {
+    int_value().boxed()
+}
+fn floats() -> BoxedStrategy<f32> {
+    float_value().boxed()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2500, max_shrink_iters: 2000, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn jit_matches_interpreter_i32((m, p, cases) in scenario::<i32>(Kind::I32, ints)) {
+        let r = diff::check(&JIT, &m, &p, &cases);
+        prop_assert!(r.is_ok(), "{}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
+    }
+
+    #[test]
+    fn jit_matches_interpreter_f32((m, p, cases) in scenario::<f32>(Kind::F32, floats)) {
+        let r = diff::check(&JIT, &m, &p, &cases);
+        prop_assert!(r.is_ok(), "{}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
+    }
+}
