@@ -5,8 +5,8 @@
 //! Units: metres, kilograms, seconds; angles in config files are degrees (easier to edit).
 
 use crate::error::{ConfigError, check};
-use crate::geometry::dv;
 use crate::geometry::DVec2;
+use crate::geometry::dv;
 use serde::{Deserialize, Serialize};
 
 /// Complete description of a world without robots.
@@ -49,7 +49,13 @@ pub struct PhysicsConfig {
 
 impl Default for PhysicsConfig {
     fn default() -> Self {
-        PhysicsConfig { time_step: 0.01, wall_friction: 0.6, contact_spin_damping: 0.5, solver_iterations: 4, gravity: 9.81 }
+        PhysicsConfig {
+            time_step: 0.01,
+            wall_friction: 0.6,
+            contact_spin_damping: 0.5,
+            solver_iterations: 4,
+            gravity: 9.81,
+        }
     }
 }
 
@@ -71,10 +77,17 @@ pub struct WallConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ShapeConfig {
-    Circle { radius: f64 },
-    Rect { width: f64, height: f64 },
+    Circle {
+        radius: f64,
+    },
+    Rect {
+        width: f64,
+        height: f64,
+    },
     /// Convex polygon; the convex hull of the points is used.
-    Polygon { points: Vec<[f64; 2]> },
+    Polygon {
+        points: Vec<[f64; 2]>,
+    },
 }
 
 /// A movable rigid body resting on the floor.
@@ -109,30 +122,55 @@ impl ArenaConfig {
         let p = &self.physics;
         check::range("arena.physics.time_step", p.time_step, 1e-4, 0.05)?;
         check::range("arena.physics.wall_friction", p.wall_friction, 0.0, 10.0)?;
-        check::range("arena.physics.contact_spin_damping", p.contact_spin_damping, 0.0, 1.0)?;
+        check::range(
+            "arena.physics.contact_spin_damping",
+            p.contact_spin_damping,
+            0.0,
+            1.0,
+        )?;
         if !(1..=32).contains(&p.solver_iterations) {
-            return Err(ConfigError::new("arena.physics.solver_iterations", p.solver_iterations, "must be in [1, 32]"));
+            return Err(ConfigError::new(
+                "arena.physics.solver_iterations",
+                p.solver_iterations,
+                "must be in [1, 32]",
+            ));
         }
         check::positive("arena.physics.gravity", p.gravity)?;
         if self.walls.is_empty() {
-            return Err(ConfigError::new("arena.walls", "[]", "at least one wall is required"));
+            return Err(ConfigError::new(
+                "arena.walls",
+                "[]",
+                "at least one wall is required",
+            ));
         }
         for (i, w) in self.walls.iter().enumerate() {
             let f = format!("arena.walls[{i}]");
             let min = if w.closed { 3 } else { 2 };
             if w.points.len() < min {
-                return Err(ConfigError::new(format!("{f}.points"), w.points.len(), format!("needs at least {min} points")));
+                return Err(ConfigError::new(
+                    format!("{f}.points"),
+                    w.points.len(),
+                    format!("needs at least {min} points"),
+                ));
             }
             for (j, q) in w.points.iter().enumerate() {
                 check::point(&format!("{f}.points[{j}]"), *q)?;
             }
             for j in 1..w.points.len() {
                 if dv(w.points[j]).distance(dv(w.points[j - 1])) < 1e-6 {
-                    return Err(ConfigError::new(format!("{f}.points[{j}]"), w.points[j], "repeats the previous point"));
+                    return Err(ConfigError::new(
+                        format!("{f}.points[{j}]"),
+                        w.points[j],
+                        "repeats the previous point",
+                    ));
                 }
             }
             if w.boundary && !w.closed {
-                return Err(ConfigError::new(format!("{f}.boundary"), true, "a boundary wall must have closed = true"));
+                return Err(ConfigError::new(
+                    format!("{f}.boundary"),
+                    true,
+                    "a boundary wall must have closed = true",
+                ));
             }
         }
         for (kind, list) in [("obstacles", &self.obstacles), ("boxes", &self.boxes)] {
@@ -190,13 +228,23 @@ impl ArenaConfig {
             let side = (p_in - mid).normalize();
             let mouth_a = mid + side * (w / 2.0);
             let mouth_b = mid - side * (w / 2.0);
-            for q in [p_in, mouth_a, mouth_a + u * d, mouth_b + u * d, mouth_b, p_out] {
+            for q in [
+                p_in,
+                mouth_a,
+                mouth_a + u * d,
+                mouth_b + u * d,
+                mouth_b,
+                p_out,
+            ] {
                 pts.push([q.x / 100.0, q.y / 100.0]);
             }
             pts.push([kinks[k][0] / 100.0, kinks[k][1] / 100.0]);
         }
         let rect = |w: f64, h: f64, x: f64, y: f64, ang: f64| BodyConfig {
-            shape: ShapeConfig::Rect { width: w, height: h },
+            shape: ShapeConfig::Rect {
+                width: w,
+                height: h,
+            },
             position: [x, y],
             angle_deg: ang,
             mass: 0.15,
@@ -206,7 +254,11 @@ impl ArenaConfig {
         ArenaConfig {
             name: "nordin-banzhaf-training".into(),
             physics: PhysicsConfig::default(),
-            walls: vec![WallConfig { points: pts, closed: true, boundary: true }],
+            walls: vec![WallConfig {
+                points: pts,
+                closed: true,
+                boundary: true,
+            }],
             obstacles: vec![
                 BodyConfig {
                     shape: ShapeConfig::Circle { radius: 0.03 },
@@ -251,7 +303,9 @@ impl Default for ArenaConfig {
 impl BodyConfig {
     pub fn validate(&self, field: &str) -> Result<(), ConfigError> {
         match &self.shape {
-            ShapeConfig::Circle { radius } => check::range(&format!("{field}.shape.radius"), *radius, 1e-3, 10.0)?,
+            ShapeConfig::Circle { radius } => {
+                check::range(&format!("{field}.shape.radius"), *radius, 1e-3, 10.0)?
+            }
             ShapeConfig::Rect { width, height } => {
                 check::range(&format!("{field}.shape.width"), *width, 1e-3, 10.0)?;
                 check::range(&format!("{field}.shape.height"), *height, 1e-3, 10.0)?;
@@ -272,7 +326,12 @@ impl BodyConfig {
         check::point(&format!("{field}.position"), self.position)?;
         check::finite(&format!("{field}.angle_deg"), self.angle_deg)?;
         check::positive(&format!("{field}.mass"), self.mass)?;
-        check::range(&format!("{field}.floor_friction"), self.floor_friction, 0.0, 10.0)?;
+        check::range(
+            &format!("{field}.floor_friction"),
+            self.floor_friction,
+            0.0,
+            10.0,
+        )?;
         Ok(())
     }
 }

@@ -16,9 +16,9 @@
 //!    (bodies out of walls and each other, robots out of everything);
 //! 4. contacts are detected again and collision onsets counted.
 
+use crate::geometry::DVec2;
 use crate::geometry::{cross, perp, v32, v64, wrap_angle};
 use crate::world::{Body, RContact, RELEASE_TOL, TOUCH_TOL, Target, WallSeg, World};
-use crate::geometry::DVec2;
 use parry2d::query::PointQuery;
 
 /// Penetration (m) below which another correction pass is not worth it; f32 queries leave
@@ -41,11 +41,22 @@ fn robot_seg(c: DVec2, r: f64, s: &WallSeg) -> (DVec2, f64) {
 
 #[inline]
 fn robot_body(c: DVec2, r: f64, b: &Body) -> (DVec2, f64) {
-    let proj = b.geom.shape().project_point(&b.pose.to_parry(), v32(c), false);
+    let proj = b
+        .geom
+        .shape()
+        .project_point(&b.pose.to_parry(), v32(c), false);
     let d = v64(proj.point) - c;
     let len = d.length();
-    let n = if len > 1e-12 { d / len } else { (b.pose.position() - c).normalize_or(DVec2::X) };
-    if proj.is_inside { (-n, -(len + r)) } else { (n, len - r) }
+    let n = if len > 1e-12 {
+        d / len
+    } else {
+        (b.pose.position() - c).normalize_or(DVec2::X)
+    };
+    if proj.is_inside {
+        (-n, -(len + r))
+    } else {
+        (n, len - r)
+    }
 }
 
 impl World {
@@ -163,7 +174,7 @@ impl World {
         self.steps += 1;
         self.detect_contacts(true);
         if let Some(rec) = &self.recorder
-            && self.steps % rec.every == 0
+            && self.steps.is_multiple_of(rec.every)
         {
             self.record_frame();
         }
@@ -185,7 +196,13 @@ impl World {
                 }
                 let (n, dist) = robot_seg(c, rad, s);
                 if dist <= margin {
-                    self.contacts.push(RContact { target: Target::Wall(s.wall), seg: si as u32, n, dist, point: c + n * rad });
+                    self.contacts.push(RContact {
+                        target: Target::Wall(s.wall),
+                        seg: si as u32,
+                        n,
+                        dist,
+                        point: c + n * rad,
+                    });
                 }
             }
             for (bi, b) in self.bodies.iter().enumerate() {
@@ -194,7 +211,13 @@ impl World {
                 }
                 let (n, dist) = robot_body(c, rad, b);
                 if dist <= margin {
-                    self.contacts.push(RContact { target: Target::Body(bi as u32), seg: 0, n, dist, point: c + n * rad });
+                    self.contacts.push(RContact {
+                        target: Target::Body(bi as u32),
+                        seg: 0,
+                        n,
+                        dist,
+                        point: c + n * rad,
+                    });
                 }
             }
             for (rj, o) in self.robots.iter().enumerate() {
@@ -206,7 +229,13 @@ impl World {
                 let dist = len - rad - o.spec.radius;
                 if dist <= margin {
                     let n = if len > 1e-12 { d / len } else { DVec2::X };
-                    self.contacts.push(RContact { target: Target::Robot(rj as u32), seg: 0, n, dist, point: c + n * rad });
+                    self.contacts.push(RContact {
+                        target: Target::Robot(rj as u32),
+                        seg: 0,
+                        n,
+                        dist,
+                        point: c + n * rad,
+                    });
                 }
             }
             let end = self.contacts.len();
@@ -216,14 +245,17 @@ impl World {
             let robot = &self.robots[ri];
             for ct in &self.contacts[start..end] {
                 let was = robot.touching.contains(&ct.target);
-                if (ct.dist <= TOUCH_TOL || (was && ct.dist <= RELEASE_TOL)) && !now.contains(&ct.target) {
+                if (ct.dist <= TOUCH_TOL || (was && ct.dist <= RELEASE_TOL))
+                    && !now.contains(&ct.target)
+                {
                     now.push(ct.target);
                 }
             }
             now.sort_unstable();
             let robot = &mut self.robots[ri];
             if count {
-                robot.collisions += now.iter().filter(|t| !robot.touching.contains(t)).count() as u64;
+                robot.collisions +=
+                    now.iter().filter(|t| !robot.touching.contains(t)).count() as u64;
             }
             std::mem::swap(&mut robot.touching, &mut now);
             self.scratch_targets = now;
@@ -246,8 +278,13 @@ impl World {
                     if !s.near(b.pose.position(), b.bound_r) {
                         continue;
                     }
-                    if let Ok(Some(ct)) = parry2d::query::contact(&b.pose.to_parry(), b.geom.shape(), &identity, &s.seg, 0.0)
-                        && ct.dist < 0.0
+                    if let Ok(Some(ct)) = parry2d::query::contact(
+                        &b.pose.to_parry(),
+                        b.geom.shape(),
+                        &identity,
+                        &s.seg,
+                        0.0,
+                    ) && ct.dist < 0.0
                     {
                         let shift = v64(ct.normal1) * ct.dist as f64;
                         b.pose.x += shift.x;
@@ -261,7 +298,9 @@ impl World {
                 for j in i + 1..nb {
                     let (lo, hi) = self.bodies.split_at_mut(j);
                     let (bi, bj) = (&mut lo[i], &mut hi[0]);
-                    if !(bi.moved || bj.moved) || bi.pose.position().distance(bj.pose.position()) > bi.bound_r + bj.bound_r {
+                    if !(bi.moved || bj.moved)
+                        || bi.pose.position().distance(bj.pose.position()) > bi.bound_r + bj.bound_r
+                    {
                         continue;
                     }
                     let wi = if bi.fixed { 0.0 } else { 1.0 / bi.mass };
@@ -269,9 +308,13 @@ impl World {
                     if wi + wj == 0.0 {
                         continue;
                     }
-                    if let Ok(Some(ct)) =
-                        parry2d::query::contact(&bi.pose.to_parry(), bi.geom.shape(), &bj.pose.to_parry(), bj.geom.shape(), 0.0)
-                        && ct.dist < 0.0
+                    if let Ok(Some(ct)) = parry2d::query::contact(
+                        &bi.pose.to_parry(),
+                        bi.geom.shape(),
+                        &bj.pose.to_parry(),
+                        bj.geom.shape(),
+                        0.0,
+                    ) && ct.dist < 0.0
                     {
                         let n = v64(ct.normal1) * ct.dist as f64;
                         let (fi, fj) = (wi / (wi + wj), wj / (wi + wj));

@@ -18,8 +18,16 @@ pub struct ConfigError {
 }
 
 impl ConfigError {
-    pub(crate) fn new(field: impl Into<String>, value: impl std::fmt::Debug, expected: impl Into<String>) -> Self {
-        ConfigError { field: field.into(), value: format!("{value:?}"), expected: expected.into() }
+    pub(crate) fn new(
+        field: impl Into<String>,
+        value: impl std::fmt::Debug,
+        expected: impl Into<String>,
+    ) -> Self {
+        ConfigError {
+            field: field.into(),
+            value: format!("{value:?}"),
+            expected: expected.into(),
+        }
     }
 }
 
@@ -39,22 +47,42 @@ pub(crate) mod check {
     use super::ConfigError;
 
     pub fn finite(field: &str, v: f64) -> Result<(), ConfigError> {
-        if v.is_finite() { Ok(()) } else { Err(ConfigError::new(field, v, "must be a finite number")) }
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(ConfigError::new(field, v, "must be a finite number"))
+        }
     }
     pub fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
-        if v.is_finite() && v > 0.0 { Ok(()) } else { Err(ConfigError::new(field, v, "must be > 0")) }
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(ConfigError::new(field, v, "must be > 0"))
+        }
     }
     pub fn non_negative(field: &str, v: f64) -> Result<(), ConfigError> {
-        if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(ConfigError::new(field, v, "must be >= 0")) }
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err(ConfigError::new(field, v, "must be >= 0"))
+        }
     }
     pub fn range(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
         if v.is_finite() && v >= lo && v <= hi {
             Ok(())
         } else {
-            Err(ConfigError::new(field, v, format!("must be in [{lo}, {hi}]")))
+            Err(ConfigError::new(
+                field,
+                v,
+                format!("must be in [{lo}, {hi}]"),
+            ))
         }
     }
     pub fn point(field: &str, p: [f64; 2]) -> Result<(), ConfigError> {
-        if p[0].is_finite() && p[1].is_finite() { Ok(()) } else { Err(ConfigError::new(field, p, "coordinates must be finite")) }
+        if p[0].is_finite() && p[1].is_finite() {
+            Ok(())
+        } else {
+            Err(ConfigError::new(field, p, "coordinates must be finite"))
+        }
     }
 }

@@ -28,8 +28,16 @@ pub const NUM_ACTIONS: usize = NUM_LEVELS * NUM_LEVELS;
 /// The seed's planning loop sleeps 300 ms between reading sensors and acting.
 pub const CONTROL_PERIOD: f64 = 0.3;
 
-const SENSORS: [(f64, f64); 8] =
-    [(68.0, 90.0), (43.0, 45.0), (13.0, 10.0), (-13.0, -10.0), (-43.0, -45.0), (-68.0, -90.0), (-158.0, 180.0), (158.0, 180.0)];
+const SENSORS: [(f64, f64); 8] = [
+    (68.0, 90.0),
+    (43.0, 45.0),
+    (13.0, 10.0),
+    (-13.0, -10.0),
+    (-43.0, -45.0),
+    (-68.0, -90.0),
+    (-158.0, 180.0),
+    (158.0, 180.0),
+];
 
 impl RobotSpec {
     /// A Khepera with sensor and motor noise on (IR σ = 20, wheel speed σ = 3 % relative).
@@ -44,7 +52,13 @@ impl RobotSpec {
             min_level: MIN_LEVEL,
             max_level: MAX_LEVEL,
             motor_noise: 0.03,
-            ir_sensors: SENSORS.iter().map(|&(p, d)| IrSensorSpec { position_deg: p, direction_deg: d }).collect(),
+            ir_sensors: SENSORS
+                .iter()
+                .map(|&(p, d)| IrSensorSpec {
+                    position_deg: p,
+                    direction_deg: d,
+                })
+                .collect(),
             ir_model: IrModel::default(),
             light_model: LightModel::default(),
         }
@@ -59,7 +73,9 @@ pub fn level_from_index(index: usize) -> Option<i8> {
 
 /// Inverse of [`level_from_index`].
 pub fn index_from_level(level: i8) -> Option<usize> {
-    (MIN_LEVEL..=MAX_LEVEL).contains(&level).then(|| (level - MIN_LEVEL) as usize)
+    (MIN_LEVEL..=MAX_LEVEL)
+        .contains(&level)
+        .then(|| (level - MIN_LEVEL) as usize)
 }
 
 /// Action index 0..256 → (left, right) levels; `action = 16 · left_index + right_index`.
@@ -67,7 +83,10 @@ pub fn action_to_levels(action: usize) -> Option<(i8, i8)> {
     if action >= NUM_ACTIONS {
         return None;
     }
-    Some((level_from_index(action / NUM_LEVELS)?, level_from_index(action % NUM_LEVELS)?))
+    Some((
+        level_from_index(action / NUM_LEVELS)?,
+        level_from_index(action % NUM_LEVELS)?,
+    ))
 }
 
 /// (left, right) levels → action index 0..256.

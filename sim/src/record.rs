@@ -49,7 +49,11 @@ pub struct Trajectory {
 impl Trajectory {
     /// Path of one robot as (x, y) points, for plotting.
     pub fn robot_path(&self, robot: usize) -> Vec<(f64, f64)> {
-        self.frames.iter().filter_map(|f| f.robots.get(robot)).map(|r| (r.pose.x, r.pose.y)).collect()
+        self.frames
+            .iter()
+            .filter_map(|f| f.robots.get(robot))
+            .map(|r| (r.pose.x, r.pose.y))
+            .collect()
     }
 }
 

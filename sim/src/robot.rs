@@ -45,23 +45,55 @@ pub struct RobotSpec {
 impl RobotSpec {
     pub fn validate(&self, field: &str) -> Result<(), ConfigError> {
         check::range(&format!("{field}.radius"), self.radius, 1e-3, 1.0)?;
-        check::range(&format!("{field}.axle"), self.axle, 1e-3, 2.0 * self.radius.max(1e-3))?;
+        check::range(
+            &format!("{field}.axle"),
+            self.axle,
+            1e-3,
+            2.0 * self.radius.max(1e-3),
+        )?;
         check::positive(&format!("{field}.mass"), self.mass)?;
-        check::range(&format!("{field}.wheel_friction"), self.wheel_friction, 1e-3, 10.0)?;
-        check::range(&format!("{field}.speed_per_level"), self.speed_per_level, 0.0, 1.0)?;
+        check::range(
+            &format!("{field}.wheel_friction"),
+            self.wheel_friction,
+            1e-3,
+            10.0,
+        )?;
+        check::range(
+            &format!("{field}.speed_per_level"),
+            self.speed_per_level,
+            0.0,
+            1.0,
+        )?;
         if self.min_level > 0 {
-            return Err(ConfigError::new(format!("{field}.min_level"), self.min_level, "must be <= 0"));
+            return Err(ConfigError::new(
+                format!("{field}.min_level"),
+                self.min_level,
+                "must be <= 0",
+            ));
         }
         if self.max_level < 0 {
-            return Err(ConfigError::new(format!("{field}.max_level"), self.max_level, "must be >= 0"));
+            return Err(ConfigError::new(
+                format!("{field}.max_level"),
+                self.max_level,
+                "must be >= 0",
+            ));
         }
         check::range(&format!("{field}.motor_noise"), self.motor_noise, 0.0, 1.0)?;
         for (i, s) in self.ir_sensors.iter().enumerate() {
-            check::finite(&format!("{field}.ir_sensors[{i}].position_deg"), s.position_deg)?;
-            check::finite(&format!("{field}.ir_sensors[{i}].direction_deg"), s.direction_deg)?;
+            check::finite(
+                &format!("{field}.ir_sensors[{i}].position_deg"),
+                s.position_deg,
+            )?;
+            check::finite(
+                &format!("{field}.ir_sensors[{i}].direction_deg"),
+                s.direction_deg,
+            )?;
         }
         self.ir_model.validate(&format!("{field}.ir_model"))?;
-        check::non_negative(&format!("{field}.light_model.noise_sigma"), self.light_model.noise_sigma)?;
+        check::non_negative(
+            &format!("{field}.light_model.noise_sigma"),
+            self.light_model.noise_sigma,
+        )?;
         Ok(())
     }
 

@@ -35,7 +35,15 @@ pub struct IrModel {
 
 impl Default for IrModel {
     fn default() -> Self {
-        IrModel { m: 1200.0, x0: -0.9, c: 7.0, max_range: 0.055, ray_spread_deg: 15.0, ray_weights: [0.25, 0.5, 0.25], noise_sigma: 20.0 }
+        IrModel {
+            m: 1200.0,
+            x0: -0.9,
+            c: 7.0,
+            max_range: 0.055,
+            ray_spread_deg: 15.0,
+            ray_weights: [0.25, 0.5, 0.25],
+            noise_sigma: 20.0,
+        }
     }
 }
 
@@ -65,15 +73,28 @@ impl IrModel {
         check::finite(&format!("{field}.x0"), self.x0)?;
         check::finite(&format!("{field}.c"), self.c)?;
         if self.c <= self.x0 * self.x0 {
-            return Err(ConfigError::new(format!("{field}.c"), self.c, format!("must be > x0² = {}", self.x0 * self.x0)));
+            return Err(ConfigError::new(
+                format!("{field}.c"),
+                self.c,
+                format!("must be > x0² = {}", self.x0 * self.x0),
+            ));
         }
         check::range(&format!("{field}.max_range"), self.max_range, 1e-3, 1.0)?;
-        check::range(&format!("{field}.ray_spread_deg"), self.ray_spread_deg, 0.0, 90.0)?;
+        check::range(
+            &format!("{field}.ray_spread_deg"),
+            self.ray_spread_deg,
+            0.0,
+            90.0,
+        )?;
         for (i, w) in self.ray_weights.iter().enumerate() {
             check::non_negative(&format!("{field}.ray_weights[{i}]"), *w)?;
         }
         if self.ray_weights.iter().sum::<f64>() <= 0.0 {
-            return Err(ConfigError::new(format!("{field}.ray_weights"), self.ray_weights, "must not all be 0"));
+            return Err(ConfigError::new(
+                format!("{field}.ray_weights"),
+                self.ray_weights,
+                "must not all be 0",
+            ));
         }
         check::non_negative(&format!("{field}.noise_sigma"), self.noise_sigma)?;
         Ok(())

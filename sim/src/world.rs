@@ -2,13 +2,15 @@
 //! substep. Every world owns its seeded RNG, so a run is a pure function of (arena, seed,
 //! commands): no thread, clock or global state is consulted.
 
-use crate::arena::{ArenaConfig, BodyConfig, LightConfig, PhysicsConfig, ShapeConfig, WallConfig, wall_segments};
+use crate::arena::{
+    ArenaConfig, BodyConfig, LightConfig, PhysicsConfig, ShapeConfig, WallConfig, wall_segments,
+};
 use crate::error::{ConfigError, SimError};
+use crate::geometry::DVec2;
 use crate::geometry::{Bounds, Pose, dv, point_in_polygon, rotate, v32, v64, wrap_angle};
 use crate::record::{Frame, RecordEvery, Recorder, RobotFrame, Trajectory};
 use crate::robot::{Robot, RobotSpec};
 use crate::sensors::{IR_MAX, gaussian};
-use crate::geometry::DVec2;
 use parry2d::math::Vec2;
 use parry2d::query::{PointQuery, Ray, RayCast};
 use parry2d::shape::{Ball, ConvexPolygon, Cuboid, Segment, Shape};
@@ -104,7 +106,10 @@ pub(crate) struct WallSeg {
 impl WallSeg {
     #[inline]
     pub fn near(&self, c: DVec2, reach: f64) -> bool {
-        c.x + reach >= self.min.x && c.x - reach <= self.max.x && c.y + reach >= self.min.y && c.y - reach <= self.max.y
+        c.x + reach >= self.min.x
+            && c.x - reach <= self.max.x
+            && c.y + reach >= self.min.y
+            && c.y - reach <= self.max.y
     }
 }
 
@@ -143,7 +148,11 @@ pub struct BodyView<'a> {
 impl BodyView<'_> {
     /// Outline polygon in world coordinates (circles as 24-gons).
     pub fn outline(&self) -> Vec<[f64; 2]> {
-        self.outline.iter().map(|p| self.pose.transform_point(*p)).map(|p| [p.x, p.y]).collect()
+        self.outline
+            .iter()
+            .map(|p| self.pose.transform_point(*p))
+            .map(|p| [p.x, p.y])
+            .collect()
     }
 }
 
@@ -179,13 +188,33 @@ fn make_body(kind: BodyKind, index: usize, cfg: &BodyConfig) -> Body {
     let mut pose = Pose::new(cfg.position[0], cfg.position[1], angle);
     let (geom, rg2, outline) = match &cfg.shape {
         ShapeConfig::Circle { radius } => {
-            let outline = (0..24).map(|i| rotate(DVec2::new(*radius, 0.0), i as f64 * std::f64::consts::TAU / 24.0)).collect();
-            (Geom::Ball(Ball::new(*radius as f32)), radius * radius / 2.0, outline)
+            let outline = (0..24)
+                .map(|i| {
+                    rotate(
+                        DVec2::new(*radius, 0.0),
+                        i as f64 * std::f64::consts::TAU / 24.0,
+                    )
+                })
+                .collect();
+            (
+                Geom::Ball(Ball::new(*radius as f32)),
+                radius * radius / 2.0,
+                outline,
+            )
         }
         ShapeConfig::Rect { width, height } => {
             let (hx, hy) = (width / 2.0, height / 2.0);
-            let outline = vec![DVec2::new(-hx, -hy), DVec2::new(hx, -hy), DVec2::new(hx, hy), DVec2::new(-hx, hy)];
-            (Geom::Cuboid(Cuboid::new(Vec2::new(hx as f32, hy as f32))), (width * width + height * height) / 12.0, outline)
+            let outline = vec![
+                DVec2::new(-hx, -hy),
+                DVec2::new(hx, -hy),
+                DVec2::new(hx, hy),
+                DVec2::new(-hx, hy),
+            ];
+            (
+                Geom::Cuboid(Cuboid::new(Vec2::new(hx as f32, hy as f32))),
+                (width * width + height * height) / 12.0,
+                outline,
+            )
         }
         ShapeConfig::Polygon { points } => {
             // validate() guarantees a hull; re-centre it on its centre of mass so pushing torques
@@ -194,7 +223,9 @@ fn make_body(kind: BodyKind, index: usize, cfg: &BodyConfig) -> Body {
             let mp = hull.mass_properties(1.0);
             let com = v64(mp.local_com);
             let local: Vec<DVec2> = hull.points().iter().map(|p| v64(*p) - com).collect();
-            let centred = ConvexPolygon::from_convex_polyline(local.iter().map(|p| v32(*p)).collect()).unwrap_or(hull);
+            let centred =
+                ConvexPolygon::from_convex_polyline(local.iter().map(|p| v32(*p)).collect())
+                    .unwrap_or(hull);
             let rg2 = (1.0 / mp.inv_principal_inertia as f64) * mp.inv_mass as f64;
             let p = pose.transform_point(com);
             pose.x = p.x;
@@ -202,7 +233,11 @@ fn make_body(kind: BodyKind, index: usize, cfg: &BodyConfig) -> Body {
             (Geom::Poly(centred), rg2, local)
         }
     };
-    let bound_r = outline.iter().map(|p: &DVec2| p.length()).fold(0.0, f64::max) + 1e-6;
+    let bound_r = outline
+        .iter()
+        .map(|p: &DVec2| p.length())
+        .fold(0.0, f64::max)
+        + 1e-6;
     Body {
         kind,
         index,
@@ -230,7 +265,12 @@ impl World {
         let mut segs = Vec::new();
         for (wi, w) in arena.walls.iter().enumerate() {
             for (a, b) in wall_segments(w) {
-                segs.push(WallSeg { seg: Segment::new(v32(a), v32(b)), min: a.min(b), max: a.max(b), wall: wi as u32 });
+                segs.push(WallSeg {
+                    seg: Segment::new(v32(a), v32(b)),
+                    min: a.min(b),
+                    max: a.max(b),
+                    wall: wi as u32,
+                });
             }
         }
         let mut bodies: Vec<Body> = Vec::new();
@@ -281,10 +321,15 @@ impl World {
             })
             .collect();
         let n_ir = spec.ir_sensors.len();
-        self.margin = self.margin.max(RELEASE_TOL + 1e-3 + 2.0 * spec.max_speed() * self.phys.time_step);
+        self.margin = self
+            .margin
+            .max(RELEASE_TOL + 1e-3 + 2.0 * spec.max_speed() * self.phys.time_step);
         self.robots.push(Robot {
             spec,
-            pose: Pose { theta: wrap_angle(pose.theta), ..pose },
+            pose: Pose {
+                theta: wrap_angle(pose.theta),
+                ..pose
+            },
             levels: [0, 0],
             wheel: [0.0, 0.0],
             touching: Vec::new(),
@@ -299,7 +344,11 @@ impl World {
     }
 
     /// Adds a robot at a random collision-free pose (drawn from the world RNG).
-    pub fn add_robot_random(&mut self, spec: RobotSpec, clearance: f64) -> Result<RobotId, SimError> {
+    pub fn add_robot_random(
+        &mut self,
+        spec: RobotSpec,
+        clearance: f64,
+    ) -> Result<RobotId, SimError> {
         spec.validate("robot")?;
         let pose = self.random_free_pose(spec.radius, clearance)?;
         self.add_robot(spec, pose)
@@ -310,14 +359,22 @@ impl World {
     pub fn random_free_pose(&mut self, radius: f64, clearance: f64) -> Result<Pose, SimError> {
         let b = self.bounds();
         let need = radius + clearance.max(0.0);
-        let err = SimError::NoFreePose { radius, attempts: PLACEMENT_ATTEMPTS };
-        if !(need.is_finite() && radius > 0.0) || b.width() <= 2.0 * need || b.height() <= 2.0 * need {
+        let err = SimError::NoFreePose {
+            radius,
+            attempts: PLACEMENT_ATTEMPTS,
+        };
+        if !(need.is_finite() && radius > 0.0)
+            || b.width() <= 2.0 * need
+            || b.height() <= 2.0 * need
+        {
             return Err(err);
         }
         for _ in 0..PLACEMENT_ATTEMPTS {
             let x = self.rng.random_range(b.min[0] + need..b.max[0] - need);
             let y = self.rng.random_range(b.min[1] + need..b.max[1] - need);
-            let theta = self.rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+            let theta = self
+                .rng
+                .random_range(-std::f64::consts::PI..std::f64::consts::PI);
             if self.is_free(DVec2::new(x, y), need) {
                 return Ok(Pose::new(x, y, theta));
             }
@@ -336,18 +393,27 @@ impl World {
             }
         }
         for s in &self.segs {
-            if s.near(pos, radius) && (s.seg.distance_to_local_point(v32(pos), true) as f64) < radius {
+            if s.near(pos, radius)
+                && (s.seg.distance_to_local_point(v32(pos), true) as f64) < radius
+            {
                 return false;
             }
         }
         for b in &self.bodies {
             if b.pose.position().distance(pos) < radius + b.bound_r
-                && (b.geom.shape().distance_to_point(&b.pose.to_parry(), v32(pos), true) as f64) < radius
+                && (b
+                    .geom
+                    .shape()
+                    .distance_to_point(&b.pose.to_parry(), v32(pos), true)
+                    as f64)
+                    < radius
             {
                 return false;
             }
         }
-        self.robots.iter().all(|r| r.pose.position().distance(pos) >= radius + r.spec.radius)
+        self.robots
+            .iter()
+            .all(|r| r.pose.position().distance(pos) >= radius + r.spec.radius)
     }
 
     /// Commands motor levels; values outside the spec's range are clamped. With motor noise on,
@@ -398,7 +464,10 @@ impl World {
     /// on the next step as usual.
     pub fn set_robot_pose(&mut self, id: RobotId, pose: Pose) {
         if pose.is_finite() {
-            self.robots[id.index()].pose = Pose { theta: wrap_angle(pose.theta), ..pose };
+            self.robots[id.index()].pose = Pose {
+                theta: wrap_angle(pose.theta),
+                ..pose
+            };
             self.contacts_dirty = true;
         }
     }
@@ -444,11 +513,20 @@ impl World {
 
     /// Distance (m) along a ray from `origin` in direction `dir` (unit) to the nearest wall,
     /// body or robot other than `skip`, up to `max`.
-    pub fn cast_ray(&self, origin: DVec2, dir: DVec2, max: f64, skip: Option<RobotId>) -> Option<f64> {
+    pub fn cast_ray(
+        &self,
+        origin: DVec2,
+        dir: DVec2,
+        max: f64,
+        skip: Option<RobotId>,
+    ) -> Option<f64> {
         let ray = Ray::new(v32(origin), v32(dir));
         let mut best = max as f32;
         let mut hit = false;
-        let (lo, hi) = (origin.min(origin + dir * max), origin.max(origin + dir * max));
+        let (lo, hi) = (
+            origin.min(origin + dir * max),
+            origin.max(origin + dir * max),
+        );
         for s in &self.segs {
             if s.max.x < lo.x || s.min.x > hi.x || s.max.y < lo.y || s.min.y > hi.y {
                 continue;
@@ -462,12 +540,24 @@ impl World {
         hit.then_some(best as f64)
     }
 
-    fn cast_dynamic(&self, ray: &Ray, origin: DVec2, max: f64, skip: Option<u32>, best: &mut f32, hit: &mut bool) {
+    fn cast_dynamic(
+        &self,
+        ray: &Ray,
+        origin: DVec2,
+        max: f64,
+        skip: Option<u32>,
+        best: &mut f32,
+        hit: &mut bool,
+    ) {
         for b in &self.bodies {
             if b.pose.position().distance(origin) > max + b.bound_r {
                 continue;
             }
-            if let Some(t) = b.geom.shape().cast_ray(&b.pose.to_parry(), ray, *best, true) {
+            if let Some(t) = b
+                .geom
+                .shape()
+                .cast_ray(&b.pose.to_parry(), ray, *best, true)
+            {
                 *best = t;
                 *hit = true;
             }
@@ -573,7 +663,11 @@ impl World {
         let sigma = self.robots[id.index()].spec.light_model.noise_sigma;
         out.into_iter()
             .map(|v| {
-                let v = if sigma > 0.0 { v + sigma * gaussian(&mut self.rng) } else { v };
+                let v = if sigma > 0.0 {
+                    v + sigma * gaussian(&mut self.rng)
+                } else {
+                    v
+                };
                 v.clamp(0.0, IR_MAX) as f32
             })
             .collect()
@@ -596,7 +690,10 @@ impl World {
         &self.robots[id.index()]
     }
     pub fn robots(&self) -> impl Iterator<Item = (RobotId, &Robot)> {
-        self.robots.iter().enumerate().map(|(i, r)| (RobotId(i as u32), r))
+        self.robots
+            .iter()
+            .enumerate()
+            .map(|(i, r)| (RobotId(i as u32), r))
     }
     pub fn num_robots(&self) -> usize {
         self.robots.len()
@@ -611,11 +708,19 @@ impl World {
     pub fn collisions_per_minute(&self, id: RobotId) -> f64 {
         let r = &self.robots[id.index()];
         let el = self.time() - r.added_at;
-        if el <= 0.0 { 0.0 } else { r.collisions as f64 * 60.0 / el }
+        if el <= 0.0 {
+            0.0
+        } else {
+            r.collisions as f64 * 60.0 / el
+        }
     }
     /// What the robot touches now.
     pub fn touching(&self, id: RobotId) -> Vec<ContactTarget> {
-        self.robots[id.index()].touching.iter().map(|t| self.public_target(*t)).collect()
+        self.robots[id.index()]
+            .touching
+            .iter()
+            .map(|t| self.public_target(*t))
+            .collect()
     }
 
     pub(crate) fn public_target(&self, t: Target) -> ContactTarget {
@@ -660,7 +765,10 @@ impl World {
         })
     }
     pub fn body_pose(&self, kind: BodyKind, index: usize) -> Option<Pose> {
-        self.bodies.iter().find(|b| b.kind == kind && b.index == index).map(|b| b.pose)
+        self.bodies
+            .iter()
+            .find(|b| b.kind == kind && b.index == index)
+            .map(|b| b.pose)
     }
 
     // ----- recording -----
@@ -669,12 +777,18 @@ impl World {
     pub fn start_recording(&mut self, every: RecordEvery) {
         let n = match every {
             RecordEvery::Steps(n) => n.max(1) as u64,
-            RecordEvery::Seconds(t) if t.is_finite() && t > 0.0 => ((t / self.phys.time_step).round() as u64).max(1),
+            RecordEvery::Seconds(t) if t.is_finite() && t > 0.0 => {
+                ((t / self.phys.time_step).round() as u64).max(1)
+            }
             RecordEvery::Seconds(_) => 1,
         };
         self.recorder = Some(Recorder {
             every: n,
-            traj: Trajectory { every_steps: n.min(u32::MAX as u64) as u32, time_step: self.phys.time_step, frames: Vec::new() },
+            traj: Trajectory {
+                every_steps: n.min(u32::MAX as u64) as u32,
+                time_step: self.phys.time_step,
+                frames: Vec::new(),
+            },
         });
         self.record_frame();
     }
@@ -688,7 +802,9 @@ impl World {
 
     pub(crate) fn record_frame(&mut self) {
         let t = self.time();
-        let Some(rec) = self.recorder.as_mut() else { return };
+        let Some(rec) = self.recorder.as_mut() else {
+            return;
+        };
         rec.traj.frames.push(Frame {
             t,
             robots: self
