@@ -38,8 +38,9 @@ pub struct PhysicsConfig {
     /// Coulomb coefficient between a robot's shell and walls/bodies/robots. It limits how fast
     /// the shell can slide tangentially and spin while pressed against something.
     pub wall_friction: f64,
-    /// Fraction of angular velocity lost per substep while touching a wall, an immovable body or
-    /// a robot (models the rubbing shell; the seed robot finds it "hard to turn" at walls).
+    /// Fraction of the commanded angular velocity lost while touching a wall, an immovable body
+    /// or a robot (the rubbing shell; the seed robot finds it "hard to turn" at walls). Applied
+    /// on top of the Coulomb friction, which only acts while the robot presses into the contact.
     pub contact_spin_damping: f64,
     /// Position-correction passes per substep.
     pub solver_iterations: u32,

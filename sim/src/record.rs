@@ -40,6 +40,8 @@ pub struct Frame {
 /// A recorded run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Trajectory {
+    /// The arena the run happened in, so a trajectory file renders on its own.
+    pub arena: crate::ArenaConfig,
     /// Substeps between frames.
     pub every_steps: u32,
     pub time_step: f64,

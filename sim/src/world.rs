@@ -785,6 +785,7 @@ impl World {
         self.recorder = Some(Recorder {
             every: n,
             traj: Trajectory {
+                arena: self.arena.clone(),
                 every_steps: n.min(u32::MAX as u64) as u32,
                 time_step: self.phys.time_step,
                 frames: Vec::new(),
