@@ -79,10 +79,15 @@ pub(crate) mod check {
         }
     }
     pub fn point(field: &str, p: [f64; 2]) -> Result<(), ConfigError> {
-        if p[0].is_finite() && p[1].is_finite() {
+        // parry2d works in f32; keep coordinates where f32 still resolves tenths of a millimetre.
+        if p.iter().all(|v| v.is_finite() && v.abs() <= 1000.0) {
             Ok(())
         } else {
-            Err(ConfigError::new(field, p, "coordinates must be finite"))
+            Err(ConfigError::new(
+                field,
+                p,
+                "coordinates must be finite and within ±1000 m",
+            ))
         }
     }
 }

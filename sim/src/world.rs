@@ -18,7 +18,8 @@ use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
-/// Handle of a robot in a [`World`] (its insertion index).
+/// Handle of a robot in a [`World`] (its insertion index). Methods taking a `RobotId` panic if
+/// it was not returned by the same world (a programming error, not a data error).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct RobotId(pub u32);
 

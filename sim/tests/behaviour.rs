@@ -589,3 +589,46 @@ fn off_centre_push_rotates_the_box() {
         "pushing above the centre turns the box clockwise: {b:?}"
     );
 }
+
+#[test]
+fn robot_fits_into_a_corner_notch_and_gets_stuck_there() {
+    let arena = ArenaConfig::default();
+    let pts = &arena.walls[0].points;
+    let p = |i: usize| DVec2::new(pts[i][0], pts[i][1]);
+    // First corner: pts[1], pts[4] are the notch mouth, pts[2], pts[3] its dead end.
+    let mouth = (p(1) + p(4)) * 0.5;
+    let end = (p(2) + p(3)) * 0.5;
+    let u = (end - mouth).normalize();
+    assert!(
+        (p(1).distance(p(4)) - 0.07).abs() < 1e-9,
+        "notch is 7 cm wide"
+    );
+    let start = mouth - u * 0.05;
+    let mut world = World::new(&arena, 1).unwrap();
+    let id = world
+        .add_robot(quiet(), Pose::new(start.x, start.y, u.y.atan2(u.x)))
+        .unwrap();
+    world.set_motors(id, 8, 8);
+    for _ in 0..600 {
+        world.step();
+        let c = world.robot(id).pose().position();
+        for i in 0..pts.len() {
+            assert!(seg_dist(c, pts[i], pts[(i + 1) % pts.len()]) >= R - 1e-5);
+        }
+    }
+    let c = world.robot(id).pose().position();
+    assert!(
+        (c - end).dot(u).abs() < R + 1e-3,
+        "reached the dead end: {c:?}"
+    );
+    assert_eq!(world.collisions(id), 1);
+    let ir = world.read_ir(id);
+    assert!(ir[2] > 800 && ir[3] > 800, "dead end ahead: {ir:?}");
+    assert!(
+        ir[0] > 400 && ir[5] > 400,
+        "notch walls on both sides: {ir:?}"
+    );
+    // Backing out works (the trap is deceptive, not a prison).
+    world.control_step(id, -7, -7, 3.0);
+    assert!(!world.in_contact(id));
+}
