@@ -180,11 +180,27 @@ impl MachineSpec {
         self.calc_registers + self.outputs.len()
     }
 
+    /// Calculation registers are `a`, `b`, `c`, ... as in the paper's listing, unless an input
+    /// or output already uses one of those names: then they are `r0`, `r1`, ... (prefixed with
+    /// `_` until no name clashes), so listings stay unambiguous.
+    fn calc_name(&self, r: usize) -> String {
+        let named = |n: &str| self.inputs.iter().chain(&self.outputs).any(|x| x == n);
+        let letters = (0..self.calc_registers).all(|k| !named(&((b'a' + k as u8) as char).to_string()));
+        if letters {
+            return ((b'a' + r as u8) as char).to_string();
+        }
+        let mut prefix = String::from("r");
+        while (0..self.calc_registers).any(|k| named(&format!("{prefix}{k}"))) {
+            prefix.insert(0, '_');
+        }
+        format!("{prefix}{r}")
+    }
+
     /// The name of a register as the disassembler prints it.
     pub fn register_name(&self, r: u8) -> String {
         let r = r as usize;
         if r < self.calc_registers {
-            ((b'a' + r as u8) as char).to_string()
+            self.calc_name(r)
         } else if r < self.first_input() {
             self.outputs[r - self.calc_registers].clone()
         } else {

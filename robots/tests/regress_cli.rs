@@ -1,0 +1,175 @@
+//! End-to-end tests of `evojit regress`, `list` and `eval`: the binary as a user runs it.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn evojit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_evojit"))
+        .args(args)
+        .output()
+        .expect("the evojit binary runs")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("evojit-regress-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "exit {:?}\nstderr: {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    serde_json::from_str(text.trim()).unwrap_or_else(|e| panic!("stdout is not one JSON object ({e}): {text}"))
+}
+
+/// Asserts a user error: exit code 2, one line on stderr containing every `needle`.
+fn user_error(out: &Output, needles: &[&str]) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "panic: {stderr}");
+    for n in needles {
+        assert!(stderr.contains(n), "stderr lacks '{n}': {stderr}");
+    }
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn koza1_reaches_test_r2() {
+    let dir = temp_dir("koza1");
+    let out = evojit(&["regress", "--problem", "koza-1", "--seed", "1", "--json", "--out", dir.to_str().unwrap()]);
+    let v = json(&out);
+    assert_eq!(v["problem"], "koza-1");
+    assert_eq!(v["seed"], 1);
+    let r2_test = v["r2_test"].as_f64().unwrap();
+    assert!(r2_test >= 0.999, "test R² {r2_test}");
+    for key in ["r2_train", "error", "evaluations", "seconds", "effective_length", "program", "expression", "model"] {
+        assert!(!v[key].is_null(), "missing {key}");
+    }
+    let model = PathBuf::from(v["model"].as_str().unwrap());
+    let saved: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    assert!(saved["code"].as_array().is_some_and(|c| !c.is_empty()));
+    assert_eq!(saved["machine"]["kind"], "f32");
+    assert!(dir.join("log.ndjson").exists() && dir.join("header.json").exists());
+}
+
+#[test]
+fn nordin_square_plus_is_solved_exactly_on_i32() {
+    let dir = temp_dir("nordin");
+    let v = json(&evojit(&["regress", "--problem", "nordin-square-plus", "--seed", "1", "--json", "--out", dir.to_str().unwrap()]));
+    assert_eq!(v["machine"], "i32");
+    assert_eq!(v["error"].as_f64(), Some(0.0));
+    assert_eq!(v["r2_test"].as_f64(), Some(1.0), "an exact program is exact on the test range too");
+}
+
+/// A 5-variable CSV with 1000 rows, end to end: regress, then eval the saved model on it with
+/// both backends; the predictions must agree exactly.
+#[test]
+fn user_csv_end_to_end_and_backends_agree() {
+    let dir = temp_dir("csv");
+    let mut text = String::from("a,b,c,d,e,y\n");
+    let mut state: u64 = 12345;
+    let mut next = || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    for _ in 0..1000 {
+        let x: Vec<f64> = (0..5).map(|_| next()).collect();
+        let y = x[0] * x[1] + 2.0 * x[2] - x[3] * x[4] * x[4] + 0.5;
+        text.push_str(&format!("{},{},{},{},{},{}\n", x[0], x[1], x[2], x[3], x[4], y));
+    }
+    let data = write(&dir, "train.csv", &text);
+    let out_dir = dir.join("run");
+    let v = json(&evojit(&[
+        "regress", "--data", data.to_str().unwrap(), "--target", "y", "--seed", "2", "--generations", "40",
+        "--json", "--out", out_dir.to_str().unwrap(),
+    ]));
+    let r2 = v["r2_train"].as_f64().unwrap();
+    assert!(r2 > 0.9, "train R² {r2}");
+    let model = v["model"].as_str().unwrap();
+    let interp = evojit(&["eval", model, data.to_str().unwrap(), "--backend", "interp"]);
+    let jit = evojit(&["eval", model, data.to_str().unwrap(), "--backend", "jit"]);
+    assert!(interp.status.success() && jit.status.success(), "{}", String::from_utf8_lossy(&jit.stderr));
+    let lines = String::from_utf8_lossy(&interp.stdout).lines().count();
+    assert_eq!(lines, 1001, "a header and one prediction per row");
+    assert_eq!(interp.stdout, jit.stdout, "interp and jit predictions differ");
+}
+
+#[test]
+fn malformed_csv_files_are_user_errors() {
+    let dir = temp_dir("bad");
+    let cases: [(&str, &str, &[&str]); 5] = [
+        ("ragged.csv", "x,y\n1,2\n3\n", &["ragged.csv", "line 3"]),
+        ("text.csv", "x,y\n1,2\nfoo,3\n", &["text.csv", "line 3", "'x'", "foo"]),
+        ("notarget.csv", "x,z\n1,2\n", &["notarget.csv", "'y'"]),
+        ("empty.csv", "", &["empty.csv"]),
+        ("header.csv", "x,y\n", &["header.csv", "no data rows"]),
+    ];
+    for (name, text, needles) in cases {
+        let p = write(&dir, name, text);
+        let out = evojit(&["regress", "--data", p.to_str().unwrap(), "--target", "y", "--generations", "1"]);
+        user_error(&out, needles);
+    }
+    let missing = dir.join("missing.csv");
+    user_error(&evojit(&["regress", "--data", missing.to_str().unwrap(), "--target", "y"]), &["missing.csv"]);
+}
+
+#[test]
+fn bad_flags_are_user_errors() {
+    user_error(&evojit(&["regress", "--problem", "no-such-problem"]), &["no-such-problem", "koza-1"]);
+    user_error(&evojit(&["regress", "--problem", "koza-1", "--machine", "f64"]), &["f64", "i32, f32"]);
+    user_error(&evojit(&["regress", "--problem", "koza-1", "--population", "2"]), &["population"]);
+    user_error(&evojit(&["regress", "--problem", "koza-1", "--backend", "gpu"]), &["interp, jit, auto"]);
+    user_error(&evojit(&["regress", "--problem", "koza-1", "--max-len", "5000"]), &["max-len"]);
+    user_error(&evojit(&["regress", "--problem", "koza-1", "--ops", "add,frobnicate"]), &["frobnicate", "allowed"]);
+    user_error(&evojit(&["regress", "--problem", "koza-1", "--time-limit=-3"]), &["time-limit"]);
+    user_error(&evojit(&["regress", "--problem", "koza-1", "--machine", "i32"]), &["non-integer"]);
+}
+
+#[test]
+fn bad_model_files_are_user_errors() {
+    let dir = temp_dir("model");
+    let data = write(&dir, "d.csv", "x\n1\n2\n");
+    let good = serde_json::json!({
+        "format": "evojit-model", "version": 1,
+        "machine": {"kind": "i32", "calc_registers": 5, "inputs": ["x"], "outputs": ["y"],
+                    "ops": ["add", "mul"]},
+        "code": [2321121286u32], "listing": "", "meta": null
+    });
+    let ok = write(&dir, "ok.json", &good.to_string());
+    let out = evojit(&["eval", ok.to_str().unwrap(), data.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+
+    let not_json = write(&dir, "garbage.json", "{ not json");
+    user_error(&evojit(&["eval", not_json.to_str().unwrap(), data.to_str().unwrap()]), &["garbage.json"]);
+    let mut bad_word = good.clone();
+    bad_word["code"] = serde_json::json!([2321121286u32, 0u32]);
+    let p = write(&dir, "badword.json", &bad_word.to_string());
+    user_error(&evojit(&["eval", p.to_str().unwrap(), data.to_str().unwrap()]), &["badword.json", "code[1]"]);
+    let mut bad_machine = good.clone();
+    bad_machine["machine"]["calc_registers"] = serde_json::json!(40);
+    let p = write(&dir, "badmachine.json", &bad_machine.to_string());
+    user_error(&evojit(&["eval", p.to_str().unwrap(), data.to_str().unwrap()]), &["badmachine.json", "calc_registers"]);
+    let other_cols = write(&dir, "other.csv", "z\n1\n");
+    user_error(&evojit(&["eval", ok.to_str().unwrap(), other_cols.to_str().unwrap()]), &["other.csv", "'x'"]);
+}
+
+#[test]
+fn list_names_the_builtin_problems() {
+    let out = evojit(&["list"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for name in ["nordin-square-plus", "koza-1", "nguyen-7", "keijzer-12", "pagie-1"] {
+        assert!(text.contains(name), "list lacks {name}");
+    }
+}
