@@ -76,6 +76,10 @@ pub struct RegressArgs {
     /// Error measure: sae (sum of absolute errors) or mse. Default: sae on i32, mse on f32.
     #[arg(long, value_parser = parse_metric)]
     pub metric: Option<Metric>,
+    /// Stop when the training R² reaches this (float machine; the i32 machine stops at zero
+    /// error).
+    #[arg(long, default_value_t = crate::regress::TARGET_R2, value_parser = parse_r2)]
+    pub target_r2: f64,
     /// Turn off linear scaling (on by default for f32 with mse).
     #[arg(long)]
     pub no_scaling: bool,
@@ -113,6 +117,13 @@ fn parse_metric(s: &str) -> Result<Metric, String> {
     s.parse()
 }
 
+fn parse_r2(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v <= 1.0 => Ok(v),
+        _ => Err(format!("'{s}' is not an R² target (a number up to 1)")),
+    }
+}
+
 fn parse_seconds(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
@@ -125,6 +136,8 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     match dispatch(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // `evojit ... | head` closing the pipe is not an error.
+        Err(e) if e.is_broken_pipe() => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(e.exit_code())

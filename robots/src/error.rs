@@ -19,6 +19,16 @@ impl CliError {
         CliError::User(message.to_string())
     }
 
+    /// True when stdout was closed under us (a pipe into `head`, say).
+    pub fn is_broken_pipe(&self) -> bool {
+        match self {
+            CliError::Internal(e) => e
+                .downcast_ref::<std::io::Error>()
+                .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe),
+            CliError::User(_) => false,
+        }
+    }
+
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::User(_) => 2,

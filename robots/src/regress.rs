@@ -24,7 +24,7 @@ use crate::cli::{EvalArgs, RegressArgs};
 use crate::error::{CliError, CliResult, UserErr};
 use crate::output;
 
-/// Training stops when R² reaches this (float machine) or the error is zero (i32).
+/// Default: training stops when R² reaches this (float machine) or the error is zero (i32).
 pub const TARGET_R2: f64 = 0.9999;
 /// Generation budget when neither --generations, --evaluations nor --time-limit is given.
 pub const DEFAULT_GENERATIONS: u64 = 200;
@@ -238,7 +238,7 @@ fn build_config(args: &RegressArgs, problem: &Problem) -> CliResult<RegressConfi
         },
         evaluations: args.evaluations,
         time_limit: args.time_limit,
-        target_r2: TARGET_R2,
+        target_r2: args.target_r2,
         train_rows: problem.train.rows(),
         test_rows: problem.test.as_ref().map_or(0, Dataset::rows),
     })
@@ -254,12 +254,11 @@ pub fn run(args: &RegressArgs) -> CliResult<()> {
         Kind::F32 => evolve::<f32>(&config, &problem, &dir, args.json)?,
     };
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string(&result).context("serialising the result")?
-        );
+        use std::io::Write as _;
+        let text = serde_json::to_string(&result).context("serialising the result")?;
+        writeln!(std::io::stdout().lock(), "{text}")?;
     } else {
-        print_report(&result);
+        print_report(&result)?;
     }
     Ok(())
 }
@@ -284,6 +283,7 @@ pub fn demo() -> CliResult<()> {
         evaluations: None,
         time_limit: Some(60.0),
         max_len: None,
+        target_r2: TARGET_R2,
         metric: None,
         no_scaling: false,
         ops: None,
@@ -324,6 +324,15 @@ fn evolve<T: Value>(
         None => None,
     };
     output::write_json(&dir.join("header.json"), config)?;
+    // The exact data of the run, so that other tools can be compared on the same points.
+    problem
+        .train
+        .to_csv(&dir.join("train.csv"))
+        .map_err(|e| CliError::Internal(e.into()))?;
+    if let Some(t) = &problem.test {
+        t.to_csv(&dir.join("test.csv"))
+            .map_err(|e| CliError::Internal(e.into()))?;
+    }
     let log_path = dir.join("log.ndjson");
     let mut log = std::io::BufWriter::new(
         std::fs::File::create(&log_path)
@@ -339,7 +348,7 @@ fn evolve<T: Value>(
     let solved = |error: f64| -> bool {
         match (config.machine.kind, config.fitness.linear_scaling) {
             (Kind::I32, _) => error == 0.0,
-            (_, true) => sst > 0.0 && 1.0 - error * train.target.n as f64 / sst >= TARGET_R2,
+            (_, true) => sst > 0.0 && 1.0 - error * train.target.n as f64 / sst >= config.target_r2,
             _ => false,
         }
     };
@@ -439,59 +448,71 @@ fn fmt_r2(r: Option<f64>) -> String {
     r.map_or("n/a".into(), |r| format!("{r:.6}"))
 }
 
-fn print_report(r: &RegressResult) {
-    println!(
+fn print_report(r: &RegressResult) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let mut w = std::io::stdout().lock();
+    writeln!(
+        w,
         "problem      {} (seed {}, {} machine, {} backend)",
         r.problem, r.seed, r.machine, r.backend
-    );
-    println!(
+    )?;
+    writeln!(
+        w,
         "result       {} after {} generations, {} evaluations, {:.2} s",
         if r.solved { "solved" } else { "budget reached" },
         r.generations,
         r.evaluations,
         r.seconds
-    );
-    println!(
+    )?;
+    writeln!(
+        w,
         "error        {:.6e}   R² train {}   R² test {}",
         r.error,
         fmt_r2(r.r2_train),
         fmt_r2(r.r2_test)
-    );
-    println!(
+    )?;
+    writeln!(
+        w,
         "length       {} instructions, {} effective",
         r.length, r.effective_length
-    );
-    println!(
+    )?;
+    writeln!(
+        w,
         "backend      {} programs interpreted, {} compiled",
         r.interpreted, r.compiled
-    );
-    println!("program (effective instructions):");
+    )?;
+    writeln!(w, "program (effective instructions):")?;
     for line in r.program.lines() {
-        println!("    {line}");
+        writeln!(w, "    {line}")?;
     }
     if let Some(e) = &r.expression {
-        println!("expression   {e}");
+        writeln!(w, "expression   {e}")?;
     }
-    println!("model        {}", r.model.display());
+    writeln!(w, "model        {}", r.model.display())?;
+    Ok(())
 }
 
 /// `evojit list`.
 pub fn list() -> CliResult<()> {
+    use std::io::Write as _;
+    let mut w = std::io::stdout().lock();
     let rows = data::describe();
     let width = rows.iter().map(|r| r.name.len()).max().unwrap_or(4);
-    println!(
+    writeln!(
+        w,
         "{:width$}  {:7}  {:>6}  {:>6}  formula",
         "name", "machine", "train", "test"
-    );
+    )?;
     for r in rows {
-        println!(
+        writeln!(
+            w,
             "{:width$}  {:7}  {:>6}  {:>6}  {}",
             r.name,
             if r.integer { "i32" } else { "f32" },
             r.train_rows,
             r.test_rows,
             r.formula
-        );
+        )?;
     }
     Ok(())
 }
