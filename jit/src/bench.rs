@@ -1,1 +1,327 @@
-//! Measurement routines (filled in below).
+//! Measurement routines behind `evojit bench` (and the criterion bench's helpers).
+//!
+//! Throughput is counted in GPops/s: effective instructions × cases per second. Programs are
+//! generated so that every instruction is effective (built backwards from the output), so the
+//! program length *is* the effective length. All numbers come from wall-clock timing on the
+//! current machine; they inform defaults (e.g. [`crate::linear::DEFAULT_BREAK_EVEN_WORK`]) but
+//! never decisions at run time.
+
+use std::fmt;
+use std::time::{Duration, Instant};
+
+use evojit_engine::cases::Cases;
+use evojit_engine::fitness::{FitnessSpec, LaneSums};
+use evojit_engine::interp::Prepared;
+use evojit_engine::isa::{Instr, Operand};
+use evojit_engine::machine::{Kind, MachineSpec};
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::linear::{CompiledProgram, Entry, JitEvaluator, JitValue};
+
+/// What to measure.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct BenchConfig {
+    pub machines: Vec<Kind>,
+    pub lengths: Vec<usize>,
+    pub cases: Vec<usize>,
+    /// Threads for the scaling measurement (1 → `threads`).
+    pub threads: usize,
+    /// Programs per measurement (different random programs of the same length).
+    pub programs: usize,
+    /// Wall-clock budget per timed cell.
+    pub budget_ms: u64,
+    pub seed: u64,
+}
+
+impl Default for BenchConfig {
+    fn default() -> Self {
+        BenchConfig {
+            machines: vec![Kind::F32, Kind::I32],
+            lengths: vec![16, 64, 256, 1024],
+            cases: vec![1, 10, 100, 1000, 10_000],
+            threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            programs: 4,
+            budget_ms: 25,
+            seed: 42,
+        }
+    }
+}
+
+/// Throughput of each backend on one (machine, length, cases) cell, single thread.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Throughput {
+    pub machine: Kind,
+    pub length: usize,
+    pub cases: usize,
+    pub interp_scalar_gops: f64,
+    pub interp_batched_gops: f64,
+    /// Fused-fitness kernel, compile time excluded.
+    pub jit_gops: f64,
+    /// Including compile time (one compile per evaluation).
+    pub jit_with_compile_gops: f64,
+    pub speedup_vs_scalar: f64,
+    pub speedup_vs_batched: f64,
+}
+
+/// Compile cost per program of one length (batch compiled on one thread, and on all).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct CompileCost {
+    pub machine: Kind,
+    pub length: usize,
+    pub us_per_program_1_thread: f64,
+    pub us_per_program_all_threads: f64,
+    /// Cases at which compile + JIT run equals batched interpretation.
+    pub break_even_cases: f64,
+}
+
+/// Parallel scoring throughput, 1 thread vs `threads`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Scaling {
+    pub machine: Kind,
+    pub length: usize,
+    pub cases: usize,
+    pub threads: usize,
+    pub gops_1: f64,
+    pub gops_n: f64,
+    pub speedup: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct BenchReport {
+    pub config: BenchConfig,
+    pub throughput: Vec<Throughput>,
+    pub compile: Vec<CompileCost>,
+    pub scaling: Vec<Scaling>,
+    pub seconds: f64,
+}
+
+/// A machine as benchmarked: the engine's default op sets (`nordin` / `float`), 4 inputs.
+pub fn bench_machine(kind: Kind) -> MachineSpec {
+    let inputs: Vec<String> = (0..4).map(|k| format!("x{k}")).collect();
+    match kind {
+        Kind::I32 => MachineSpec::nordin(inputs, vec!["y".into()]),
+        Kind::F32 => MachineSpec::float(inputs, vec!["y".into()], vec![0.5, 1.0, 2.0, 3.0, -1.0, 0.25]),
+    }
+}
+
+/// A program of exactly `len` instructions, all effective: built backwards from output 0,
+/// each instruction writing a register that is live below it.
+pub fn effective_program(machine: &MachineSpec, len: usize, rng: &mut Xoshiro256PlusPlus) -> Vec<Instr> {
+    let calc = machine.calc_registers;
+    let total = machine.register_count();
+    let mut live: Vec<u8> = vec![machine.first_output() as u8];
+    let mut code = Vec::with_capacity(len);
+    for _ in 0..len {
+        let dst = live.swap_remove(rng.random_range(0..live.len()));
+        let op = machine.ops[rng.random_range(0..machine.ops.len())];
+        // Mostly calculation registers as sources, so that chains stay long; inputs often enough.
+        let pick = |rng: &mut Xoshiro256PlusPlus| -> u8 {
+            if rng.random_bool(0.6) { rng.random_range(0..calc) as u8 } else { rng.random_range(machine.first_input()..total) as u8 }
+        };
+        let mut src1 = pick(rng);
+        let src2 = if rng.random_bool(0.25) {
+            let n = if machine.kind.is_float() { machine.constants.len() } else { 32 };
+            Operand::Imm(rng.random_range(0..n) as u16)
+        } else {
+            Operand::Reg(pick(rng))
+        };
+        if live.is_empty() && (src1 as usize) >= machine.first_input() && !matches!(src2, Operand::Reg(r) if (r as usize) < calc) {
+            src1 = rng.random_range(0..calc) as u8;
+        }
+        for r in [Some(src1), if let Operand::Reg(r) = src2 { Some(r) } else { None }].into_iter().flatten() {
+            if (r as usize) < machine.first_input() && !live.contains(&r) {
+                live.push(r);
+            }
+        }
+        code.push(Instr { op, dst, src1, src2 });
+        if live.is_empty() {
+            live.push(rng.random_range(0..calc) as u8);
+        }
+    }
+    code.reverse();
+    code
+}
+
+/// Random cases (moderate magnitudes so float programs do not all end in inf/NaN).
+pub fn random_cases<T: JitValue>(machine: &MachineSpec, n: usize, rng: &mut Xoshiro256PlusPlus) -> Cases<T> {
+    let mut col = || (0..n).map(|_| T::from_f64(rng.random_range(-4.0..4.0))).collect::<Vec<T>>();
+    let inputs = (0..machine.inputs.len()).map(|_| col()).collect();
+    Cases::new(inputs, col()).expect("equal columns")
+}
+
+/// Mean seconds per call of `f`, running it for about `budget` (at least twice).
+pub fn time_per_call(budget: Duration, mut f: impl FnMut()) -> f64 {
+    f();
+    let start = Instant::now();
+    let mut calls = 0u64;
+    while calls < 2 || start.elapsed() < budget {
+        f();
+        calls += 1;
+    }
+    start.elapsed().as_secs_f64() / calls as f64
+}
+
+fn one_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool").install(f)
+}
+
+/// Runs every measurement of `config`.
+pub fn run(config: &BenchConfig) -> BenchReport {
+    let start = Instant::now();
+    let jit = JitEvaluator::new();
+    let mut report = BenchReport {
+        config: config.clone(),
+        throughput: Vec::new(),
+        compile: Vec::new(),
+        scaling: Vec::new(),
+        seconds: 0.0,
+    };
+    for &kind in &config.machines {
+        match kind {
+            Kind::F32 => run_machine::<f32>(config, &jit, &mut report),
+            Kind::I32 => run_machine::<i32>(config, &jit, &mut report),
+        }
+    }
+    report.seconds = start.elapsed().as_secs_f64();
+    report
+}
+
+fn run_machine<T: JitValue>(config: &BenchConfig, jit: &JitEvaluator, report: &mut BenchReport) {
+    let machine = bench_machine(T::KIND);
+    let spec = FitnessSpec::scaled_mse();
+    let entry = Entry::Fused(spec.terms());
+    let budget = Duration::from_millis(config.budget_ms);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(config.seed);
+    let max_cases = config.cases.iter().copied().max().unwrap_or(1);
+    let all_cases: Cases<T> = random_cases(&machine, max_cases, &mut rng);
+    let take = |n: usize| {
+        Cases::new(all_cases.inputs.iter().map(|c| c[..n].to_vec()).collect(), all_cases.target[..n].to_vec())
+            .expect("equal columns")
+    };
+    for &len in &config.lengths {
+        let codes: Vec<Vec<Instr>> = (0..config.programs).map(|_| effective_program(&machine, len, &mut rng)).collect();
+        let slices: Vec<&[Instr]> = codes.iter().map(Vec::as_slice).collect();
+        let prepared: Vec<Prepared<T>> = codes.iter().map(|c| Prepared::new(c, &machine)).collect();
+        // Compile cost: a batch of programs, on one thread and on all.
+        let batch: Vec<Vec<Instr>> = (0..32).map(|_| effective_program(&machine, len, &mut rng)).collect();
+        let batch: Vec<&[Instr]> = batch.iter().map(Vec::as_slice).collect();
+        let c1 = one_thread(|| time_per_call(budget, || drop(jit.compile::<T>(&machine, &batch, entry)))) / batch.len() as f64;
+        let cn = time_per_call(budget, || drop(jit.compile::<T>(&machine, &batch, entry))) / batch.len() as f64;
+        let compiled: Vec<CompiledProgram<T>> = jit.compile::<T>(&machine, &slices, entry).expect("compiles");
+        let work_per_case = (len * codes.len()) as f64;
+        let mut per_case = (0.0, 0.0);
+        for &n in &config.cases {
+            let cases = take(n);
+            let work = work_per_case * n as f64 / 1e9;
+            let s = one_thread(|| time_per_call(budget, || sink(prepared.iter().map(|p| p.sums_scalar(&cases, &spec)))));
+            let b = one_thread(|| time_per_call(budget, || sink(prepared.iter().map(|p| p.sums_batched(&cases, &spec)))));
+            let j = one_thread(|| time_per_call(budget, || sink(compiled.iter().map(|p| p.sums(&cases)))));
+            let jc = j + c1 * codes.len() as f64;
+            per_case = (b / n as f64, j / n as f64);
+            report.throughput.push(Throughput {
+                machine: T::KIND,
+                length: len,
+                cases: n,
+                interp_scalar_gops: work / s,
+                interp_batched_gops: work / b,
+                jit_gops: work / j,
+                jit_with_compile_gops: work / jc,
+                speedup_vs_scalar: s / j,
+                speedup_vs_batched: b / j,
+            });
+        }
+        // Per-case cost from the largest case count, per program.
+        let progs = codes.len() as f64;
+        let gain = (per_case.0 - per_case.1) / progs;
+        report.compile.push(CompileCost {
+            machine: T::KIND,
+            length: len,
+            us_per_program_1_thread: c1 * 1e6,
+            us_per_program_all_threads: cn * 1e6,
+            break_even_cases: if gain > 0.0 { c1 / gain } else { f64::INFINITY },
+        });
+    }
+    // Thread scaling: a population of compiled programs at 256 instructions × 10k cases.
+    let (len, n) = (256.min(config.lengths.iter().copied().max().unwrap_or(256)), 10_000.min(max_cases));
+    let pop: Vec<Vec<Instr>> = (0..4 * config.threads.max(1) * 4).map(|_| effective_program(&machine, len, &mut rng)).collect();
+    let pop: Vec<&[Instr]> = pop.iter().map(Vec::as_slice).collect();
+    let compiled = jit.compile::<T>(&machine, &pop, entry).expect("compiles");
+    let cases = take(n);
+    let work = (len * n * pop.len()) as f64 / 1e9;
+    let score = || sink(compiled.par_iter().map(|p| p.sums(&cases)).collect::<Vec<_>>());
+    let t1 = one_thread(|| time_per_call(budget * 4, score));
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(config.threads.max(1)).build().expect("pool");
+    let tn = pool.install(|| time_per_call(budget * 4, score));
+    report.scaling.push(Scaling {
+        machine: T::KIND,
+        length: len,
+        cases: n,
+        threads: config.threads.max(1),
+        gops_1: work / t1,
+        gops_n: work / tn,
+        speedup: t1 / tn,
+    });
+}
+
+fn sink(sums: impl IntoIterator<Item = LaneSums>) {
+    for s in sums {
+        std::hint::black_box(s);
+    }
+}
+
+impl fmt::Display for BenchReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "Throughput, GPops/s (effective instr × cases / s), 1 thread, fused scaled-MSE fitness")?;
+        writeln!(
+            f,
+            "{:<4} {:>5} {:>7} | {:>8} {:>8} {:>8} {:>9} | {:>8} {:>8}",
+            "mach", "len", "cases", "scalar", "batched", "jit", "jit+comp", "×scalar", "×batched"
+        )?;
+        for t in &self.throughput {
+            writeln!(
+                f,
+                "{:<4} {:>5} {:>7} | {:>8.3} {:>8.3} {:>8.3} {:>9.3} | {:>8.1} {:>8.1}",
+                t.machine.name(),
+                t.length,
+                t.cases,
+                t.interp_scalar_gops,
+                t.interp_batched_gops,
+                t.jit_gops,
+                t.jit_with_compile_gops,
+                t.speedup_vs_scalar,
+                t.speedup_vs_batched
+            )?;
+        }
+        writeln!(f, "\nCompile cost per program (batch of 32) and break-even vs batched interpreter")?;
+        writeln!(f, "{:<4} {:>5} | {:>10} {:>12} | {:>10}", "mach", "len", "µs 1 thr", "µs all thr", "break-even")?;
+        for c in &self.compile {
+            writeln!(
+                f,
+                "{:<4} {:>5} | {:>10.1} {:>12.1} | {:>10.0}",
+                c.machine.name(),
+                c.length,
+                c.us_per_program_1_thread,
+                c.us_per_program_all_threads,
+                c.break_even_cases
+            )?;
+        }
+        writeln!(f, "\nThread scaling (scoring a compiled population)")?;
+        for s in &self.scaling {
+            writeln!(
+                f,
+                "{:<4} len {} × {} cases: 1 thread {:.2} GPops/s, {} threads {:.2} GPops/s, ×{:.2}",
+                s.machine.name(),
+                s.length,
+                s.cases,
+                s.gops_1,
+                s.threads,
+                s.gops_n,
+                s.speedup
+            )?;
+        }
+        write!(f, "\n(total {:.1} s)", self.seconds)
+    }
+}
