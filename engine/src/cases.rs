@@ -29,37 +29,25 @@ impl<T: Value> Cases<T> {
         let len = inputs.first().map_or(target.len(), Vec::len);
         for (column, col) in inputs.iter().enumerate() {
             if col.len() != len {
-                return Err(RaggedColumns {
-                    column,
-                    got: col.len(),
-                    expected: len,
-                });
+                return Err(RaggedColumns { column, got: col.len(), expected: len });
             }
         }
         if !target.is_empty() && target.len() != len {
-            return Err(RaggedColumns {
-                column: inputs.len(),
-                got: target.len(),
-                expected: len,
-            });
+            return Err(RaggedColumns { column: inputs.len(), got: target.len(), expected: len });
         }
-        Ok(Cases {
-            inputs,
-            target,
-            len,
-        })
+        Ok(Cases { inputs, target, len })
     }
 
     /// Cases from row-major data (`rows[case][input]`).
-    pub fn from_rows(rows: &[Vec<T>], n_inputs: usize, target: Vec<T>) -> Result<Cases<T>, RaggedColumns> {
+    pub fn from_rows(
+        rows: &[Vec<T>],
+        n_inputs: usize,
+        target: Vec<T>,
+    ) -> Result<Cases<T>, RaggedColumns> {
         let mut inputs = vec![Vec::with_capacity(rows.len()); n_inputs];
         for (r, row) in rows.iter().enumerate() {
             if row.len() != n_inputs {
-                return Err(RaggedColumns {
-                    column: r,
-                    got: row.len(),
-                    expected: n_inputs,
-                });
+                return Err(RaggedColumns { column: r, got: row.len(), expected: n_inputs });
             }
             for (k, &v) in row.iter().enumerate() {
                 inputs[k].push(v);

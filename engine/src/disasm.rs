@@ -117,8 +117,12 @@ fn finite(e: &E, budget: &mut usize) -> bool {
         E::Const(c) => c.is_finite(),
         E::Var(_) => true,
         E::Neg(x) => finite(x, budget),
-        E::Unary(op, x) => matches!(op, Op::Sin | Op::Cos | Op::Log | Op::Sqrt | Op::Abs) && finite(x, budget),
-        E::Bin(op, a, b) => matches!(op, Op::Add | Op::Sub | Op::Mul) && finite(a, budget) && finite(b, budget),
+        E::Unary(op, x) => {
+            matches!(op, Op::Sin | Op::Cos | Op::Log | Op::Sqrt | Op::Abs) && finite(x, budget)
+        }
+        E::Bin(op, a, b) => {
+            matches!(op, Op::Add | Op::Sub | Op::Mul) && finite(a, budget) && finite(b, budget)
+        }
     }
 }
 
@@ -299,7 +303,13 @@ fn build(program: &Program, machine: &MachineSpec, output: usize) -> Option<Rc<E
     let code = program.effective(machine).ok()?;
     let zero = Rc::new(E::Const(0.0));
     let mut regs: Vec<Rc<E>> = (0..machine.register_count())
-        .map(|r| if r >= machine.first_input() { Rc::new(E::Var(r - machine.first_input())) } else { zero.clone() })
+        .map(|r| {
+            if r >= machine.first_input() {
+                Rc::new(E::Var(r - machine.first_input()))
+            } else {
+                zero.clone()
+            }
+        })
         .collect();
     for i in &code {
         let a = regs[i.src1 as usize].clone();
@@ -308,7 +318,9 @@ fn build(program: &Program, machine: &MachineSpec, output: usize) -> Option<Rc<E
         } else {
             let b = match i.src2 {
                 Operand::Reg(r) => regs[r as usize].clone(),
-                Operand::Imm(k) => Rc::new(E::Const(machine.constants.get(k as usize).copied().unwrap_or(f32::NAN))),
+                Operand::Imm(k) => Rc::new(E::Const(
+                    machine.constants.get(k as usize).copied().unwrap_or(f32::NAN),
+                )),
             };
             binary(i.op, a, b)
         };
@@ -322,7 +334,8 @@ fn with_scale(body: String, body_prec: u8, scale: Option<(f64, f64)>) -> String 
         None | Some((0.0, 1.0)) => body,
         Some((a, b)) => {
             let inner = if body_prec < 3 { format!("({body})") } else { body };
-            let b_part = if b == 1.0 { inner } else { format!("{}*{inner}", paren_neg(fmt_f64(b))) };
+            let b_part =
+                if b == 1.0 { inner } else { format!("{}*{inner}", paren_neg(fmt_f64(b))) };
             if a == 0.0 { b_part } else { format!("{} + {b_part}", fmt_f64(a)) }
         }
     }
@@ -335,7 +348,12 @@ fn paren_neg(s: String) -> String {
 /// The infix expression of output `output` (float machine), with linear scaling `a + b*(…)`
 /// if `scale` is given, or `None` if the program is invalid, the machine is not the float
 /// machine, or the expression exceeds [`MAX_EXPRESSION_NODES`].
-pub fn try_expression(program: &Program, machine: &MachineSpec, output: usize, scale: Option<(f64, f64)>) -> Option<String> {
+pub fn try_expression(
+    program: &Program,
+    machine: &MachineSpec,
+    output: usize,
+    scale: Option<(f64, f64)>,
+) -> Option<String> {
     if !machine.kind.is_float() {
         return None;
     }
@@ -351,7 +369,12 @@ pub fn try_expression(program: &Program, machine: &MachineSpec, output: usize, s
 /// Like [`try_expression`], but never fails: an expression too large for one formula is
 /// given as a note followed by let-style lines over the effective code (`a = x*x` …), and a
 /// non-float machine or invalid program gives a note.
-pub fn expression(program: &Program, machine: &MachineSpec, output: usize, scale: Option<(f64, f64)>) -> String {
+pub fn expression(
+    program: &Program,
+    machine: &MachineSpec,
+    output: usize,
+    scale: Option<(f64, f64)>,
+) -> String {
     if let Some(s) = try_expression(program, machine, output, scale) {
         return s;
     }

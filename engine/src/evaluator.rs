@@ -101,10 +101,7 @@ pub struct Interpreter {
 
 impl Interpreter {
     pub fn new(path: InterpPath) -> Interpreter {
-        Interpreter {
-            path,
-            evaluated: AtomicU64::new(0),
-        }
+        Interpreter { path, evaluated: AtomicU64::new(0) }
     }
 
     /// The lane sums of one program (invalid programs give `None`).
@@ -163,9 +160,6 @@ impl<T: Value> Evaluator<T> for Interpreter {
     }
 
     fn stats(&self) -> EvalStats {
-        EvalStats {
-            interpreted: self.evaluated.load(Ordering::Relaxed),
-            ..EvalStats::default()
-        }
+        EvalStats { interpreted: self.evaluated.load(Ordering::Relaxed), ..EvalStats::default() }
     }
 }

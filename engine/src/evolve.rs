@@ -50,7 +50,9 @@ impl std::str::FromStr for SelectionKind {
         match s {
             "steady-state" => Ok(SelectionKind::SteadyState),
             "generational" => Ok(SelectionKind::Generational),
-            other => Err(format!("unknown selection '{other}' (allowed: steady-state, generational)")),
+            other => {
+                Err(format!("unknown selection '{other}' (allowed: steady-state, generational)"))
+            }
         }
     }
 }
@@ -111,11 +113,21 @@ pub struct ParamError {
     pub rule: String,
 }
 
-fn check_range(field: &'static str, v: usize, lo: usize, hi: usize, why: &str) -> Result<(), ParamError> {
+fn check_range(
+    field: &'static str,
+    v: usize,
+    lo: usize,
+    hi: usize,
+    why: &str,
+) -> Result<(), ParamError> {
     if (lo..=hi).contains(&v) {
         Ok(())
     } else {
-        Err(ParamError { field, value: v.to_string(), rule: format!("must be in {lo}..={hi}{why}") })
+        Err(ParamError {
+            field,
+            value: v.to_string(),
+            rule: format!("must be in {lo}..={hi}{why}"),
+        })
     }
 }
 
@@ -132,20 +144,44 @@ impl GpParams {
         check_range("population", self.population, MIN_POPULATION, MAX_POPULATION, "")?;
         check_range("max_len", self.max_len, 1, HARD_MAX_LEN, "")?;
         check_range("init_len_min", self.init_len_min, 1, self.max_len, " (max_len)")?;
-        check_range("init_len_max", self.init_len_max, self.init_len_min, self.max_len, " (init_len_min..=max_len)")?;
+        check_range(
+            "init_len_max",
+            self.init_len_max,
+            self.init_len_min,
+            self.max_len,
+            " (init_len_min..=max_len)",
+        )?;
         check_rate("crossover_rate", self.crossover_rate)?;
         check_rate("mutation_rate", self.mutation_rate)?;
         check_rate("immediate_rate", self.immediate_rate)?;
         match self.selection {
             SelectionKind::SteadyState => {
-                check_range("tournament_size", self.tournament_size, 4, self.population, " (steady-state: 4..=population)")?;
+                check_range(
+                    "tournament_size",
+                    self.tournament_size,
+                    4,
+                    self.population,
+                    " (steady-state: 4..=population)",
+                )?;
                 if let Some(b) = self.batch {
                     let hi = self.population / self.tournament_size;
-                    check_range("batch", b, 1, hi, " (population / tournament_size: tournaments are disjoint)")?;
+                    check_range(
+                        "batch",
+                        b,
+                        1,
+                        hi,
+                        " (population / tournament_size: tournaments are disjoint)",
+                    )?;
                 }
             }
             SelectionKind::Generational => {
-                check_range("tournament_size", self.tournament_size, 1, self.population, " (generational: 1..=population)")?;
+                check_range(
+                    "tournament_size",
+                    self.tournament_size,
+                    1,
+                    self.population,
+                    " (generational: 1..=population)",
+                )?;
                 check_range("elitism", self.elitism, 0, self.population - 1, " (population - 1)")?;
             }
         }
@@ -220,12 +256,21 @@ pub struct Evolution {
 
 impl Evolution {
     /// A random initial population drawn from `seed`. Nothing is scored until the first step.
-    pub fn new(params: GpParams, machine: MachineSpec, seed: u64) -> Result<Evolution, EvolutionError> {
+    pub fn new(
+        params: GpParams,
+        machine: MachineSpec,
+        seed: u64,
+    ) -> Result<Evolution, EvolutionError> {
         params.validate()?;
         machine.validate()?;
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-        let population =
-            init::random_population(&machine, params.population, params.init_len_min, params.init_len_max, &mut rng);
+        let population = init::random_population(
+            &machine,
+            params.population,
+            params.init_len_min,
+            params.init_len_max,
+            &mut rng,
+        );
         let errors = vec![f64::NAN; population.len()];
         Ok(Evolution { params, machine, population, errors, rng, evaluations: 0, steps: 0 })
     }
@@ -287,7 +332,11 @@ impl Evolution {
     }
 
     /// One generation equivalent with a custom variation operator.
-    pub fn step_with(&mut self, objective: &dyn Objective, variation: &dyn Variation) -> StepReport {
+    pub fn step_with(
+        &mut self,
+        objective: &dyn Objective,
+        variation: &dyn Variation,
+    ) -> StepReport {
         let n = self.population.len();
         let unscored: Vec<usize> = (0..n).filter(|&i| self.errors[i].is_nan()).collect();
         self.rescore(objective, &unscored);
@@ -303,7 +352,10 @@ impl Evolution {
                 }
             }
             SelectionKind::Generational => {
-                let sel = GenerationalTournament { size: self.params.tournament_size, elitism: self.params.elitism };
+                let sel = GenerationalTournament {
+                    size: self.params.tournament_size,
+                    elitism: self.params.elitism,
+                };
                 self.round(objective, variation, &sel);
             }
         }
@@ -312,7 +364,12 @@ impl Evolution {
     }
 
     /// One selection round; returns the number of offspring evaluated.
-    fn round(&mut self, objective: &dyn Objective, variation: &dyn Variation, sel: &dyn Selection) -> usize {
+    fn round(
+        &mut self,
+        objective: &dyn Objective,
+        variation: &dyn Variation,
+        sel: &dyn Selection,
+    ) -> usize {
         let competitors = sel.competitors(self.population.len(), &mut self.rng);
         if !objective.stationary() {
             self.rescore(objective, &competitors);
@@ -356,7 +413,11 @@ impl Evolution {
             let hi = pos.ceil() as usize;
             finite[lo] + (finite[hi] - finite[lo]) * (pos - lo as f64)
         };
-        let mean = if finite.is_empty() { f64::NAN } else { finite.iter().sum::<f64>() / finite.len() as f64 };
+        let mean = if finite.is_empty() {
+            f64::NAN
+        } else {
+            finite.iter().sum::<f64>() / finite.len() as f64
+        };
         let n = self.population.len().max(1) as f64;
         let mean_len = self.population.iter().map(|p| p.len()).sum::<usize>() as f64 / n;
         let mean_effective_len = self
@@ -387,7 +448,8 @@ impl Evolution {
 
     /// Restores a checkpoint, checking that it is consistent.
     pub fn from_json(json: &str) -> Result<Evolution, EvolutionError> {
-        let evo: Evolution = serde_json::from_str(json).map_err(|e| EvolutionError::Json(e.to_string()))?;
+        let evo: Evolution =
+            serde_json::from_str(json).map_err(|e| EvolutionError::Json(e.to_string()))?;
         evo.check()?;
         Ok(evo)
     }

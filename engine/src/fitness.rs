@@ -50,16 +50,10 @@ pub struct FitnessSpec {
 
 impl FitnessSpec {
     pub const fn sae() -> FitnessSpec {
-        FitnessSpec {
-            metric: Metric::Sae,
-            linear_scaling: false,
-        }
+        FitnessSpec { metric: Metric::Sae, linear_scaling: false }
     }
     pub const fn scaled_mse() -> FitnessSpec {
-        FitnessSpec {
-            metric: Metric::Mse,
-            linear_scaling: true,
-        }
+        FitnessSpec { metric: Metric::Mse, linear_scaling: true }
     }
 
     /// Which per-case sums the reduction needs.
@@ -101,10 +95,7 @@ pub struct LaneSums {
 
 impl LaneSums {
     pub fn new(terms: Terms) -> LaneSums {
-        LaneSums {
-            terms,
-            sums: vec![[0.0; LANES]; terms.count()],
-        }
+        LaneSums { terms, sums: vec![[0.0; LANES]; terms.count()] }
     }
 
     /// Adds the contribution of case number `case`, prediction `f`, target `y`.
@@ -155,11 +146,7 @@ impl TargetStats {
             s.add(i, y, y);
         }
         let t = s.totals();
-        TargetStats {
-            n: cases.len(),
-            sum: t[0],
-            sum_sq: t[1],
-        }
+        TargetStats { n: cases.len(), sum: t[0], sum_sq: t[1] }
     }
 
     /// Σ(y − ȳ)².
@@ -181,26 +168,19 @@ pub struct Score {
 }
 
 impl Score {
-    pub const WORST: Score = Score {
-        error: f64::INFINITY,
-        scale: None,
-    };
+    pub const WORST: Score = Score { error: f64::INFINITY, scale: None };
 }
 
 /// Turns lane sums into a score.
 pub fn finish(spec: &FitnessSpec, sums: &LaneSums, target: &TargetStats) -> Score {
     let totals = sums.totals();
     let n = target.n.max(1) as f64;
-    let sanitize = |e: f64| if e.is_finite() { e.max(0.0) } else { f64::INFINITY };
+    let sanitize = |e: f64| {
+        if e.is_finite() { e.max(0.0) } else { f64::INFINITY }
+    };
     match spec.terms() {
-        Terms::AbsError => Score {
-            error: sanitize(totals[0]),
-            scale: None,
-        },
-        Terms::SquaredError => Score {
-            error: sanitize(totals[0] / n),
-            scale: None,
-        },
+        Terms::AbsError => Score { error: sanitize(totals[0]), scale: None },
+        Terms::SquaredError => Score { error: sanitize(totals[0] / n), scale: None },
         Terms::Moments => {
             let (sf, sff, sfy) = (totals[0], totals[1], totals[2]);
             if !(sf.is_finite() && sff.is_finite() && sfy.is_finite()) {
@@ -220,10 +200,7 @@ pub fn finish(spec: &FitnessSpec, sums: &LaneSums, target: &TargetStats) -> Scor
                 + n * a * a
                 + 2.0 * a * b * sf
                 + b * b * sff;
-            Score {
-                error: sanitize(sse / n),
-                scale: Some((a, b)),
-            }
+            Score { error: sanitize(sse / n), scale: Some((a, b)) }
         }
     }
 }

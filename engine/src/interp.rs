@@ -70,7 +70,8 @@ impl<T: Value> Prepared<T> {
     #[inline]
     pub fn run(&self, inputs: &[T], outputs: &mut [T]) {
         let mut regs = [T::default(); MAX_REGISTERS];
-        regs[self.first_input..self.first_input + self.n_inputs].copy_from_slice(&inputs[..self.n_inputs]);
+        regs[self.first_input..self.first_input + self.n_inputs]
+            .copy_from_slice(&inputs[..self.n_inputs]);
         for s in &self.steps {
             let a = regs[s.src1 as usize];
             let b = match s.src2 {
@@ -79,7 +80,8 @@ impl<T: Value> Prepared<T> {
             };
             regs[s.dst as usize] = T::apply(s.op, a, b);
         }
-        outputs[..self.n_outputs].copy_from_slice(&regs[self.first_output..self.first_output + self.n_outputs]);
+        outputs[..self.n_outputs]
+            .copy_from_slice(&regs[self.first_output..self.first_output + self.n_outputs]);
     }
 
     /// Scalar path: predictions for every case, `out[output][case]`.

@@ -284,12 +284,7 @@ pub fn decode(word: u32, machine: &MachineSpec) -> Result<Instr, DecodeError> {
         }
         Operand::Reg(f.rs2 as u8)
     };
-    Ok(Instr {
-        op,
-        dst: f.rd as u8,
-        src1: f.rs1 as u8,
-        src2,
-    })
+    Ok(Instr { op, dst: f.rd as u8, src1: f.rs1 as u8, src2 })
 }
 
 /// Maps any word to a valid word for `machine`, changing as little as it can: fields already
@@ -317,10 +312,5 @@ pub fn repair(word: u32, machine: &MachineSpec) -> u32 {
     } else {
         Operand::Reg((f.rs2 % total) as u8)
     };
-    encode(&Instr {
-        op,
-        dst,
-        src1,
-        src2,
-    })
+    encode(&Instr { op, dst, src1, src2 })
 }

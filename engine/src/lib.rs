@@ -24,12 +24,14 @@ pub mod variation;
 
 pub use cases::Cases;
 pub use evaluator::{BackendKind, EvalStats, Evaluator, InterpPath, Interpreter};
+pub use evolve::{Evolution, EvolutionError, GpParams, ParamError, SelectionKind, StepReport};
 pub use fitness::{FitnessSpec, Metric, Score, TargetStats};
 pub use isa::{Instr, Op, Operand};
 pub use machine::{Kind, MachineSpec, Value};
-pub use program::Program;
-pub use evolve::{Evolution, EvolutionError, GpParams, ParamError, SelectionKind, StepReport};
 pub use model::{Model, ModelError};
 pub use objective::{Objective, Regression};
+pub use program::Program;
 pub use selection::{GenerationalTournament, Mating, Selection, SteadyStateTournament};
-pub use variation::{BitFlipMutation, ImmediateMutation, LinearVariation, TwoPointCrossover, Variation};
+pub use variation::{
+    BitFlipMutation, ImmediateMutation, LinearVariation, TwoPointCrossover, Variation,
+};

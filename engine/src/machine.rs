@@ -185,7 +185,8 @@ impl MachineSpec {
     /// `_` until no name clashes), so listings stay unambiguous.
     fn calc_name(&self, r: usize) -> String {
         let named = |n: &str| self.inputs.iter().chain(&self.outputs).any(|x| x == n);
-        let letters = (0..self.calc_registers).all(|k| !named(&((b'a' + k as u8) as char).to_string()));
+        let letters =
+            (0..self.calc_registers).all(|k| !named(&((b'a' + k as u8) as char).to_string()));
         if letters {
             return ((b'a' + r as u8) as char).to_string();
         }
@@ -204,10 +205,7 @@ impl MachineSpec {
         } else if r < self.first_input() {
             self.outputs[r - self.calc_registers].clone()
         } else {
-            self.inputs
-                .get(r - self.first_input())
-                .cloned()
-                .unwrap_or_else(|| format!("r{r}"))
+            self.inputs.get(r - self.first_input()).cloned().unwrap_or_else(|| format!("r{r}"))
         }
     }
 }
@@ -217,17 +215,8 @@ pub struct ConstantTable;
 
 impl ConstantTable {
     /// Fixed values that make short exact solutions reachable.
-    pub const FIXED: [f32; 9] = [
-        0.0,
-        1.0,
-        2.0,
-        3.0,
-        0.5,
-        10.0,
-        std::f32::consts::PI,
-        std::f32::consts::E,
-        -1.0,
-    ];
+    pub const FIXED: [f32; 9] =
+        [0.0, 1.0, 2.0, 3.0, 0.5, 10.0, std::f32::consts::PI, std::f32::consts::E, -1.0];
 
     /// `size` constants: the fixed values first, then uniform in `[-range, range]` rounded to
     /// three decimals, drawn from `seed`.

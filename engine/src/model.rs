@@ -66,8 +66,14 @@ pub enum ModelError {
 
 impl Model {
     /// A model of `program`, with its listing and (float machine) expression filled in.
-    pub fn new(machine: MachineSpec, program: &Program, scale: Option<(f64, f64)>, meta: serde_json::Value) -> Model {
-        let expression = machine.kind.is_float().then(|| disasm::expression(program, &machine, 0, scale));
+    pub fn new(
+        machine: MachineSpec,
+        program: &Program,
+        scale: Option<(f64, f64)>,
+        meta: serde_json::Value,
+    ) -> Model {
+        let expression =
+            machine.kind.is_float().then(|| disasm::expression(program, &machine, 0, scale));
         Model {
             format: FORMAT.into(),
             version: VERSION,
@@ -86,11 +92,15 @@ impl Model {
 
     /// Writes the model atomically.
     pub fn save(&self, path: &Path) -> Result<(), ModelError> {
-        let io = |e: std::io::Error| ModelError::Io { path: path.to_path_buf(), message: e.to_string() };
+        let io =
+            |e: std::io::Error| ModelError::Io { path: path.to_path_buf(), message: e.to_string() };
         let json = serde_json::to_string_pretty(self)
             .map_err(|e| ModelError::Io { path: path.to_path_buf(), message: e.to_string() })?;
         let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "model".into());
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "model".into());
         let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
         let result = (|| {
             use std::io::Write;
@@ -116,24 +126,40 @@ impl Model {
     /// Parses and checks model JSON; `path` is only used in messages.
     pub fn from_json(text: &str, path: &Path) -> Result<Model, ModelError> {
         let p = || path.to_path_buf();
-        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| ModelError::Json {
+        let value: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| ModelError::Json {
+                path: p(),
+                line: e.line(),
+                column: e.column(),
+                message: strip_position(&e.to_string()),
+            })?;
+        let obj = value.as_object().ok_or_else(|| ModelError::Field {
             path: p(),
-            line: e.line(),
-            column: e.column(),
-            message: strip_position(&e.to_string()),
+            message: "the top level must be a JSON object".into(),
         })?;
-        let obj = value
-            .as_object()
-            .ok_or_else(|| ModelError::Field { path: p(), message: "the top level must be a JSON object".into() })?;
         match obj.get("format") {
             Some(serde_json::Value::String(s)) if s == FORMAT => {}
-            Some(other) => return Err(ModelError::Format { path: p(), found: other.to_string() }),
-            None => return Err(ModelError::Field { path: p(), message: "missing field `format`".into() }),
+            Some(other) => {
+                return Err(ModelError::Format { path: p(), found: other.to_string() });
+            }
+            None => {
+                return Err(ModelError::Field {
+                    path: p(),
+                    message: "missing field `format`".into(),
+                });
+            }
         }
         match obj.get("version") {
             Some(v) if v.as_u64() == Some(VERSION as u64) => {}
-            Some(other) => return Err(ModelError::Version { path: p(), found: other.to_string() }),
-            None => return Err(ModelError::Field { path: p(), message: "missing field `version`".into() }),
+            Some(other) => {
+                return Err(ModelError::Version { path: p(), found: other.to_string() });
+            }
+            None => {
+                return Err(ModelError::Field {
+                    path: p(),
+                    message: "missing field `version`".into(),
+                });
+            }
         }
         if let Some(m) = obj.get("machine") {
             serde_json::from_value::<MachineSpec>(m.clone())
@@ -141,12 +167,19 @@ impl Model {
         }
         let model: Model = serde_json::from_value(value.clone())
             .map_err(|e| ModelError::Field { path: p(), message: e.to_string() })?;
-        model.machine.validate().map_err(|e| ModelError::Machine { path: p(), message: e.to_string() })?;
+        model
+            .machine
+            .validate()
+            .map_err(|e| ModelError::Machine { path: p(), message: e.to_string() })?;
         if model.code.is_empty() {
             return Err(ModelError::Field { path: p(), message: "code: empty program".into() });
         }
-        Program::load(model.code.clone(), &model.machine)
-            .map_err(|e| ModelError::Code { path: p(), index: e.index, word: e.word, reason: e.reason })?;
+        Program::load(model.code.clone(), &model.machine).map_err(|e| ModelError::Code {
+            path: p(),
+            index: e.index,
+            word: e.word,
+            reason: e.reason,
+        })?;
         Ok(model)
     }
 
@@ -172,7 +205,8 @@ impl Model {
     }
 
     fn run<T: Value>(&self, columns: &[Vec<f64>]) -> Result<Vec<f64>, ModelError> {
-        let cases = Cases::<T>::from_f64(columns, &[]).map_err(|e| ModelError::Data(e.to_string()))?;
+        let cases =
+            Cases::<T>::from_f64(columns, &[]).map_err(|e| ModelError::Data(e.to_string()))?;
         let out = Interpreter::default().predict(&self.machine, &self.program(), &cases);
         Ok(out.into_iter().next().unwrap_or_default().into_iter().map(Value::to_f64).collect())
     }

@@ -62,10 +62,16 @@ impl<T: Value> Regression<T> {
     ) -> Result<Regression<T>, ObjectiveError> {
         machine.validate()?;
         if machine.kind != T::KIND {
-            return Err(ObjectiveError::Kind { machine: machine.kind.name(), data: T::KIND.name() });
+            return Err(ObjectiveError::Kind {
+                machine: machine.kind.name(),
+                data: T::KIND.name(),
+            });
         }
         if cases.n_inputs() != machine.inputs.len() {
-            return Err(ObjectiveError::Inputs { got: cases.n_inputs(), expected: machine.inputs.len() });
+            return Err(ObjectiveError::Inputs {
+                got: cases.n_inputs(),
+                expected: machine.inputs.len(),
+            });
         }
         if cases.is_empty() {
             return Err(ObjectiveError::Empty);

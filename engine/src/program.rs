@@ -51,11 +51,7 @@ impl Program {
             .iter()
             .enumerate()
             .map(|(index, &word)| {
-                isa::decode(word, machine).map_err(|reason| LoadError {
-                    index,
-                    word,
-                    reason,
-                })
+                isa::decode(word, machine).map_err(|reason| LoadError { index, word, reason })
             })
             .collect()
     }
@@ -67,10 +63,6 @@ impl Program {
     pub fn effective(&self, machine: &MachineSpec) -> Result<Vec<Instr>, LoadError> {
         let all = self.decode(machine)?;
         let mask = effective::mark(&all, machine);
-        Ok(all
-            .into_iter()
-            .zip(mask)
-            .filter_map(|(instr, live)| live.then_some(instr))
-            .collect())
+        Ok(all.into_iter().zip(mask).filter_map(|(instr, live)| live.then_some(instr)).collect())
     }
 }

@@ -33,7 +33,12 @@ pub trait Selection: Send + Sync {
 
     /// Ranks the `competitors` (as returned by [`Selection::competitors`]) by `errors`
     /// (indexed by population slot) and returns the reproduction events.
-    fn matings(&self, competitors: &[usize], errors: &[f64], rng: &mut Xoshiro256PlusPlus) -> Vec<Mating>;
+    fn matings(
+        &self,
+        competitors: &[usize],
+        errors: &[f64],
+        rng: &mut Xoshiro256PlusPlus,
+    ) -> Vec<Mating>;
 }
 
 /// NaN sorts as the worst error.
@@ -46,7 +51,8 @@ pub fn rank_key(e: f64) -> f64 {
 /// O(k) even for huge populations).
 pub fn distinct(n: usize, k: usize, rng: &mut Xoshiro256PlusPlus) -> Vec<usize> {
     let k = k.min(n);
-    let mut swaps: std::collections::HashMap<usize, usize> = std::collections::HashMap::with_capacity(2 * k);
+    let mut swaps: std::collections::HashMap<usize, usize> =
+        std::collections::HashMap::with_capacity(2 * k);
     let mut out = Vec::with_capacity(k);
     for i in 0..k {
         let j = rng.random_range(i..n);
@@ -79,7 +85,12 @@ impl Selection for SteadyStateTournament {
         distinct(population, groups * self.size, rng)
     }
 
-    fn matings(&self, competitors: &[usize], errors: &[f64], _rng: &mut Xoshiro256PlusPlus) -> Vec<Mating> {
+    fn matings(
+        &self,
+        competitors: &[usize],
+        errors: &[f64],
+        _rng: &mut Xoshiro256PlusPlus,
+    ) -> Vec<Mating> {
         competitors
             .chunks(self.size.max(1))
             .filter(|g| g.len() >= 4)
@@ -125,7 +136,12 @@ impl Selection for GenerationalTournament {
         (0..population).collect()
     }
 
-    fn matings(&self, competitors: &[usize], errors: &[f64], rng: &mut Xoshiro256PlusPlus) -> Vec<Mating> {
+    fn matings(
+        &self,
+        competitors: &[usize],
+        errors: &[f64],
+        rng: &mut Xoshiro256PlusPlus,
+    ) -> Vec<Mating> {
         let n = competitors.len().min(errors.len());
         if n == 0 {
             return Vec::new();
@@ -144,10 +160,7 @@ impl Selection for GenerationalTournament {
             .map(|pair| {
                 let p1 = self.tournament(&errors[..n], rng);
                 let p2 = self.tournament(&errors[..n], rng);
-                Mating {
-                    parents: [p1, p2],
-                    replace: [Some(pair[0]), pair.get(1).copied()],
-                }
+                Mating { parents: [p1, p2], replace: [Some(pair[0]), pair.get(1).copied()] }
             })
             .collect()
     }

@@ -110,7 +110,12 @@ pub struct BitFlipMutation;
 
 impl BitFlipMutation {
     /// Mutates `p` in place; returns the index of the changed word, `None` if nothing changed.
-    pub fn mutate(&self, p: &mut Program, machine: &MachineSpec, rng: &mut Xoshiro256PlusPlus) -> Option<usize> {
+    pub fn mutate(
+        &self,
+        p: &mut Program,
+        machine: &MachineSpec,
+        rng: &mut Xoshiro256PlusPlus,
+    ) -> Option<usize> {
         if p.is_empty() {
             return None;
         }
@@ -137,7 +142,13 @@ impl BitFlipMutation {
 }
 
 impl Variation for BitFlipMutation {
-    fn vary(&self, a: &Program, b: &Program, machine: &MachineSpec, rng: &mut Xoshiro256PlusPlus) -> (Program, Program) {
+    fn vary(
+        &self,
+        a: &Program,
+        b: &Program,
+        machine: &MachineSpec,
+        rng: &mut Xoshiro256PlusPlus,
+    ) -> (Program, Program) {
         let (mut a, mut b) = (a.clone(), b.clone());
         self.mutate(&mut a, machine, rng);
         self.mutate(&mut b, machine, rng);
@@ -170,8 +181,14 @@ fn immediate_of(word: u32, machine: &MachineSpec) -> Option<u16> {
 impl ImmediateMutation {
     /// Mutates `p` in place; returns the index of the changed word, `None` if `p` has no
     /// immediate (or the draw happened to give the same value).
-    pub fn mutate(&self, p: &mut Program, machine: &MachineSpec, rng: &mut Xoshiro256PlusPlus) -> Option<usize> {
-        let with_imm: Vec<usize> = (0..p.len()).filter(|&k| immediate_of(p.code[k], machine).is_some()).collect();
+    pub fn mutate(
+        &self,
+        p: &mut Program,
+        machine: &MachineSpec,
+        rng: &mut Xoshiro256PlusPlus,
+    ) -> Option<usize> {
+        let with_imm: Vec<usize> =
+            (0..p.len()).filter(|&k| immediate_of(p.code[k], machine).is_some()).collect();
         if with_imm.is_empty() {
             return None;
         }
@@ -232,7 +249,13 @@ impl LinearVariation {
 }
 
 impl Variation for LinearVariation {
-    fn vary(&self, a: &Program, b: &Program, machine: &MachineSpec, rng: &mut Xoshiro256PlusPlus) -> (Program, Program) {
+    fn vary(
+        &self,
+        a: &Program,
+        b: &Program,
+        machine: &MachineSpec,
+        rng: &mut Xoshiro256PlusPlus,
+    ) -> (Program, Program) {
         let (mut ca, mut cb) = if rng.random_bool(self.crossover_rate.clamp(0.0, 1.0)) {
             TwoPointCrossover { max_len: self.max_len }.vary(a, b, machine, rng)
         } else {

@@ -94,7 +94,9 @@ fn input_selection() {
     assert_eq!(d.names, ["z", "x"]);
     assert_eq!(d.columns, vec![vec![4.0, 8.0], vec![2.0, 6.0]]);
     let bad = ["w".to_string()];
-    let m = Dataset::from_csv_reader_select(src.as_bytes(), "mem.csv", "y", Some(&bad)).unwrap_err().to_string();
+    let m = Dataset::from_csv_reader_select(src.as_bytes(), "mem.csv", "y", Some(&bad))
+        .unwrap_err()
+        .to_string();
     assert!(m.contains("mem.csv") && m.contains("'w'") && m.contains("'label'"), "{m}");
     let tgt = ["y".to_string()];
     assert!(Dataset::from_csv_reader_select(src.as_bytes(), "mem.csv", "y", Some(&tgt)).is_err());
@@ -119,14 +121,20 @@ fn non_numeric_cell() {
     assert!(m.ends_with("data.csv line 2, column 'y': empty cell, expected a number"), "{m}");
     for bad in ["nan", "inf", "-Infinity", "NaN"] {
         let m = load_err(&format!("x,y\n1,2\n{bad},3\n"), "y");
-        assert!(m.ends_with(&format!("data.csv line 3, column 'x': '{bad}' is not a finite number")), "{m}");
+        assert!(
+            m.ends_with(&format!("data.csv line 3, column 'x': '{bad}' is not a finite number")),
+            "{m}"
+        );
     }
 }
 
 #[test]
 fn missing_target_lists_columns() {
     let m = load_err("x1,x2,out\n1,2,3\n", "y");
-    assert!(m.ends_with("data.csv: no target column 'y'; available columns: 'x1', 'x2', 'out'"), "{m}");
+    assert!(
+        m.ends_with("data.csv: no target column 'y'; available columns: 'x1', 'x2', 'out'"),
+        "{m}"
+    );
 }
 
 #[test]
@@ -215,9 +223,19 @@ fn split_is_deterministic_partition() {
 
 #[test]
 fn dataset_new_checks_shape() {
-    let e = Dataset::new(vec!["x".into()], vec![vec![1.0, 2.0]], vec![1.0], "y", false).unwrap_err();
+    let e =
+        Dataset::new(vec!["x".into()], vec![vec![1.0, 2.0]], vec![1.0], "y", false).unwrap_err();
     assert!(e.to_string().contains("column 'x' has 2 rows"), "{e}");
     assert!(Dataset::new(vec!["y".into()], vec![vec![1.0]], vec![1.0], "y", false).is_err());
-    assert!(Dataset::new(vec!["x".into(), "x".into()], vec![vec![1.0], vec![1.0]], vec![1.0], "y", false).is_err());
+    assert!(
+        Dataset::new(
+            vec!["x".into(), "x".into()],
+            vec![vec![1.0], vec![1.0]],
+            vec![1.0],
+            "y",
+            false
+        )
+        .is_err()
+    );
     assert!(Dataset::new(vec!["x".into()], vec![vec![1.5]], vec![1.0], "y", true).is_err());
 }

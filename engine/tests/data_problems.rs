@@ -73,13 +73,17 @@ fn grids_and_meshes() {
     assert!((train.columns[1][1] - -4.6).abs() < 1e-12);
     assert_eq!(train.columns[0][1], -5.0);
     assert!((train.columns[0][26] - -4.6).abs() < 1e-12);
-    let mut pairs: Vec<(u64, u64)> =
-        (0..train.rows()).map(|r| (train.columns[0][r].to_bits(), train.columns[1][r].to_bits())).collect();
+    let mut pairs: Vec<(u64, u64)> = (0..train.rows())
+        .map(|r| (train.columns[0][r].to_bits(), train.columns[1][r].to_bits()))
+        .collect();
     pairs.sort_unstable();
     pairs.dedup();
     assert_eq!(pairs.len(), 676);
     let (_, test) = generate("keijzer-12", 0);
-    assert!((test.columns[0][361_200] - 3.0).abs() < 1e-9 && (test.columns[1][361_200] - 3.0).abs() < 1e-9);
+    assert!(
+        (test.columns[0][361_200] - 3.0).abs() < 1e-9
+            && (test.columns[1][361_200] - 3.0).abs() < 1e-9
+    );
 }
 
 #[test]
@@ -184,8 +188,10 @@ fn custom_problem_files() {
         assert!(m.contains(want) && !m.contains('\n'), "want {want:?} in: {m}");
     }
     // A formula that is not finite on the sampled points is reported with the point.
-    let bad = one(&format!("{head}train = {{ all = \"E[0, 1, 1]\" }}\ntest = {{ all = \"U[0, 1, 5]\" }}\n"))
-        .unwrap();
+    let bad = one(&format!(
+        "{head}train = {{ all = \"E[0, 1, 1]\" }}\ntest = {{ all = \"U[0, 1, 5]\" }}\n"
+    ))
+    .unwrap();
     let mut p = bad[0].clone();
     p.formula = "log(x)".into();
     let m = p.generate(0).unwrap_err().to_string();

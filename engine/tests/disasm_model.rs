@@ -9,11 +9,18 @@ fn w(op: Op, dst: u8, src1: u8, src2: Operand) -> u32 {
 }
 
 fn nordin() -> MachineSpec {
-    MachineSpec::nordin((0..8).map(|k| format!("s{k}")).collect(), vec!["motor1".into(), "motor2".into()])
+    MachineSpec::nordin(
+        (0..8).map(|k| format!("s{k}")).collect(),
+        vec!["motor1".into(), "motor2".into()],
+    )
 }
 
 fn float() -> MachineSpec {
-    let mut m = MachineSpec::float(vec!["x".into(), "y".into()], vec!["out".into()], vec![0.0, 1.0, 2.0, -1.5, 0.5]);
+    let mut m = MachineSpec::float(
+        vec!["x".into(), "y".into()],
+        vec!["out".into()],
+        vec![0.0, 1.0, 2.0, -1.5, 0.5],
+    );
     m.ops.extend([Op::Sin, Op::Log, Op::Sqrt, Op::Abs, Op::Exp]);
     m
 }
@@ -41,7 +48,11 @@ fn listing_in_the_papers_form() {
 fn float_listing_prints_constants_and_unary_ops() {
     let m = float();
     let (x, out) = (m.first_input() as u8, m.first_output() as u8);
-    let p = Program::load(vec![w(Op::Sin, 0, x, Operand::Reg(0)), w(Op::Mul, out, 0, Operand::Imm(3))], &m).unwrap();
+    let p = Program::load(
+        vec![w(Op::Sin, 0, x, Operand::Reg(0)), w(Op::Mul, out, 0, Operand::Imm(3))],
+        &m,
+    )
+    .unwrap();
     assert_eq!(disasm::listing(&p, &m, true), "a=sin(x);\nout=a * (-1.5);\n");
 }
 
@@ -95,9 +106,17 @@ fn expression_substitutes_and_simplifies() {
     assert_eq!(disasm::expression(&p, &m, 0, None), "(log(Abs(x)) + log(Abs(x))) / sqrt(Abs(y))");
 
     // x*0 is not folded when x may be infinite (exp overflows).
-    let p = Program::load(vec![w(Op::Exp, 0, x, Operand::Reg(0)), w(Op::Mul, out, 0, Operand::Imm(0))], &m).unwrap();
+    let p = Program::load(
+        vec![w(Op::Exp, 0, x, Operand::Reg(0)), w(Op::Mul, out, 0, Operand::Imm(0))],
+        &m,
+    )
+    .unwrap();
     assert_eq!(disasm::expression(&p, &m, 0, None), "exp(x) * 0");
-    let p = Program::load(vec![w(Op::Sin, 0, x, Operand::Reg(0)), w(Op::Mul, out, 0, Operand::Imm(0))], &m).unwrap();
+    let p = Program::load(
+        vec![w(Op::Sin, 0, x, Operand::Reg(0)), w(Op::Mul, out, 0, Operand::Imm(0))],
+        &m,
+    )
+    .unwrap();
     assert_eq!(disasm::expression(&p, &m, 0, None), "0");
 }
 
@@ -128,8 +147,17 @@ fn tmpdir(name: &str) -> std::path::PathBuf {
 fn model_round_trip_and_predict() {
     let m = float();
     let (x, out) = (m.first_input() as u8, m.first_output() as u8);
-    let p = Program::load(vec![w(Op::Mul, 0, x, Operand::Reg(x)), w(Op::Add, out, 0, Operand::Reg(x))], &m).unwrap();
-    let model = Model::new(m.clone(), &p, Some((1.0, 2.0)), serde_json::json!({"problem": "koza-1", "seed": 3}));
+    let p = Program::load(
+        vec![w(Op::Mul, 0, x, Operand::Reg(x)), w(Op::Add, out, 0, Operand::Reg(x))],
+        &m,
+    )
+    .unwrap();
+    let model = Model::new(
+        m.clone(),
+        &p,
+        Some((1.0, 2.0)),
+        serde_json::json!({"problem": "koza-1", "seed": 3}),
+    );
     assert_eq!(model.expression.as_deref(), Some("1 + 2*(x * x + x)"));
     let dir = tmpdir("rt");
     let path = dir.join("model.json");
@@ -174,6 +202,8 @@ fn model_load_errors_name_file_and_field() {
     let mut v = good.clone();
     v["extra"] = 1.into();
     check(&v.to_string(), "unknown field `extra`");
-    assert!(Model::load(&dir.join("missing.json")).unwrap_err().to_string().contains("missing.json"));
+    assert!(
+        Model::load(&dir.join("missing.json")).unwrap_err().to_string().contains("missing.json")
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -8,8 +8,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use evojit_engine::data;
 use evojit_engine::objective::FnObjective;
 use evojit_engine::{
-    Cases, Evolution, FitnessSpec, GpParams, Interpreter, MachineSpec, Objective, Program, Regression, SelectionKind,
-    StepReport,
+    Cases, Evolution, FitnessSpec, GpParams, Interpreter, MachineSpec, Objective, Program,
+    Regression, SelectionKind, StepReport,
 };
 
 fn regression_i32(problem: &str) -> (MachineSpec, Regression<i32>) {
@@ -17,7 +17,8 @@ fn regression_i32(problem: &str) -> (MachineSpec, Regression<i32>) {
     let (train, _) = p.generate(1).unwrap();
     let m = MachineSpec::nordin(train.names.clone(), vec!["y".into()]);
     let cases = Cases::<i32>::from_f64(&train.columns, &train.target).unwrap();
-    let r = Regression::new(m.clone(), Arc::new(Interpreter::default()), cases, FitnessSpec::sae()).unwrap();
+    let r = Regression::new(m.clone(), Arc::new(Interpreter::default()), cases, FitnessSpec::sae())
+        .unwrap();
     (m, r)
 }
 
@@ -27,7 +28,13 @@ fn regression_f32(problem: &str) -> (MachineSpec, Regression<f32>) {
     let consts = evojit_engine::machine::ConstantTable::draw(64, 5.0, 1);
     let m = MachineSpec::float(train.names.clone(), vec!["y".into()], consts);
     let cases = Cases::<f32>::from_f64(&train.columns, &train.target).unwrap();
-    let r = Regression::new(m.clone(), Arc::new(Interpreter::default()), cases, FitnessSpec::scaled_mse()).unwrap();
+    let r = Regression::new(
+        m.clone(),
+        Arc::new(Interpreter::default()),
+        cases,
+        FitnessSpec::scaled_mse(),
+    )
+    .unwrap();
     (m, r)
 }
 
@@ -49,8 +56,12 @@ fn defaults_are_the_papers() {
 
 #[test]
 fn params_parse_from_toml_and_reject_unknown_fields() {
-    let p: GpParams = toml::from_str("population = 50\nselection = \"generational\"\nbatch = 3").unwrap();
-    assert_eq!((p.population, p.selection, p.batch, p.max_len), (50, SelectionKind::Generational, Some(3), 256));
+    let p: GpParams =
+        toml::from_str("population = 50\nselection = \"generational\"\nbatch = 3").unwrap();
+    assert_eq!(
+        (p.population, p.selection, p.batch, p.max_len),
+        (50, SelectionKind::Generational, Some(3), 256)
+    );
     let e = toml::from_str::<GpParams>("populaton = 50").unwrap_err().to_string();
     assert!(e.contains("populaton"), "{e}");
     let e = toml::from_str::<GpParams>("selection = \"roulette\"").unwrap_err().to_string();
@@ -60,17 +71,45 @@ fn params_parse_from_toml_and_reject_unknown_fields() {
 #[test]
 fn validation_messages_name_field_and_range() {
     let cases: Vec<(GpParams, &str)> = vec![
-        (GpParams { crossover_rate: 1.5, ..GpParams::default() }, "gp.crossover_rate = 1.5: must be in 0..=1"),
-        (GpParams { mutation_rate: -0.1, ..GpParams::default() }, "gp.mutation_rate = -0.1: must be in 0..=1"),
-        (GpParams { immediate_rate: f64::NAN, ..GpParams::default() }, "gp.immediate_rate = NaN: must be in 0..=1"),
-        (params(3), "gp.population = 3: must be in 4..=10000000"),
-        (GpParams { max_len: 2000, ..GpParams::default() }, "gp.max_len = 2000: must be in 1..=1024"),
-        (GpParams { init_len_max: 300, ..GpParams::default() }, "gp.init_len_max = 300: must be in 1..=256"),
-        (GpParams { init_len_min: 0, ..GpParams::default() }, "gp.init_len_min = 0: must be in 1..=256"),
-        (GpParams { tournament_size: 3, ..GpParams::default() }, "gp.tournament_size = 3: must be in 4..=1000"),
-        (GpParams { batch: Some(251), ..GpParams::default() }, "gp.batch = 251: must be in 1..=250"),
         (
-            GpParams { selection: SelectionKind::Generational, elitism: 1000, ..GpParams::default() },
+            GpParams { crossover_rate: 1.5, ..GpParams::default() },
+            "gp.crossover_rate = 1.5: must be in 0..=1",
+        ),
+        (
+            GpParams { mutation_rate: -0.1, ..GpParams::default() },
+            "gp.mutation_rate = -0.1: must be in 0..=1",
+        ),
+        (
+            GpParams { immediate_rate: f64::NAN, ..GpParams::default() },
+            "gp.immediate_rate = NaN: must be in 0..=1",
+        ),
+        (params(3), "gp.population = 3: must be in 4..=10000000"),
+        (
+            GpParams { max_len: 2000, ..GpParams::default() },
+            "gp.max_len = 2000: must be in 1..=1024",
+        ),
+        (
+            GpParams { init_len_max: 300, ..GpParams::default() },
+            "gp.init_len_max = 300: must be in 1..=256",
+        ),
+        (
+            GpParams { init_len_min: 0, ..GpParams::default() },
+            "gp.init_len_min = 0: must be in 1..=256",
+        ),
+        (
+            GpParams { tournament_size: 3, ..GpParams::default() },
+            "gp.tournament_size = 3: must be in 4..=1000",
+        ),
+        (
+            GpParams { batch: Some(251), ..GpParams::default() },
+            "gp.batch = 251: must be in 1..=250",
+        ),
+        (
+            GpParams {
+                selection: SelectionKind::Generational,
+                elitism: 1000,
+                ..GpParams::default()
+            },
             "gp.elitism = 1000: must be in 0..=999",
         ),
     ];
@@ -163,7 +202,13 @@ fn steady_state_counts_and_never_loses_the_best() {
 #[test]
 fn generational_with_elitism_keeps_the_best() {
     let (m, r) = regression_i32("nordin-square-plus");
-    let p = GpParams { population: 60, selection: SelectionKind::Generational, elitism: 2, tournament_size: 3, ..GpParams::default() };
+    let p = GpParams {
+        population: 60,
+        selection: SelectionKind::Generational,
+        elitism: 2,
+        tournament_size: 3,
+        ..GpParams::default()
+    };
     let mut evo = Evolution::new(p, m, 5).unwrap();
     let mut last = f64::INFINITY;
     for s in 1..=5u64 {
@@ -204,7 +249,12 @@ fn solves_nordin_square_plus_exactly() {
         steps += 1;
     }
     let (best, err) = evo.best();
-    assert_eq!(err, 0.0, "not solved in {steps} steps:\n{}", evojit_engine::disasm::listing(best, &m, true));
+    assert_eq!(
+        err,
+        0.0,
+        "not solved in {steps} steps:\n{}",
+        evojit_engine::disasm::listing(best, &m, true)
+    );
 }
 
 #[test]

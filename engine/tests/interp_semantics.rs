@@ -18,14 +18,23 @@ fn int_machine() -> MachineSpec {
 }
 
 fn float_machine() -> MachineSpec {
-    let mut m = MachineSpec::float(vec!["x".into(), "y".into()], vec!["out".into()], ConstantTable::draw(40, 5.0, 1));
+    let mut m = MachineSpec::float(
+        vec!["x".into(), "y".into()],
+        vec!["out".into()],
+        ConstantTable::draw(40, 5.0, 1),
+    );
     m.ops.extend([Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Sqrt, Op::Abs]);
     m
 }
 
 /// `out = x op y` on both interpreter paths (which must agree bit for bit).
 fn run<T: Value>(m: &MachineSpec, op: Op, x: T, y: T, to_bits: impl Fn(T) -> u64) -> T {
-    let instr = Instr { op, dst: m.first_output() as u8, src1: m.first_input() as u8, src2: Operand::Reg(m.first_input() as u8 + 1) };
+    let instr = Instr {
+        op,
+        dst: m.first_output() as u8,
+        src1: m.first_input() as u8,
+        src2: Operand::Reg(m.first_input() as u8 + 1),
+    };
     let p = Program::load(vec![isa::encode(&instr)], m).unwrap();
     let cases = Cases::new(vec![vec![x], vec![y]], vec![]).unwrap();
     let s = Interpreter::new(InterpPath::Scalar).predict(m, &p, &cases)[0][0];
@@ -107,31 +116,48 @@ fn protected_log_and_sqrt() {
 fn float_immediates_are_constants() {
     let m = float_machine();
     let k = 6; // pi in the fixed part of the table
-    let instr = Instr { op: Op::Mul, dst: m.first_output() as u8, src1: m.first_input() as u8, src2: Operand::Imm(k) };
+    let instr = Instr {
+        op: Op::Mul,
+        dst: m.first_output() as u8,
+        src1: m.first_input() as u8,
+        src2: Operand::Imm(k),
+    };
     let p = Program::load(vec![isa::encode(&instr)], &m).unwrap();
     let cases = Cases::new(vec![vec![2.0f32], vec![0.0]], vec![]).unwrap();
     assert_eq!(Interpreter::default().predict(&m, &p, &cases)[0][0], 2.0 * std::f32::consts::PI);
 }
 
 fn random_cases_i32(n: usize, rng: &mut Xoshiro256PlusPlus) -> Cases<i32> {
-    let col = |rng: &mut Xoshiro256PlusPlus| (0..n).map(|_| rng.random_range(-1000..1000)).collect::<Vec<i32>>();
+    let col = |rng: &mut Xoshiro256PlusPlus| {
+        (0..n).map(|_| rng.random_range(-1000..1000)).collect::<Vec<i32>>()
+    };
     let (x, y, t) = (col(rng), col(rng), col(rng));
     Cases::new(vec![x, y], t).unwrap()
 }
 
 fn random_cases_f32(n: usize, rng: &mut Xoshiro256PlusPlus) -> Cases<f32> {
-    let col = |rng: &mut Xoshiro256PlusPlus| (0..n).map(|_| rng.random_range(-3.0f32..3.0)).collect::<Vec<f32>>();
+    let col = |rng: &mut Xoshiro256PlusPlus| {
+        (0..n).map(|_| rng.random_range(-3.0f32..3.0)).collect::<Vec<f32>>()
+    };
     let (x, y, t) = (col(rng), col(rng), col(rng));
     Cases::new(vec![x, y], t).unwrap()
 }
 
-fn agree<T: Value>(m: &MachineSpec, p: &Program, cases: &Cases<T>, bits: impl Fn(T) -> u32) -> Result<(), TestCaseError> {
+fn agree<T: Value>(
+    m: &MachineSpec,
+    p: &Program,
+    cases: &Cases<T>,
+    bits: impl Fn(T) -> u32,
+) -> Result<(), TestCaseError> {
     let s = Interpreter::new(InterpPath::Scalar);
     let b = Interpreter::new(InterpPath::Batched);
     let ps = s.predict(m, p, cases);
     let pb = b.predict(m, p, cases);
     for (cs, cb) in ps.iter().zip(&pb) {
-        prop_assert_eq!(cs.iter().map(|&v| bits(v)).collect::<Vec<_>>(), cb.iter().map(|&v| bits(v)).collect::<Vec<_>>());
+        prop_assert_eq!(
+            cs.iter().map(|&v| bits(v)).collect::<Vec<_>>(),
+            cb.iter().map(|&v| bits(v)).collect::<Vec<_>>()
+        );
     }
     let t = TargetStats::of(cases);
     for spec in [FitnessSpec::sae(), FitnessSpec::scaled_mse()] {
@@ -198,10 +224,10 @@ fn effective_code_is_found() {
     let w = |op, dst, src1, src2| isa::encode(&Instr { op, dst, src1, src2 });
     let p = Program::load(
         vec![
-            w(Op::Add, a, x, Operand::Imm(1)),  // effective: a feeds out
-            w(Op::Mul, b, x, Operand::Reg(x)),  // intron: b is never read
+            w(Op::Add, a, x, Operand::Imm(1)),   // effective: a feeds out
+            w(Op::Mul, b, x, Operand::Reg(x)),   // intron: b is never read
             w(Op::Add, out, a, Operand::Reg(x)), // effective
-            w(Op::Sub, a, a, Operand::Imm(3)),  // intron: a is dead at the end
+            w(Op::Sub, a, a, Operand::Imm(3)),   // intron: a is dead at the end
         ],
         &m,
     )

@@ -4,18 +4,27 @@
 use evojit_engine::init;
 use evojit_engine::isa::{self, Op};
 use evojit_engine::machine::ConstantTable;
-use evojit_engine::variation::{BitFlipMutation, ImmediateMutation, LinearVariation, TwoPointCrossover, Variation};
+use evojit_engine::variation::{
+    BitFlipMutation, ImmediateMutation, LinearVariation, TwoPointCrossover, Variation,
+};
 use evojit_engine::{MachineSpec, Program};
 use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 fn int_machine() -> MachineSpec {
-    MachineSpec::nordin((0..8).map(|k| format!("s{k}")).collect(), vec!["motor1".into(), "motor2".into()])
+    MachineSpec::nordin(
+        (0..8).map(|k| format!("s{k}")).collect(),
+        vec!["motor1".into(), "motor2".into()],
+    )
 }
 
 fn float_machine() -> MachineSpec {
-    let mut m = MachineSpec::float(vec!["x".into(), "y".into()], vec!["out".into()], ConstantTable::draw(50, 5.0, 3));
+    let mut m = MachineSpec::float(
+        vec!["x".into(), "y".into()],
+        vec!["out".into()],
+        ConstantTable::draw(50, 5.0, 3),
+    );
     m.ops.extend([Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Sqrt, Op::Abs]);
     m
 }
@@ -153,7 +162,8 @@ fn crossover_changes_lengths() {
     let a = init::random_program(&m, 20, 20, &mut rng);
     let b = init::random_program(&m, 20, 20, &mut rng);
     let x = TwoPointCrossover { max_len: 256 };
-    let lens: std::collections::HashSet<usize> = (0..200).map(|_| x.vary(&a, &b, &m, &mut rng).0.len()).collect();
+    let lens: std::collections::HashSet<usize> =
+        (0..200).map(|_| x.vary(&a, &b, &m, &mut rng).0.len()).collect();
     assert!(lens.len() > 10, "independent cut points give varied lengths: {lens:?}");
 }
 

@@ -15,7 +15,9 @@ use crate::error::{CliError, CliResult};
     version,
     about = "JIT-compiling linear GP and evolutionary robotics",
     long_about = "JIT-compiling linear genetic programming and evolutionary robotics.\n\n\
-                  Without a subcommand, runs the built-in demo job and shows its result."
+                  Without a subcommand, runs the memory-based Khepera experiment (Nordin & Banzhaf)\n\
+                  for a few simulated minutes and shows the strategy it found.\n\
+                  `evojit regress --problem koza1` is the symbolic-regression example."
 )]
 pub struct Cli {
     #[command(subcommand)]
@@ -30,6 +32,80 @@ pub enum Command {
     List,
     /// Apply a saved model to a CSV file: one prediction per row on stdout.
     Eval(EvalArgs),
+    /// Launch an experiment from its file (robots/experiments/*.toml).
+    Run(RunArgs),
+    /// Continue an interrupted or killed experiment from its last checkpoint.
+    Resume(ResumeArgs),
+    /// Replay a saved controller or world model in the simulator and draw its trajectory.
+    View(ViewArgs),
+    /// Redraw the plots of a results folder.
+    Plot(PlotArgs),
+    /// Run an experiment over several seeds and print the seed's Table 3 beside ours.
+    Batch(BatchArgs),
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct RunArgs {
+    /// The experiment file.
+    pub experiment: PathBuf,
+    /// Overrides run.seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Results folder (default: results/<experiment>-seed<N>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object on stdout at the end instead of the report.
+    #[arg(long)]
+    pub json: bool,
+    /// Worker threads (default: all cores); results do not depend on it.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub threads: Option<u16>,
+    /// Act as if Ctrl-C were pressed at this simulated minute (checkpoint, then exit 130).
+    #[arg(long, value_parser = parse_seconds)]
+    pub interrupt_at: Option<f64>,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct ResumeArgs {
+    /// A results folder with a checkpoint.json.
+    pub dir: PathBuf,
+    #[arg(long)]
+    pub json: bool,
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub threads: Option<u16>,
+    /// Act as if Ctrl-C were pressed at this simulated minute.
+    #[arg(long, value_parser = parse_seconds)]
+    pub interrupt_at: Option<f64>,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct ViewArgs {
+    pub dir: PathBuf,
+    /// Replay the model saved at this simulated minute (default: the final one).
+    #[arg(long, value_parser = parse_seconds)]
+    pub at: Option<f64>,
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct PlotArgs {
+    pub dir: PathBuf,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct BatchArgs {
+    pub experiment: PathBuf,
+    /// Seeds: A..B (inclusive) or a comma list.
+    #[arg(long, default_value = "1..10", value_parser = crate::khepera::batch::parse_seeds)]
+    pub seeds: std::vec::Vec<u64>,
+    /// Folder for the runs (default: results/batch-<experiment>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[arg(long)]
+    pub json: bool,
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub threads: Option<u16>,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -37,6 +113,9 @@ pub struct RegressArgs {
     /// A built-in problem (see `evojit list`).
     #[arg(long, conflicts_with = "data", required_unless_present = "data")]
     pub problem: Option<String>,
+    /// Resample a built-in problem's uniform training set with this many rows.
+    #[arg(long, requires = "problem", value_parser = clap::value_parser!(u64).range(1..=50_000_000))]
+    pub train_rows: Option<u64>,
     /// Training data: a CSV file with a header row.
     #[arg(long)]
     pub data: Option<PathBuf>,
@@ -138,6 +217,8 @@ pub fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         // `evojit ... | head` closing the pipe is not an error.
         Err(e) if e.is_broken_pipe() => ExitCode::SUCCESS,
+        // The run already said where its checkpoint is and how to resume.
+        Err(CliError::Interrupted) => ExitCode::from(CliError::Interrupted.exit_code()),
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(e.exit_code())
@@ -147,13 +228,27 @@ pub fn main() -> ExitCode {
 
 fn dispatch(cli: Cli) -> CliResult<()> {
     match cli.command {
-        None => crate::regress::demo(),
+        None => crate::khepera::cli::demo(),
         Some(Command::Regress(args)) => {
             init_threads(args.threads)?;
             crate::regress::run(&args)
         }
         Some(Command::List) => crate::regress::list(),
         Some(Command::Eval(args)) => crate::regress::eval(&args),
+        Some(Command::Run(args)) => {
+            init_threads(args.threads)?;
+            crate::khepera::cli::run(&args)
+        }
+        Some(Command::Resume(args)) => {
+            init_threads(args.threads)?;
+            crate::khepera::cli::resume(&args)
+        }
+        Some(Command::View(args)) => crate::khepera::cli::view(&args),
+        Some(Command::Plot(args)) => crate::khepera::cli::plot(&args),
+        Some(Command::Batch(args)) => {
+            init_threads(args.threads)?;
+            crate::khepera::cli::batch(&args)
+        }
     }
 }
 

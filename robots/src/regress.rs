@@ -89,7 +89,15 @@ struct Problem {
 
 fn load_problem(args: &RegressArgs) -> CliResult<Problem> {
     if let Some(name) = &args.problem {
-        let problem = data::find(name).user_err()?;
+        let mut problem = data::find(name).user_err()?.clone();
+        if let Some(rows) = args.train_rows {
+            problem.train = problem.train.with_rows(rows as usize).ok_or_else(|| {
+                CliError::user(format!(
+                    "--train-rows: {name} trains on the grid {}, only U[...] sets can be resampled",
+                    problem.train
+                ))
+            })?;
+        }
         let (train, test) = problem.generate(args.seed).user_err()?;
         return Ok(Problem {
             name: problem.name.clone(),
@@ -271,6 +279,7 @@ pub fn demo() -> CliResult<()> {
     eprintln!("Try `evojit --help`, `evojit list`, `evojit regress --problem NAME`.\n");
     let args = RegressArgs {
         problem: Some("koza-1".into()),
+        train_rows: None,
         data: None,
         target: None,
         test: None,

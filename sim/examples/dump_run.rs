@@ -2,10 +2,7 @@
 use evojit_sim::*;
 
 fn main() {
-    let seed = std::env::args()
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1);
+    let seed = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(1);
     let mut world = World::new(&ArenaConfig::default(), seed).unwrap();
     let id = world.add_robot_random(RobotSpec::khepera(), 0.01).unwrap();
     world.start_recording(RecordEvery::Seconds(0.3));
@@ -26,25 +23,13 @@ fn main() {
     let traj = world.stop_recording().unwrap();
     let out = serde_json_like(&world, &outlines, &traj);
     println!("{out}");
-    eprintln!(
-        "collisions {} ({:.1}/min)",
-        world.collisions(id),
-        world.collisions_per_minute(id)
-    );
+    eprintln!("collisions {} ({:.1}/min)", world.collisions(id), world.collisions_per_minute(id));
 }
 
 fn serde_json_like(world: &World, outlines: &[Vec<[f64; 2]>], t: &Trajectory) -> String {
-    let walls: Vec<String> = world
-        .walls()
-        .iter()
-        .map(|w| format!("{:?}", w.points))
-        .collect();
+    let walls: Vec<String> = world.walls().iter().map(|w| format!("{:?}", w.points)).collect();
     let bodies: Vec<String> = outlines.iter().map(|o| format!("{o:?}")).collect();
-    let path: Vec<String> = t
-        .robot_path(0)
-        .iter()
-        .map(|(x, y)| format!("[{x},{y}]"))
-        .collect();
+    let path: Vec<String> = t.robot_path(0).iter().map(|(x, y)| format!("[{x},{y}]")).collect();
     format!(
         "{{\"walls\":[{}],\"bodies\":[{}],\"path\":[{}]}}",
         walls.join(","),

@@ -123,12 +123,7 @@ impl ArenaConfig {
         let p = &self.physics;
         check::range("arena.physics.time_step", p.time_step, 1e-4, 0.05)?;
         check::range("arena.physics.wall_friction", p.wall_friction, 0.0, 10.0)?;
-        check::range(
-            "arena.physics.contact_spin_damping",
-            p.contact_spin_damping,
-            0.0,
-            1.0,
-        )?;
+        check::range("arena.physics.contact_spin_damping", p.contact_spin_damping, 0.0, 1.0)?;
         if !(1..=32).contains(&p.solver_iterations) {
             return Err(ConfigError::new(
                 "arena.physics.solver_iterations",
@@ -138,11 +133,7 @@ impl ArenaConfig {
         }
         check::positive("arena.physics.gravity", p.gravity)?;
         if self.walls.is_empty() {
-            return Err(ConfigError::new(
-                "arena.walls",
-                "[]",
-                "at least one wall is required",
-            ));
+            return Err(ConfigError::new("arena.walls", "[]", "at least one wall is required"));
         }
         for (i, w) in self.walls.iter().enumerate() {
             let f = format!("arena.walls[{i}]");
@@ -229,23 +220,13 @@ impl ArenaConfig {
             let side = (p_in - mid).normalize();
             let mouth_a = mid + side * (w / 2.0);
             let mouth_b = mid - side * (w / 2.0);
-            for q in [
-                p_in,
-                mouth_a,
-                mouth_a + u * d,
-                mouth_b + u * d,
-                mouth_b,
-                p_out,
-            ] {
+            for q in [p_in, mouth_a, mouth_a + u * d, mouth_b + u * d, mouth_b, p_out] {
                 pts.push([q.x / 100.0, q.y / 100.0]);
             }
             pts.push([kinks[k][0] / 100.0, kinks[k][1] / 100.0]);
         }
         let rect = |w: f64, h: f64, x: f64, y: f64, ang: f64| BodyConfig {
-            shape: ShapeConfig::Rect {
-                width: w,
-                height: h,
-            },
+            shape: ShapeConfig::Rect { width: w, height: h },
             position: [x, y],
             angle_deg: ang,
             mass: 0.15,
@@ -255,11 +236,7 @@ impl ArenaConfig {
         ArenaConfig {
             name: "nordin-banzhaf-training".into(),
             physics: PhysicsConfig::default(),
-            walls: vec![WallConfig {
-                points: pts,
-                closed: true,
-                boundary: true,
-            }],
+            walls: vec![WallConfig { points: pts, closed: true, boundary: true }],
             obstacles: vec![
                 BodyConfig {
                     shape: ShapeConfig::Circle { radius: 0.03 },
@@ -327,12 +304,7 @@ impl BodyConfig {
         check::point(&format!("{field}.position"), self.position)?;
         check::finite(&format!("{field}.angle_deg"), self.angle_deg)?;
         check::positive(&format!("{field}.mass"), self.mass)?;
-        check::range(
-            &format!("{field}.floor_friction"),
-            self.floor_friction,
-            0.0,
-            10.0,
-        )?;
+        check::range(&format!("{field}.floor_friction"), self.floor_friction, 0.0, 10.0)?;
         Ok(())
     }
 }

@@ -41,22 +41,11 @@ fn robot_seg(c: DVec2, r: f64, s: &WallSeg) -> (DVec2, f64) {
 
 #[inline]
 fn robot_body(c: DVec2, r: f64, b: &Body) -> (DVec2, f64) {
-    let proj = b
-        .geom
-        .shape()
-        .project_point(&b.pose.to_parry(), v32(c), false);
+    let proj = b.geom.shape().project_point(&b.pose.to_parry(), v32(c), false);
     let d = v64(proj.point) - c;
     let len = d.length();
-    let n = if len > 1e-12 {
-        d / len
-    } else {
-        (b.pose.position() - c).normalize_or(DVec2::X)
-    };
-    if proj.is_inside {
-        (-n, -(len + r))
-    } else {
-        (n, len - r)
-    }
+    let n = if len > 1e-12 { d / len } else { (b.pose.position() - c).normalize_or(DVec2::X) };
+    if proj.is_inside { (-n, -(len + r)) } else { (n, len - r) }
 }
 
 impl World {

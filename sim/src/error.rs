@@ -23,11 +23,7 @@ impl ConfigError {
         value: impl std::fmt::Debug,
         expected: impl Into<String>,
     ) -> Self {
-        ConfigError {
-            field: field.into(),
-            value: format!("{value:?}"),
-            expected: expected.into(),
-        }
+        ConfigError { field: field.into(), value: format!("{value:?}"), expected: expected.into() }
     }
 }
 
@@ -71,11 +67,7 @@ pub(crate) mod check {
         if v.is_finite() && v >= lo && v <= hi {
             Ok(())
         } else {
-            Err(ConfigError::new(
-                field,
-                v,
-                format!("must be in [{lo}, {hi}]"),
-            ))
+            Err(ConfigError::new(field, v, format!("must be in [{lo}, {hi}]")))
         }
     }
     pub fn point(field: &str, p: [f64; 2]) -> Result<(), ConfigError> {
@@ -83,11 +75,7 @@ pub(crate) mod check {
         if p.iter().all(|v| v.is_finite() && v.abs() <= 1000.0) {
             Ok(())
         } else {
-            Err(ConfigError::new(
-                field,
-                p,
-                "coordinates must be finite and within ±1000 m",
-            ))
+            Err(ConfigError::new(field, p, "coordinates must be finite and within ±1000 m"))
         }
     }
 }

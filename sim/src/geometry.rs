@@ -37,11 +37,7 @@ impl DVec2 {
     }
     pub fn normalize_or(self, fallback: DVec2) -> DVec2 {
         let l = self.length();
-        if l > 1e-15 && l.is_finite() {
-            self / l
-        } else {
-            fallback
-        }
+        if l > 1e-15 && l.is_finite() { self / l } else { fallback }
     }
     pub fn min(self, o: DVec2) -> DVec2 {
         DVec2::new(self.x.min(o.x), self.y.min(o.y))

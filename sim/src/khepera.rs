@@ -54,10 +54,7 @@ impl RobotSpec {
             motor_noise: 0.03,
             ir_sensors: SENSORS
                 .iter()
-                .map(|&(p, d)| IrSensorSpec {
-                    position_deg: p,
-                    direction_deg: d,
-                })
+                .map(|&(p, d)| IrSensorSpec { position_deg: p, direction_deg: d })
                 .collect(),
             ir_model: IrModel::default(),
             light_model: LightModel::default(),
@@ -73,9 +70,7 @@ pub fn level_from_index(index: usize) -> Option<i8> {
 
 /// Inverse of [`level_from_index`].
 pub fn index_from_level(level: i8) -> Option<usize> {
-    (MIN_LEVEL..=MAX_LEVEL)
-        .contains(&level)
-        .then(|| (level - MIN_LEVEL) as usize)
+    (MIN_LEVEL..=MAX_LEVEL).contains(&level).then(|| (level - MIN_LEVEL) as usize)
 }
 
 /// Action index 0..256 → (left, right) levels; `action = 16 · left_index + right_index`.
@@ -83,10 +78,7 @@ pub fn action_to_levels(action: usize) -> Option<(i8, i8)> {
     if action >= NUM_ACTIONS {
         return None;
     }
-    Some((
-        level_from_index(action / NUM_LEVELS)?,
-        level_from_index(action % NUM_LEVELS)?,
-    ))
+    Some((level_from_index(action / NUM_LEVELS)?, level_from_index(action % NUM_LEVELS)?))
 }
 
 /// (left, right) levels → action index 0..256.

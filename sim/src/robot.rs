@@ -45,25 +45,10 @@ pub struct RobotSpec {
 impl RobotSpec {
     pub fn validate(&self, field: &str) -> Result<(), ConfigError> {
         check::range(&format!("{field}.radius"), self.radius, 1e-3, 1.0)?;
-        check::range(
-            &format!("{field}.axle"),
-            self.axle,
-            1e-3,
-            2.0 * self.radius.max(1e-3),
-        )?;
+        check::range(&format!("{field}.axle"), self.axle, 1e-3, 2.0 * self.radius.max(1e-3))?;
         check::positive(&format!("{field}.mass"), self.mass)?;
-        check::range(
-            &format!("{field}.wheel_friction"),
-            self.wheel_friction,
-            1e-3,
-            10.0,
-        )?;
-        check::range(
-            &format!("{field}.speed_per_level"),
-            self.speed_per_level,
-            0.0,
-            1.0,
-        )?;
+        check::range(&format!("{field}.wheel_friction"), self.wheel_friction, 1e-3, 10.0)?;
+        check::range(&format!("{field}.speed_per_level"), self.speed_per_level, 0.0, 1.0)?;
         if self.min_level > 0 {
             return Err(ConfigError::new(
                 format!("{field}.min_level"),
@@ -80,14 +65,8 @@ impl RobotSpec {
         }
         check::range(&format!("{field}.motor_noise"), self.motor_noise, 0.0, 1.0)?;
         for (i, s) in self.ir_sensors.iter().enumerate() {
-            check::finite(
-                &format!("{field}.ir_sensors[{i}].position_deg"),
-                s.position_deg,
-            )?;
-            check::finite(
-                &format!("{field}.ir_sensors[{i}].direction_deg"),
-                s.direction_deg,
-            )?;
+            check::finite(&format!("{field}.ir_sensors[{i}].position_deg"), s.position_deg)?;
+            check::finite(&format!("{field}.ir_sensors[{i}].direction_deg"), s.direction_deg)?;
         }
         self.ir_model.validate(&format!("{field}.ir_model"))?;
         check::non_negative(

@@ -80,12 +80,7 @@ impl IrModel {
             ));
         }
         check::range(&format!("{field}.max_range"), self.max_range, 1e-3, 1.0)?;
-        check::range(
-            &format!("{field}.ray_spread_deg"),
-            self.ray_spread_deg,
-            0.0,
-            90.0,
-        )?;
+        check::range(&format!("{field}.ray_spread_deg"), self.ray_spread_deg, 0.0, 90.0)?;
         for (i, w) in self.ray_weights.iter().enumerate() {
             check::non_negative(&format!("{field}.ray_weights[{i}]"), *w)?;
         }

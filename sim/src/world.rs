@@ -149,11 +149,7 @@ pub struct BodyView<'a> {
 impl BodyView<'_> {
     /// Outline polygon in world coordinates (circles as 24-gons).
     pub fn outline(&self) -> Vec<[f64; 2]> {
-        self.outline
-            .iter()
-            .map(|p| self.pose.transform_point(*p))
-            .map(|p| [p.x, p.y])
-            .collect()
+        self.outline.iter().map(|p| self.pose.transform_point(*p)).map(|p| [p.x, p.y]).collect()
     }
 }
 
@@ -190,18 +186,9 @@ fn make_body(kind: BodyKind, index: usize, cfg: &BodyConfig) -> Body {
     let (geom, rg2, outline) = match &cfg.shape {
         ShapeConfig::Circle { radius } => {
             let outline = (0..24)
-                .map(|i| {
-                    rotate(
-                        DVec2::new(*radius, 0.0),
-                        i as f64 * std::f64::consts::TAU / 24.0,
-                    )
-                })
+                .map(|i| rotate(DVec2::new(*radius, 0.0), i as f64 * std::f64::consts::TAU / 24.0))
                 .collect();
-            (
-                Geom::Ball(Ball::new(*radius as f32)),
-                radius * radius / 2.0,
-                outline,
-            )
+            (Geom::Ball(Ball::new(*radius as f32)), radius * radius / 2.0, outline)
         }
         ShapeConfig::Rect { width, height } => {
             let (hx, hy) = (width / 2.0, height / 2.0);
@@ -234,11 +221,7 @@ fn make_body(kind: BodyKind, index: usize, cfg: &BodyConfig) -> Body {
             (Geom::Poly(centred), rg2, local)
         }
     };
-    let bound_r = outline
-        .iter()
-        .map(|p: &DVec2| p.length())
-        .fold(0.0, f64::max)
-        + 1e-6;
+    let bound_r = outline.iter().map(|p: &DVec2| p.length()).fold(0.0, f64::max) + 1e-6;
     Body {
         kind,
         index,
@@ -322,15 +305,11 @@ impl World {
             })
             .collect();
         let n_ir = spec.ir_sensors.len();
-        self.margin = self
-            .margin
-            .max(RELEASE_TOL + 1e-3 + 2.0 * spec.max_speed() * self.phys.time_step);
+        self.margin =
+            self.margin.max(RELEASE_TOL + 1e-3 + 2.0 * spec.max_speed() * self.phys.time_step);
         self.robots.push(Robot {
             spec,
-            pose: Pose {
-                theta: wrap_angle(pose.theta),
-                ..pose
-            },
+            pose: Pose { theta: wrap_angle(pose.theta), ..pose },
             levels: [0, 0],
             wheel: [0.0, 0.0],
             touching: Vec::new(),
@@ -360,10 +339,7 @@ impl World {
     pub fn random_free_pose(&mut self, radius: f64, clearance: f64) -> Result<Pose, SimError> {
         let b = self.bounds();
         let need = radius + clearance.max(0.0);
-        let err = SimError::NoFreePose {
-            radius,
-            attempts: PLACEMENT_ATTEMPTS,
-        };
+        let err = SimError::NoFreePose { radius, attempts: PLACEMENT_ATTEMPTS };
         if !(need.is_finite() && radius > 0.0)
             || b.width() <= 2.0 * need
             || b.height() <= 2.0 * need
@@ -373,9 +349,7 @@ impl World {
         for _ in 0..PLACEMENT_ATTEMPTS {
             let x = self.rng.random_range(b.min[0] + need..b.max[0] - need);
             let y = self.rng.random_range(b.min[1] + need..b.max[1] - need);
-            let theta = self
-                .rng
-                .random_range(-std::f64::consts::PI..std::f64::consts::PI);
+            let theta = self.rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
             if self.is_free(DVec2::new(x, y), need) {
                 return Ok(Pose::new(x, y, theta));
             }
@@ -402,19 +376,13 @@ impl World {
         }
         for b in &self.bodies {
             if b.pose.position().distance(pos) < radius + b.bound_r
-                && (b
-                    .geom
-                    .shape()
-                    .distance_to_point(&b.pose.to_parry(), v32(pos), true)
-                    as f64)
+                && (b.geom.shape().distance_to_point(&b.pose.to_parry(), v32(pos), true) as f64)
                     < radius
             {
                 return false;
             }
         }
-        self.robots
-            .iter()
-            .all(|r| r.pose.position().distance(pos) >= radius + r.spec.radius)
+        self.robots.iter().all(|r| r.pose.position().distance(pos) >= radius + r.spec.radius)
     }
 
     /// Commands motor levels; values outside the spec's range are clamped. With motor noise on,
@@ -465,10 +433,7 @@ impl World {
     /// on the next step as usual.
     pub fn set_robot_pose(&mut self, id: RobotId, pose: Pose) {
         if pose.is_finite() {
-            self.robots[id.index()].pose = Pose {
-                theta: wrap_angle(pose.theta),
-                ..pose
-            };
+            self.robots[id.index()].pose = Pose { theta: wrap_angle(pose.theta), ..pose };
             self.contacts_dirty = true;
         }
     }
@@ -524,10 +489,7 @@ impl World {
         let ray = Ray::new(v32(origin), v32(dir));
         let mut best = max as f32;
         let mut hit = false;
-        let (lo, hi) = (
-            origin.min(origin + dir * max),
-            origin.max(origin + dir * max),
-        );
+        let (lo, hi) = (origin.min(origin + dir * max), origin.max(origin + dir * max));
         for s in &self.segs {
             if s.max.x < lo.x || s.min.x > hi.x || s.max.y < lo.y || s.min.y > hi.y {
                 continue;
@@ -554,11 +516,7 @@ impl World {
             if b.pose.position().distance(origin) > max + b.bound_r {
                 continue;
             }
-            if let Some(t) = b
-                .geom
-                .shape()
-                .cast_ray(&b.pose.to_parry(), ray, *best, true)
-            {
+            if let Some(t) = b.geom.shape().cast_ray(&b.pose.to_parry(), ray, *best, true) {
                 *best = t;
                 *hit = true;
             }
@@ -664,11 +622,7 @@ impl World {
         let sigma = self.robots[id.index()].spec.light_model.noise_sigma;
         out.into_iter()
             .map(|v| {
-                let v = if sigma > 0.0 {
-                    v + sigma * gaussian(&mut self.rng)
-                } else {
-                    v
-                };
+                let v = if sigma > 0.0 { v + sigma * gaussian(&mut self.rng) } else { v };
                 v.clamp(0.0, IR_MAX) as f32
             })
             .collect()
@@ -691,10 +645,7 @@ impl World {
         &self.robots[id.index()]
     }
     pub fn robots(&self) -> impl Iterator<Item = (RobotId, &Robot)> {
-        self.robots
-            .iter()
-            .enumerate()
-            .map(|(i, r)| (RobotId(i as u32), r))
+        self.robots.iter().enumerate().map(|(i, r)| (RobotId(i as u32), r))
     }
     pub fn num_robots(&self) -> usize {
         self.robots.len()
@@ -709,19 +660,11 @@ impl World {
     pub fn collisions_per_minute(&self, id: RobotId) -> f64 {
         let r = &self.robots[id.index()];
         let el = self.time() - r.added_at;
-        if el <= 0.0 {
-            0.0
-        } else {
-            r.collisions as f64 * 60.0 / el
-        }
+        if el <= 0.0 { 0.0 } else { r.collisions as f64 * 60.0 / el }
     }
     /// What the robot touches now.
     pub fn touching(&self, id: RobotId) -> Vec<ContactTarget> {
-        self.robots[id.index()]
-            .touching
-            .iter()
-            .map(|t| self.public_target(*t))
-            .collect()
+        self.robots[id.index()].touching.iter().map(|t| self.public_target(*t)).collect()
     }
 
     pub(crate) fn public_target(&self, t: Target) -> ContactTarget {
@@ -766,10 +709,7 @@ impl World {
         })
     }
     pub fn body_pose(&self, kind: BodyKind, index: usize) -> Option<Pose> {
-        self.bodies
-            .iter()
-            .find(|b| b.kind == kind && b.index == index)
-            .map(|b| b.pose)
+        self.bodies.iter().find(|b| b.kind == kind && b.index == index).map(|b| b.pose)
     }
 
     // ----- recording -----

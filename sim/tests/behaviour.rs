@@ -41,9 +41,7 @@ fn ir_response_falls_with_distance_and_is_zero_facing_away() {
 #[test]
 fn ir_noise_is_applied_and_clamped() {
     let mut world = rect_world(1.0, 1.0);
-    let id = world
-        .add_robot(RobotSpec::khepera(), Pose::new(1.0 - R - 0.02, 0.5, 0.0))
-        .unwrap();
+    let id = world.add_robot(RobotSpec::khepera(), Pose::new(1.0 - R - 0.02, 0.5, 0.0)).unwrap();
     let expected = world.ir_expected(id)[2];
     let n = 2000;
     let (mut sum, mut sq) = (0.0, 0.0);
@@ -54,10 +52,7 @@ fn ir_noise_is_applied_and_clamped() {
     }
     let mean = sum / n as f64;
     let sd = (sq / n as f64 - mean * mean).sqrt();
-    assert!(
-        mean.abs() < 3.0 && (sd - 20.0).abs() < 3.0,
-        "mean {mean} sd {sd}"
-    );
+    assert!(mean.abs() < 3.0 && (sd - 20.0).abs() < 3.0, "mean {mean} sd {sd}");
     // Far from everything the noise is clamped at 0, never wraps.
     world.set_robot_pose(id, Pose::new(0.5, 0.5, 0.0));
     for _ in 0..100 {
@@ -74,24 +69,14 @@ fn driving_into_wall_stops_without_penetration_and_counts_once() {
     for step in 0..2000 {
         world.step();
         let x = world.robot(id).pose().x;
-        assert!(
-            x + R <= 1.0 + 1e-5,
-            "penetrated by {} at step {step}",
-            x + R - 1.0
-        );
+        assert!(x + R <= 1.0 + 1e-5, "penetrated by {} at step {step}", x + R - 1.0);
         if first_contact.is_none() && world.in_contact(id) {
             first_contact = Some(step);
         }
     }
     let p = world.robot(id).pose();
-    assert!(
-        (p.x - (1.0 - R)).abs() < 1e-4,
-        "should rest at the wall: {p:?}"
-    );
-    assert!(
-        (p.y - 0.5).abs() < 1e-6 && p.theta.abs() < 1e-9,
-        "head-on push must not slide: {p:?}"
-    );
+    assert!((p.x - (1.0 - R)).abs() < 1e-4, "should rest at the wall: {p:?}");
+    assert!((p.y - 0.5).abs() < 1e-6 && p.theta.abs() < 1e-9, "head-on push must not slide: {p:?}");
     // 0.4725 m at 64 mm/s ≈ 7.4 s.
     let t = first_contact.unwrap() as f64 * world.time_step();
     assert!((t - 0.4725 / 0.064).abs() < 0.05, "contact at {t}");
@@ -111,9 +96,7 @@ fn slide_along_wall(wall_friction: f64) -> (f64, World, RobotId) {
     arena.physics.wall_friction = wall_friction;
     let mut world = World::new(&arena, 1).unwrap();
     // 30° off the wall normal, heading up-right into the right wall.
-    let id = world
-        .add_robot(quiet(), Pose::new(0.8, 0.3, 30f64.to_radians()))
-        .unwrap();
+    let id = world.add_robot(quiet(), Pose::new(0.8, 0.3, 30f64.to_radians())).unwrap();
     world.set_motors(id, 6, 6);
     while !world.in_contact(id) {
         world.step();
@@ -130,39 +113,23 @@ fn slide_along_wall(wall_friction: f64) -> (f64, World, RobotId) {
 fn oblique_wall_contact_slides_tangentially() {
     // Free speed 48 mm/s; its tangential share is sin30° · 48 = 24 mm/s.
     let (frictionless, _, _) = slide_along_wall(0.0);
-    assert!(
-        (frictionless - 0.048).abs() < 2e-3,
-        "frictionless wall: slid {frictionless} m in 2 s"
-    );
+    assert!((frictionless - 0.048).abs() < 2e-3, "frictionless wall: slid {frictionless} m in 2 s");
     let (slid, mut world, id) = slide_along_wall(0.6);
     // Wall friction slows the slide and rolls the robot towards facing the wall.
-    assert!(
-        slid > 0.01 && slid < frictionless - 0.01,
-        "slid {slid} m in 2 s"
-    );
-    assert_eq!(
-        world.collisions(id),
-        1,
-        "grinding along a wall is one collision"
-    );
+    assert!(slid > 0.01 && slid < frictionless - 0.01, "slid {slid} m in 2 s");
+    assert_eq!(world.collisions(id), 1, "grinding along a wall is one collision");
     // Turning while pressed against the wall is hard: heading changes less than in free space.
     let th0 = world.robot(id).pose().theta;
     world.control_step(id, 8, 6, 1.0);
     let turned = wrap_angle(world.robot(id).pose().theta - th0).abs();
     let free = (2.0 * 0.008 / khepera::AXLE) * 1.0;
-    assert!(
-        turned < 0.5 * free,
-        "turned {turned} rad, free turning would be {free}"
-    );
+    assert!(turned < 0.5 * free, "turned {turned} rad, free turning would be {free}");
 }
 
 fn push_box(mass: f64) -> (f64, f64) {
     let mut arena = ArenaConfig::rectangle(2.0, 1.0);
     arena.boxes.push(BodyConfig {
-        shape: ShapeConfig::Rect {
-            width: 0.05,
-            height: 0.05,
-        },
+        shape: ShapeConfig::Rect { width: 0.05, height: 0.05 },
         position: [0.5, 0.5],
         angle_deg: 0.0,
         mass,
@@ -170,9 +137,7 @@ fn push_box(mass: f64) -> (f64, f64) {
         fixed: false,
     });
     let mut world = World::new(&arena, 3).unwrap();
-    let id = world
-        .add_robot(quiet(), Pose::new(0.5 - 0.025 - R - 0.01, 0.5, 0.0))
-        .unwrap();
+    let id = world.add_robot(quiet(), Pose::new(0.5 - 0.025 - R - 0.01, 0.5, 0.0)).unwrap();
     let x0 = world.robot(id).pose().x;
     world.control_step(id, 8, 8, 5.0);
     let b = world.body_pose(BodyKind::Box, 0).unwrap();
@@ -188,32 +153,20 @@ fn pushing_boxes_depends_on_mass() {
     let (mid_box, mid_robot) = push_box(0.04);
     let (heavy_box, heavy_robot) = push_box(0.2);
     assert!(light_box > 0.1, "light box moved {light_box}");
-    assert!(
-        mid_box > 0.03 && mid_box < light_box * 0.8,
-        "mid {mid_box} vs light {light_box}"
-    );
-    assert!(
-        heavy_box.abs() < 1e-3,
-        "too heavy to push, moved {heavy_box}"
-    );
+    assert!(mid_box > 0.03 && mid_box < light_box * 0.8, "mid {mid_box} vs light {light_box}");
+    assert!(heavy_box.abs() < 1e-3, "too heavy to push, moved {heavy_box}");
     assert!(
         light_robot > mid_robot && mid_robot > heavy_robot,
         "{light_robot} {mid_robot} {heavy_robot}"
     );
-    assert!(
-        heavy_robot < 0.011,
-        "robot stalls at the heavy box: {heavy_robot}"
-    );
+    assert!(heavy_robot < 0.011, "robot stalls at the heavy box: {heavy_robot}");
 }
 
 #[test]
 fn two_robots_cooperate_to_push_what_one_cannot() {
     let mut arena = ArenaConfig::rectangle(2.0, 1.0);
     arena.boxes.push(BodyConfig {
-        shape: ShapeConfig::Rect {
-            width: 0.05,
-            height: 0.2,
-        },
+        shape: ShapeConfig::Rect { width: 0.05, height: 0.2 },
         position: [0.5, 0.5],
         angle_deg: 0.0,
         mass: 0.09,
@@ -224,11 +177,7 @@ fn two_robots_cooperate_to_push_what_one_cannot() {
         let mut world = World::new(&arena, 3).unwrap();
         let ys = [0.45, 0.55];
         let ids: Vec<_> = (0..n)
-            .map(|k| {
-                world
-                    .add_robot(quiet(), Pose::new(0.44, ys[k], 0.0))
-                    .unwrap()
-            })
+            .map(|k| world.add_robot(quiet(), Pose::new(0.44, ys[k], 0.0)).unwrap())
             .collect();
         for &id in &ids {
             world.set_motors(id, 8, 8);
@@ -254,15 +203,9 @@ fn spinning_in_place_rotates_at_axle_rate() {
         prev = th;
     }
     let p = world.robot(id).pose();
-    assert!(
-        (p.x - 0.5).abs() < 1e-9 && (p.y - 0.5).abs() < 1e-9,
-        "{p:?}"
-    );
+    assert!((p.x - 0.5).abs() < 1e-9 && (p.y - 0.5).abs() < 1e-9, "{p:?}");
     let expected = -(2.0 * 5.0 * 0.008 / khepera::AXLE) * 2.0; // clockwise, 2 s
-    assert!(
-        (total - expected).abs() < 1e-6,
-        "turned {total}, expected {expected}"
-    );
+    assert!((total - expected).abs() < 1e-6, "turned {total}, expected {expected}");
 }
 
 fn reactive_run(seed: u64, steps: usize) -> (Trajectory, u64) {
@@ -292,12 +235,8 @@ fn same_seed_same_trajectory_different_seed_differs() {
     let (b, cb) = reactive_run(11, 300);
     assert_eq!(a, b);
     assert_eq!(ca, cb);
-    let bits = |t: &Trajectory| {
-        t.frames
-            .iter()
-            .map(|f| f.robots[0].pose.x.to_bits())
-            .collect::<Vec<_>>()
-    };
+    let bits =
+        |t: &Trajectory| t.frames.iter().map(|f| f.robots[0].pose.x.to_bits()).collect::<Vec<_>>();
     assert_eq!(bits(&a), bits(&b));
     let (c, _) = reactive_run(12, 300);
     assert_ne!(a, c);
@@ -320,9 +259,7 @@ fn same_seed_same_trajectory_different_seed_differs() {
 fn noise_free_runs_are_seed_independent_with_fixed_start() {
     let run = |seed| {
         let mut world = World::new(&ArenaConfig::default(), seed).unwrap();
-        let id = world
-            .add_robot(quiet(), Pose::new(0.45, 0.15, 1.0))
-            .unwrap();
+        let id = world.add_robot(quiet(), Pose::new(0.45, 0.15, 1.0)).unwrap();
         world.control_step(id, 8, 6, 10.0);
         world.robot(id).pose()
     };
@@ -338,10 +275,7 @@ fn random_placement_never_overlaps() {
     for _ in 0..500 {
         let p = world.random_free_pose(R, 0.0).unwrap();
         let c = p.position();
-        assert!(
-            geometry::point_in_polygon(c, boundary),
-            "outside the arena: {p:?}"
-        );
+        assert!(geometry::point_in_polygon(c, boundary), "outside the arena: {p:?}");
         let n = boundary.len();
         for i in 0..n {
             assert!(
@@ -361,9 +295,7 @@ fn random_placement_never_overlaps() {
         }
     }
     // Placed robots do not move when idle (nothing to push them out of).
-    let ids: Vec<_> = (0..5)
-        .map(|_| world.add_robot_random(quiet(), 0.005).unwrap())
-        .collect();
+    let ids: Vec<_> = (0..5).map(|_| world.add_robot_random(quiet(), 0.005).unwrap()).collect();
     let before: Vec<_> = ids.iter().map(|&i| world.robot(i).pose()).collect();
     world.advance(1.0);
     for (k, &i) in ids.iter().enumerate() {
@@ -383,16 +315,13 @@ fn seg_dist(p: DVec2, a: [f64; 2], b: [f64; 2]) -> f64 {
 fn long_random_runs_never_leave_the_arena() {
     let arena = ArenaConfig::default();
     let mut world = World::new(&arena, 2024).unwrap();
-    let ids: Vec<_> = (0..3)
-        .map(|_| world.add_robot_random(RobotSpec::khepera(), 0.01).unwrap())
-        .collect();
+    let ids: Vec<_> =
+        (0..3).map(|_| world.add_robot_random(RobotSpec::khepera(), 0.01).unwrap()).collect();
     let boundary = arena.walls[0].points.clone();
     let mut k = 0u64;
     for _ in 0..400 {
         for &id in &ids {
-            k = k
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            k = k.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             world.set_action(id, (k >> 33) as usize % khepera::NUM_ACTIONS);
         }
         world.advance(khepera::CONTROL_PERIOD);
@@ -414,18 +343,12 @@ fn long_random_runs_never_leave_the_arena() {
 fn robots_do_not_pass_through_each_other() {
     let mut world = rect_world(1.0, 1.0);
     let a = world.add_robot(quiet(), Pose::new(0.3, 0.5, 0.0)).unwrap();
-    let b = world
-        .add_robot(quiet(), Pose::new(0.7, 0.5, std::f64::consts::PI))
-        .unwrap();
+    let b = world.add_robot(quiet(), Pose::new(0.7, 0.5, std::f64::consts::PI)).unwrap();
     world.set_motors(a, 8, 8);
     world.set_motors(b, 8, 8);
     for _ in 0..1000 {
         world.step();
-        let d = world
-            .robot(a)
-            .pose()
-            .position()
-            .distance(world.robot(b).pose().position());
+        let d = world.robot(a).pose().position().distance(world.robot(b).pose().position());
         assert!(d >= 2.0 * R - 1e-5, "overlap {d}");
     }
     assert_eq!(world.collisions(a), 1);
@@ -479,10 +402,7 @@ fn recording_does_not_change_the_run() {
 #[test]
 fn lights_are_seen_unless_occluded() {
     let mut arena = ArenaConfig::rectangle(1.0, 1.0);
-    arena.lights.push(LightConfig {
-        position: [0.8, 0.5],
-        intensity: 1.0,
-    });
+    arena.lights.push(LightConfig { position: [0.8, 0.5], intensity: 1.0 });
     arena.walls.push(WallConfig {
         points: vec![[0.5, 0.7], [0.5, 0.95]],
         closed: false,
@@ -509,16 +429,9 @@ fn lights_are_seen_unless_occluded() {
 fn geometry_accessors_describe_the_seed_arena() {
     let world = World::new(&ArenaConfig::default(), 0).unwrap();
     let b = world.bounds();
-    assert!(
-        (0.85..1.0).contains(&b.width()) && (0.65..0.8).contains(&b.height()),
-        "{b:?}"
-    );
+    assert!((0.85..1.0).contains(&b.width()) && (0.65..0.8).contains(&b.height()), "{b:?}");
     assert_eq!(world.bodies().count(), 3);
-    assert!(
-        world
-            .bodies()
-            .all(|v| v.kind == BodyKind::Obstacle && v.outline().len() >= 4)
-    );
+    assert!(world.bodies().all(|v| v.kind == BodyKind::Obstacle && v.outline().len() >= 4));
     // Four notches: each adds 4 vertices to the chamfered, kinked border (4·(6+1) = 28).
     assert_eq!(world.walls()[0].points.len(), 28);
 }
@@ -540,10 +453,7 @@ fn world_is_clone_and_send() {
 fn box_pinned_against_wall_stops_robot_without_overlap() {
     let mut arena = ArenaConfig::rectangle(1.0, 1.0);
     arena.boxes.push(BodyConfig {
-        shape: ShapeConfig::Rect {
-            width: 0.05,
-            height: 0.05,
-        },
+        shape: ShapeConfig::Rect { width: 0.05, height: 0.05 },
         position: [0.8, 0.5],
         angle_deg: 0.0,
         mass: 0.01,
@@ -566,10 +476,7 @@ fn box_pinned_against_wall_stops_robot_without_overlap() {
 fn off_centre_push_rotates_the_box() {
     let mut arena = ArenaConfig::rectangle(2.0, 1.0);
     arena.boxes.push(BodyConfig {
-        shape: ShapeConfig::Rect {
-            width: 0.05,
-            height: 0.15,
-        },
+        shape: ShapeConfig::Rect { width: 0.05, height: 0.15 },
         position: [0.5, 0.5],
         angle_deg: 0.0,
         mass: 0.01,
@@ -578,16 +485,11 @@ fn off_centre_push_rotates_the_box() {
     });
     let mut world = World::new(&arena, 1).unwrap();
     // Robot aims at the upper half of the long face.
-    let id = world
-        .add_robot(quiet(), Pose::new(0.44, 0.55, 0.0))
-        .unwrap();
+    let id = world.add_robot(quiet(), Pose::new(0.44, 0.55, 0.0)).unwrap();
     world.control_step(id, 6, 6, 2.0);
     let b = world.body_pose(BodyKind::Box, 0).unwrap();
     assert!(b.x > 0.52, "{b:?}");
-    assert!(
-        b.theta < -0.05,
-        "pushing above the centre turns the box clockwise: {b:?}"
-    );
+    assert!(b.theta < -0.05, "pushing above the centre turns the box clockwise: {b:?}");
 }
 
 #[test]
@@ -599,15 +501,10 @@ fn robot_fits_into_a_corner_notch_and_gets_stuck_there() {
     let mouth = (p(1) + p(4)) * 0.5;
     let end = (p(2) + p(3)) * 0.5;
     let u = (end - mouth).normalize();
-    assert!(
-        (p(1).distance(p(4)) - 0.07).abs() < 1e-9,
-        "notch is 7 cm wide"
-    );
+    assert!((p(1).distance(p(4)) - 0.07).abs() < 1e-9, "notch is 7 cm wide");
     let start = mouth - u * 0.05;
     let mut world = World::new(&arena, 1).unwrap();
-    let id = world
-        .add_robot(quiet(), Pose::new(start.x, start.y, u.y.atan2(u.x)))
-        .unwrap();
+    let id = world.add_robot(quiet(), Pose::new(start.x, start.y, u.y.atan2(u.x))).unwrap();
     world.set_motors(id, 8, 8);
     for _ in 0..600 {
         world.step();
@@ -617,17 +514,11 @@ fn robot_fits_into_a_corner_notch_and_gets_stuck_there() {
         }
     }
     let c = world.robot(id).pose().position();
-    assert!(
-        (c - end).dot(u).abs() < R + 1e-3,
-        "reached the dead end: {c:?}"
-    );
+    assert!((c - end).dot(u).abs() < R + 1e-3, "reached the dead end: {c:?}");
     assert_eq!(world.collisions(id), 1);
     let ir = world.read_ir(id);
     assert!(ir[2] > 800 && ir[3] > 800, "dead end ahead: {ir:?}");
-    assert!(
-        ir[0] > 400 && ir[5] > 400,
-        "notch walls on both sides: {ir:?}"
-    );
+    assert!(ir[0] > 400 && ir[5] > 400, "notch walls on both sides: {ir:?}");
     // Backing out works (the trap is deceptive, not a prison).
     world.control_step(id, -7, -7, 3.0);
     assert!(!world.in_contact(id));

@@ -48,10 +48,7 @@ fn embedded_toml_parses() {
     let exp: Experiment = toml::from_str(text).unwrap();
     exp.arena.validate().unwrap();
     assert_eq!(exp.arena.physics.time_step, 0.005);
-    assert_eq!(
-        exp.arena.physics.wall_friction,
-        PhysicsConfig::default().wall_friction
-    );
+    assert_eq!(exp.arena.physics.wall_friction, PhysicsConfig::default().wall_friction);
     let world = World::new(&exp.arena, 0).unwrap();
     assert_eq!(world.bodies().count(), 2);
     // Polygon bodies are re-centred on their centre of mass (0.2 + 0.04/3).
@@ -75,9 +72,7 @@ fn unknown_fields_are_rejected() {
         mass = 0.03
         floor_friction = 0.4
     "#;
-    let err = toml::from_str::<ArenaConfig>(bad_shape)
-        .unwrap_err()
-        .to_string();
+    let err = toml::from_str::<ArenaConfig>(bad_shape).unwrap_err().to_string();
     assert!(err.contains("depth"), "{err}");
     let bad_kind = r#"
         walls = [{ points = [[0.0, 0.0], [1.0, 0.0]] }]
@@ -101,54 +96,27 @@ fn malformed_configs_name_the_field() {
 
     type Mutation = Box<dyn Fn(&mut ArenaConfig)>;
     let cases: Vec<(Mutation, &str)> = vec![
-        (
-            Box::new(|a| a.physics.time_step = 0.0),
-            "arena.physics.time_step",
-        ),
-        (
-            Box::new(|a| a.physics.contact_spin_damping = 1.5),
-            "arena.physics.contact_spin_damping",
-        ),
-        (
-            Box::new(|a| a.physics.solver_iterations = 0),
-            "arena.physics.solver_iterations",
-        ),
+        (Box::new(|a| a.physics.time_step = 0.0), "arena.physics.time_step"),
+        (Box::new(|a| a.physics.contact_spin_damping = 1.5), "arena.physics.contact_spin_damping"),
+        (Box::new(|a| a.physics.solver_iterations = 0), "arena.physics.solver_iterations"),
         (Box::new(|a| a.walls.clear()), "arena.walls"),
-        (
-            Box::new(|a| a.walls[0].points.truncate(2)),
-            "arena.walls[0].points",
-        ),
-        (
-            Box::new(|a| a.walls[0].points[3] = [f64::NAN, 0.0]),
-            "arena.walls[0].points[3]",
-        ),
-        (
-            Box::new(|a| a.walls[0].closed = false),
-            "arena.walls[0].boundary",
-        ),
-        (
-            Box::new(|a| a.obstacles[0].floor_friction = -0.1),
-            "arena.obstacles[0].floor_friction",
-        ),
+        (Box::new(|a| a.walls[0].points.truncate(2)), "arena.walls[0].points"),
+        (Box::new(|a| a.walls[0].points[3] = [f64::NAN, 0.0]), "arena.walls[0].points[3]"),
+        (Box::new(|a| a.walls[0].closed = false), "arena.walls[0].boundary"),
+        (Box::new(|a| a.obstacles[0].floor_friction = -0.1), "arena.obstacles[0].floor_friction"),
         (
             Box::new(|a| a.obstacles[0].shape = ShapeConfig::Circle { radius: 0.0 }),
             "arena.obstacles[0].shape.radius",
         ),
         (
             Box::new(|a| {
-                a.obstacles[1].shape = ShapeConfig::Polygon {
-                    points: vec![[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]],
-                }
+                a.obstacles[1].shape =
+                    ShapeConfig::Polygon { points: vec![[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]] }
             }),
             "arena.obstacles[1].shape.points",
         ),
         (
-            Box::new(|a| {
-                a.lights.push(LightConfig {
-                    position: [0.1, 0.1],
-                    intensity: -2.0,
-                })
-            }),
+            Box::new(|a| a.lights.push(LightConfig { position: [0.1, 0.1], intensity: -2.0 })),
             "arena.lights[0].intensity",
         ),
     ];
@@ -172,22 +140,13 @@ fn bad_robot_specs_are_rejected_not_panicking() {
     let mut spec = RobotSpec::khepera();
     spec.axle = 0.2;
     assert!(world.add_robot(spec, Pose::new(0.45, 0.35, 0.0)).is_err());
-    assert!(
-        world
-            .add_robot(RobotSpec::khepera(), Pose::new(f64::NAN, 0.0, 0.0))
-            .is_err()
-    );
+    assert!(world.add_robot(RobotSpec::khepera(), Pose::new(f64::NAN, 0.0, 0.0)).is_err());
     // Motor levels out of range are clamped to the Khepera's −7..=8.
-    let id = world
-        .add_robot(RobotSpec::khepera(), Pose::new(0.45, 0.35, 0.0))
-        .unwrap();
+    let id = world.add_robot(RobotSpec::khepera(), Pose::new(0.45, 0.35, 0.0)).unwrap();
     world.set_motors(id, 100, -100);
     assert_eq!(world.robot(id).levels(), (8, -7));
     assert!(!world.set_action(id, 256));
     // A crowded arena reports failure instead of looping forever.
     let mut tiny = World::new(&ArenaConfig::rectangle(0.05, 0.05), 0).unwrap();
-    assert!(matches!(
-        tiny.random_free_pose(0.0275, 0.0),
-        Err(SimError::NoFreePose { .. })
-    ));
+    assert!(matches!(tiny.random_free_pose(0.0275, 0.0), Err(SimError::NoFreePose { .. })));
 }

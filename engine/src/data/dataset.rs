@@ -81,7 +81,8 @@ impl Dataset {
             }
         }
         if self.integer
-            && let Some(v) = self.columns.iter().flatten().chain(&self.target).find(|v| v.fract() != 0.0)
+            && let Some(v) =
+                self.columns.iter().flatten().chain(&self.target).find(|v| v.fract() != 0.0)
         {
             return Err(DataError::Shape(format!("integer dataset holds non-integer value {v}")));
         }
@@ -108,11 +109,7 @@ impl Dataset {
 
     /// True if every input and target value is a finite exact integer.
     pub fn is_integer_valued(&self) -> bool {
-        self.columns
-            .iter()
-            .flatten()
-            .chain(&self.target)
-            .all(|v| v.is_finite() && v.fract() == 0.0)
+        self.columns.iter().flatten().chain(&self.target).all(|v| v.is_finite() && v.fract() == 0.0)
     }
 
     /// The dataset restricted to the given rows, in the given order.
@@ -164,8 +161,11 @@ impl Dataset {
         target: &str,
         inputs: Option<&[String]>,
     ) -> Result<Dataset, DataError> {
-        let file = File::open(path)
-            .map_err(|source| DataError::Io { path: path.to_path_buf(), action: "read", source })?;
+        let file = File::open(path).map_err(|source| DataError::Io {
+            path: path.to_path_buf(),
+            action: "read",
+            source,
+        })?;
         Self::from_csv_reader_select(file, &path.display().to_string(), target, inputs)
     }
 
@@ -187,14 +187,23 @@ impl Dataset {
         inputs: Option<&[String]>,
     ) -> Result<Dataset, DataError> {
         let (names, columns, target_values) = read_csv(reader, source_name, Some(target), inputs)?;
-        Ok(Dataset { names, columns, target: target_values, target_name: target.to_string(), integer: false })
+        Ok(Dataset {
+            names,
+            columns,
+            target: target_values,
+            target_name: target.to_string(),
+            integer: false,
+        })
     }
 
     /// Reads just the named input columns of a CSV file (no target needed): what applying a
     /// saved model to new data takes. Other columns are ignored.
     pub fn read_columns(path: &Path, inputs: &[String]) -> Result<Vec<Vec<f64>>, DataError> {
-        let file = File::open(path)
-            .map_err(|source| DataError::Io { path: path.to_path_buf(), action: "read", source })?;
+        let file = File::open(path).map_err(|source| DataError::Io {
+            path: path.to_path_buf(),
+            action: "read",
+            source,
+        })?;
         let (_, columns, _) = read_csv(file, &path.display().to_string(), None, Some(inputs))?;
         Ok(columns)
     }
@@ -207,123 +216,125 @@ fn read_csv<R: Read>(
     target: Option<&str>,
     inputs: Option<&[String]>,
 ) -> Result<(Vec<String>, Vec<Vec<f64>>, Vec<f64>), DataError> {
-        let src = source_name.to_string();
-        let mut rdr = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .flexible(true)
-            .trim(csv::Trim::All)
-            .from_reader(reader);
-        let header = rdr.headers().map_err(|e| csv_error(&src, e))?.clone();
-        if header.is_empty() || (header.len() == 1 && header[0].is_empty()) {
-            return Err(DataError::EmptyFile { source_name: src });
+    let src = source_name.to_string();
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(reader);
+    let header = rdr.headers().map_err(|e| csv_error(&src, e))?.clone();
+    if header.is_empty() || (header.len() == 1 && header[0].is_empty()) {
+        return Err(DataError::EmptyFile { source_name: src });
+    }
+    let header: Vec<String> = header.iter().map(str::to_string).collect();
+    let mut position: HashMap<&str, usize> = HashMap::new();
+    for (i, name) in header.iter().enumerate() {
+        if name.is_empty() {
+            return Err(DataError::EmptyColumnName { source_name: src, position: i + 1 });
         }
-        let header: Vec<String> = header.iter().map(str::to_string).collect();
-        let mut position: HashMap<&str, usize> = HashMap::new();
-        for (i, name) in header.iter().enumerate() {
-            if name.is_empty() {
-                return Err(DataError::EmptyColumnName { source_name: src, position: i + 1 });
-            }
-            if let Some(j) = position.insert(name, i) {
-                return Err(DataError::DuplicateColumn {
-                    source_name: src,
-                    column: name.clone(),
-                    first: j + 1,
-                    second: i + 1,
-                });
-            }
-        }
-        let available = || header.iter().map(|h| format!("'{h}'")).collect::<Vec<_>>().join(", ");
-        let target_col = match target {
-            Some(target) => match position.get(target) {
-                Some(&c) => Some(c),
-                None => {
-                    return Err(DataError::MissingColumn {
-                        source_name: src.clone(),
-                        role: "target",
-                        column: target.to_string(),
-                        available: available(),
-                    });
-                }
-            },
-            None => None,
-        };
-        let input_cols: Vec<usize> = match inputs {
-            None => (0..header.len()).filter(|&i| Some(i) != target_col).collect(),
-            Some(sel) => {
-                let mut cols = Vec::with_capacity(sel.len());
-                for name in sel {
-                    let Some(&c) = position.get(name.as_str()) else {
-                        return Err(DataError::MissingColumn {
-                            source_name: src.clone(),
-                            role: "input",
-                            column: name.clone(),
-                            available: available(),
-                        });
-                    };
-                    if Some(c) == target_col {
-                        return Err(DataError::BadSelection {
-                            source_name: src,
-                            message: format!("input selection includes the target column '{name}'"),
-                        });
-                    }
-                    if cols.contains(&c) {
-                        return Err(DataError::BadSelection {
-                            source_name: src,
-                            message: format!("input column '{name}' is selected twice"),
-                        });
-                    }
-                    cols.push(c);
-                }
-                cols
-            }
-        };
-        if input_cols.is_empty() {
-            return Err(DataError::BadSelection {
+        if let Some(j) = position.insert(name, i) {
+            return Err(DataError::DuplicateColumn {
                 source_name: src,
-                message: format!("no input columns (only the target '{}')", target.unwrap_or("")),
+                column: name.clone(),
+                first: j + 1,
+                second: i + 1,
             });
         }
-
-        let mut columns: Vec<Vec<f64>> = vec![Vec::new(); input_cols.len()];
-        let mut target_values = Vec::new();
-        let mut rows = 0usize;
-        let mut record = csv::StringRecord::new();
-        loop {
-            match rdr.read_record(&mut record) {
-                Ok(true) => {}
-                Ok(false) => break,
-                Err(e) => return Err(csv_error(&src, e)),
-            }
-            let line = record.position().map_or(0, |p| p.line());
-            if record.len() != header.len() {
-                return Err(DataError::RaggedRow {
-                    source_name: src,
-                    line,
-                    found: record.len(),
-                    expected: header.len(),
+    }
+    let available = || header.iter().map(|h| format!("'{h}'")).collect::<Vec<_>>().join(", ");
+    let target_col = match target {
+        Some(target) => match position.get(target) {
+            Some(&c) => Some(c),
+            None => {
+                return Err(DataError::MissingColumn {
+                    source_name: src.clone(),
+                    role: "target",
+                    column: target.to_string(),
+                    available: available(),
                 });
             }
-            let cell = |c: usize| parse_cell(&src, line, &header[c], &record[c]);
-            for (k, &c) in input_cols.iter().enumerate() {
-                columns[k].push(cell(c)?);
+        },
+        None => None,
+    };
+    let input_cols: Vec<usize> = match inputs {
+        None => (0..header.len()).filter(|&i| Some(i) != target_col).collect(),
+        Some(sel) => {
+            let mut cols = Vec::with_capacity(sel.len());
+            for name in sel {
+                let Some(&c) = position.get(name.as_str()) else {
+                    return Err(DataError::MissingColumn {
+                        source_name: src.clone(),
+                        role: "input",
+                        column: name.clone(),
+                        available: available(),
+                    });
+                };
+                if Some(c) == target_col {
+                    return Err(DataError::BadSelection {
+                        source_name: src,
+                        message: format!("input selection includes the target column '{name}'"),
+                    });
+                }
+                if cols.contains(&c) {
+                    return Err(DataError::BadSelection {
+                        source_name: src,
+                        message: format!("input column '{name}' is selected twice"),
+                    });
+                }
+                cols.push(c);
             }
-            if let Some(t) = target_col {
-                target_values.push(cell(t)?);
-            }
-            rows += 1;
+            cols
         }
-        if rows == 0 {
-            return Err(DataError::NoData { source_name: src });
+    };
+    if input_cols.is_empty() {
+        return Err(DataError::BadSelection {
+            source_name: src,
+            message: format!("no input columns (only the target '{}')", target.unwrap_or("")),
+        });
+    }
+
+    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); input_cols.len()];
+    let mut target_values = Vec::new();
+    let mut rows = 0usize;
+    let mut record = csv::StringRecord::new();
+    loop {
+        match rdr.read_record(&mut record) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => return Err(csv_error(&src, e)),
         }
-        Ok((input_cols.iter().map(|&c| header[c].clone()).collect(), columns, target_values))
+        let line = record.position().map_or(0, |p| p.line());
+        if record.len() != header.len() {
+            return Err(DataError::RaggedRow {
+                source_name: src,
+                line,
+                found: record.len(),
+                expected: header.len(),
+            });
+        }
+        let cell = |c: usize| parse_cell(&src, line, &header[c], &record[c]);
+        for (k, &c) in input_cols.iter().enumerate() {
+            columns[k].push(cell(c)?);
+        }
+        if let Some(t) = target_col {
+            target_values.push(cell(t)?);
+        }
+        rows += 1;
+    }
+    if rows == 0 {
+        return Err(DataError::NoData { source_name: src });
+    }
+    Ok((input_cols.iter().map(|&c| header[c].clone()).collect(), columns, target_values))
 }
 
 impl Dataset {
-
     /// Writes the dataset as CSV (inputs in order, then the target) to a file.
     pub fn to_csv(&self, path: &Path) -> Result<(), DataError> {
-        let file = File::create(path)
-            .map_err(|source| DataError::Io { path: path.to_path_buf(), action: "create", source })?;
+        let file = File::create(path).map_err(|source| DataError::Io {
+            path: path.to_path_buf(),
+            action: "create",
+            source,
+        })?;
         self.write_csv(std::io::BufWriter::new(file), &path.display().to_string())
     }
 

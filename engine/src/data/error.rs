@@ -50,7 +50,9 @@ pub enum DataError {
     EmptyColumnName { source_name: String, position: usize },
 
     /// Two header fields have the same name (positions are 1-based).
-    #[error("{source_name} line 1: duplicate column name '{column}' (columns {first} and {second})")]
+    #[error(
+        "{source_name} line 1: duplicate column name '{column}' (columns {first} and {second})"
+    )]
     DuplicateColumn { source_name: String, column: String, first: usize, second: usize },
 
     /// A requested column (target or selected input) is not in the header.

@@ -284,7 +284,9 @@ fn tokenize(src: &str) -> Result<Vec<Token>, ParseError> {
         let pos = i + 1;
         if c.is_whitespace() {
             i += 1;
-        } else if c.is_ascii_digit() || (c == '.' && chars.get(i + 1).is_some_and(|d| d.is_ascii_digit())) {
+        } else if c.is_ascii_digit()
+            || (c == '.' && chars.get(i + 1).is_some_and(|d| d.is_ascii_digit()))
+        {
             let start = i;
             while i < chars.len() && (chars[i].is_ascii_digit() || chars[i] == '.') {
                 i += 1;
@@ -407,7 +409,10 @@ impl<'a> Parser<'a> {
             }
             Some(t) => Err(self.error_at(
                 t.pos,
-                format!("expected ')' to close '(' at position {open_pos}, found {}", t.kind.describe()),
+                format!(
+                    "expected ')' to close '(' at position {open_pos}, found {}",
+                    t.kind.describe()
+                ),
             )),
             None => Err(self.error_at(
                 self.end_pos(),
@@ -460,11 +465,15 @@ impl<'a> Parser<'a> {
                 } else {
                     self.variables.join(", ")
                 };
-                Err(self.error_at(tok.pos, format!("unknown variable '{name}' (variables: {vars})")))
+                Err(self
+                    .error_at(tok.pos, format!("unknown variable '{name}' (variables: {vars})")))
             }
             other => Err(self.error_at(
                 tok.pos,
-                format!("unexpected {}, expected a number, variable, function or '('", other.describe()),
+                format!(
+                    "unexpected {}, expected a number, variable, function or '('",
+                    other.describe()
+                ),
             )),
         }
     }

@@ -107,9 +107,9 @@ impl FromStr for Range {
         }
         match kind {
             'U' | 'u' => {
-                let n: usize = parts[2]
-                    .parse()
-                    .map_err(|_| bad(&format!("count '{}' is not a non-negative integer", parts[2])))?;
+                let n: usize = parts[2].parse().map_err(|_| {
+                    bad(&format!("count '{}' is not a non-negative integer", parts[2]))
+                })?;
                 if n == 0 {
                     return Err(bad("count must be at least 1"));
                 }
@@ -160,7 +160,9 @@ impl TryFrom<BTreeMap<String, String>> for Sampling {
     type Error = String;
     fn try_from(map: BTreeMap<String, String>) -> Result<Sampling, String> {
         if map.is_empty() {
-            return Err("empty sampling table; give `all = \"...\"` or one range per variable".into());
+            return Err(
+                "empty sampling table; give `all = \"...\"` or one range per variable".into()
+            );
         }
         if let Some(all) = map.get("all") {
             if map.len() > 1 {
@@ -193,6 +195,21 @@ impl fmt::Display for Sampling {
 }
 
 impl Sampling {
+    /// The same sampling with `rows` uniform points per variable: a bigger (or smaller)
+    /// version of a `U[...]` set. Grids have no row count to change: `None`.
+    pub fn with_rows(&self, rows: usize) -> Option<Sampling> {
+        let resize = |r: &Range| match *r {
+            Range::Uniform { lo, hi, .. } => Some(Range::Uniform { lo, hi, n: rows }),
+            Range::Grid { .. } => None,
+        };
+        Some(match self {
+            Sampling::All(r) => Sampling::All(resize(r)?),
+            Sampling::PerVariable(m) => Sampling::PerVariable(
+                m.iter().map(|(k, r)| Some((k.clone(), resize(r)?))).collect::<Option<_>>()?,
+            ),
+        })
+    }
+
     /// The range for each of `variables`, in order, checked for consistency.
     pub fn ranges(&self, variables: &[String]) -> Result<Vec<Range>, String> {
         let ranges: Vec<Range> = match self {
@@ -206,7 +223,11 @@ impl Sampling {
                 }
                 variables
                     .iter()
-                    .map(|v| m.get(v).copied().ok_or_else(|| format!("no sampling range for variable '{v}'")))
+                    .map(|v| {
+                        m.get(v)
+                            .copied()
+                            .ok_or_else(|| format!("no sampling range for variable '{v}'"))
+                    })
                     .collect::<Result<_, _>>()?
             }
         };
@@ -236,7 +257,9 @@ fn rows_of(ranges: &[Range]) -> Option<usize> {
     match ranges.first() {
         None => Some(0),
         Some(Range::Uniform { n, .. }) => Some(*n),
-        Some(Range::Grid { .. }) => ranges.iter().try_fold(1usize, |acc, r| acc.checked_mul(r.len())),
+        Some(Range::Grid { .. }) => {
+            ranges.iter().try_fold(1usize, |acc, r| acc.checked_mul(r.len()))
+        }
     }
 }
 
@@ -284,7 +307,10 @@ impl Problem {
     /// Checks names, formula and samplings.
     pub fn validate(&self) -> Result<(), DataError> {
         if self.name.trim().is_empty() {
-            return Err(DataError::InvalidProblem { problem: self.name.clone(), message: "empty name".into() });
+            return Err(DataError::InvalidProblem {
+                problem: self.name.clone(),
+                message: "empty name".into(),
+            });
         }
         if self.variables.is_empty() {
             return Err(self.invalid("no variables"));
@@ -305,9 +331,12 @@ impl Problem {
         }
         self.expr()?;
         for (set, s) in [("train", &self.train), ("test", &self.test)] {
-            let ranges = s.ranges(&self.variables).map_err(|m| self.invalid(format!("{set}: {m}")))?;
+            let ranges =
+                s.ranges(&self.variables).map_err(|m| self.invalid(format!("{set}: {m}")))?;
             if self.integer && !ranges.iter().all(Range::bounds_integral) {
-                return Err(self.invalid(format!("{set}: integer problem needs integer bounds and steps")));
+                return Err(
+                    self.invalid(format!("{set}: integer problem needs integer bounds and steps"))
+                );
             }
         }
         Ok(())
@@ -348,8 +377,10 @@ impl Problem {
         set: &'static str,
         seed: u64,
     ) -> Result<Dataset, DataError> {
-        let gen_err = |message: String| DataError::Generation { problem: self.name.clone(), set, message };
-        let ranges = sampling.ranges(&self.variables).map_err(|m| self.invalid(format!("{set}: {m}")))?;
+        let gen_err =
+            |message: String| DataError::Generation { problem: self.name.clone(), set, message };
+        let ranges =
+            sampling.ranges(&self.variables).map_err(|m| self.invalid(format!("{set}: {m}")))?;
         let nv = ranges.len();
         let rows = rows_of(&ranges).unwrap_or(0);
         let mut columns: Vec<Vec<f64>> = vec![Vec::with_capacity(rows); nv];
@@ -358,7 +389,9 @@ impl Problem {
                 let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
                 for _ in 0..rows {
                     for (col, r) in columns.iter_mut().zip(&ranges) {
-                        let Range::Uniform { lo, hi, .. } = *r else { unreachable!("checked by ranges()") };
+                        let Range::Uniform { lo, hi, .. } = *r else {
+                            unreachable!("checked by ranges()")
+                        };
                         let v = if self.integer {
                             rng.random_range(lo as i64..=hi as i64) as f64
                         } else {
@@ -383,8 +416,9 @@ impl Problem {
         if self.integer {
             for (col, name) in columns.iter_mut().zip(&self.variables) {
                 for v in col.iter_mut() {
-                    *v = exact_integer(*v)
-                        .ok_or_else(|| gen_err(format!("input '{name}' value {v} is not an integer")))?;
+                    *v = exact_integer(*v).ok_or_else(|| {
+                        gen_err(format!("input '{name}' value {v} is not an integer"))
+                    })?;
                 }
             }
         }
@@ -407,7 +441,8 @@ impl Problem {
                 return Err(gen_err(format!("formula gives {y} at {}", at())));
             }
             if self.integer {
-                y = exact_integer(y).ok_or_else(|| gen_err(format!("formula gives non-integer {y} at {}", at())))?;
+                y = exact_integer(y)
+                    .ok_or_else(|| gen_err(format!("formula gives non-integer {y} at {}", at())))?;
             }
             target.push(y);
         }
@@ -462,7 +497,9 @@ pub fn parse_problems(src: &str, source_name: &str) -> Result<Vec<Problem>, Data
 static BUILTIN: OnceLock<Result<Vec<Problem>, String>> = OnceLock::new();
 
 fn load_builtin() -> &'static Result<Vec<Problem>, String> {
-    BUILTIN.get_or_init(|| parse_problems(BUILTIN_TOML, "sr-benchmarks.toml").map_err(|e| e.to_string()))
+    BUILTIN.get_or_init(|| {
+        parse_problems(BUILTIN_TOML, "sr-benchmarks.toml").map_err(|e| e.to_string())
+    })
 }
 
 /// The built-in problems, parsed once. Empty only if the embedded file were broken, which
@@ -518,9 +555,20 @@ mod tests {
 
     #[test]
     fn range_parse_errors() {
-        for bad in ["U[1, 0, 5]", "E[0, 1, 0]", "U[0, 1]", "X[0, 1, 2]", "U[0, 1, 2.5]", "E 0,1,1", "U[0, 1, 0]"] {
+        for bad in [
+            "U[1, 0, 5]",
+            "E[0, 1, 0]",
+            "U[0, 1]",
+            "X[0, 1, 2]",
+            "U[0, 1, 2.5]",
+            "E 0,1,1",
+            "U[0, 1, 0]",
+        ] {
             assert!(bad.parse::<Range>().is_err(), "{bad}");
         }
-        assert_eq!("U[-1, 1, 20]".parse::<Range>().unwrap(), Range::Uniform { lo: -1.0, hi: 1.0, n: 20 });
+        assert_eq!(
+            "U[-1, 1, 20]".parse::<Range>().unwrap(),
+            Range::Uniform { lo: -1.0, hi: 1.0, n: 20 }
+        );
     }
 }
