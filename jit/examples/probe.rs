@@ -16,7 +16,7 @@ fn main() {
     let m = bench_machine(Kind::F32);
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
     let code = effective_program(&m, len, &mut rng);
-    let s = JitSettings { groups, single_pass: sp, ..JitSettings::default() };
+    let s = JitSettings { groups, single_pass: sp, reload_inputs: std::env::var("RELOAD").map_or(true, |v| v == "1"), rematerialize_constants: std::env::var("REMAT").is_ok_and(|v| v == "1"), opt_speed: std::env::var("SPEED").is_ok_and(|v| v == "1"), ..JitSettings::default() };
     let isa = s.isa().unwrap();
     let mut ctx = Context::new();
     let mut fctx = FunctionBuilderContext::new();
@@ -27,7 +27,7 @@ fn main() {
     for _ in 0..n {
         let t = Instant::now();
         ctx.clear();
-        codegen::build::<f32>(&mut ctx.func, &mut fctx, &code, &m, entry, groups, isa.default_call_conv(), isa.frontend_config());
+        codegen::build::<f32>(&mut ctx.func, &mut fctx, &code, &m, entry, &s, isa.default_call_conv(), isa.frontend_config());
         tb += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let c = ctx.compile(&*isa, &mut ControlPlane::default()).unwrap();

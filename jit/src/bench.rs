@@ -15,7 +15,7 @@ use evojit_engine::interp::Prepared;
 use evojit_engine::isa::{Instr, Operand};
 use evojit_engine::machine::{Kind, MachineSpec};
 use rand::{RngExt, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
+pub use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 

@@ -21,6 +21,11 @@ pub struct JitSettings {
     /// Independent groups of 4 cases interleaved per loop iteration (1, 2 or 4): hides the
     /// latency of dependent vector instructions.
     pub groups: usize,
+    /// Load an input vector from memory at every use instead of keeping it in a register for
+    /// the whole iteration: trades (cheap, L1-resident) loads for register pressure.
+    pub reload_inputs: bool,
+    /// Materialise splatted constants at every use instead of once per iteration (same trade).
+    pub rematerialize_constants: bool,
 }
 
 impl Default for JitSettings {
@@ -30,6 +35,8 @@ impl Default for JitSettings {
             single_pass: true,
             verifier: cfg!(debug_assertions),
             groups: 2,
+            reload_inputs: true,
+            rematerialize_constants: false,
         }
     }
 }

@@ -154,12 +154,14 @@ struct Gen<'a, 'b, T> {
     cols: Vec<V>,
     consts: HashMap<u32, V>,
     call_conv: CallConv,
+    reload_inputs: bool,
+    remat_consts: bool,
     _t: std::marker::PhantomData<T>,
 }
 
 impl<T: JitValue> Gen<'_, '_, T> {
     fn splat(&mut self, c: T) -> V {
-        if let Some(&v) = self.consts.get(&c.bits()) {
+        if !self.remat_consts && let Some(&v) = self.consts.get(&c.bits()) {
             return v;
         }
         let s = match T::KIND {
@@ -181,7 +183,9 @@ impl<T: JitValue> Gen<'_, '_, T> {
                 for (g, slot) in v.iter_mut().enumerate().take(self.groups) {
                     *slot = self.b.ins().load(T::VECTOR, flags(), addr, (16 * g) as i32);
                 }
-                regs[r as usize] = Reg::Dyn(v);
+                if !self.reload_inputs {
+                    regs[r as usize] = Reg::Dyn(v);
+                }
                 v
             }
         }
@@ -325,10 +329,11 @@ pub fn build<T: JitValue>(
     code: &[Instr],
     machine: &MachineSpec,
     entry: Entry,
-    groups: usize,
+    settings: &crate::settings::JitSettings,
     call_conv: CallConv,
     frontend: cranelift_codegen::isa::TargetFrontendConfig,
 ) {
+    let groups = settings.groups;
     assert!((1..=MAX_GROUPS).contains(&groups));
     func.signature = signature(call_conv);
     let mut b = FunctionBuilder::new(func, fctx);
@@ -392,6 +397,8 @@ pub fn build<T: JitValue>(
         cols,
         consts: HashMap::new(),
         call_conv,
+        reload_inputs: settings.reload_inputs,
+        remat_consts: settings.rematerialize_constants,
         _t: std::marker::PhantomData,
     };
 

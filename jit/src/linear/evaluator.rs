@@ -70,7 +70,7 @@ impl Compiler {
                 || (Context::new(), FunctionBuilderContext::new()),
                 |(ctx, fctx), code| {
                     ctx.clear();
-                    codegen::build::<T>(&mut ctx.func, fctx, code, machine, entry, groups, cc, self.isa.frontend_config());
+                    codegen::build::<T>(&mut ctx.func, fctx, code, machine, entry, &self.settings, cc, self.isa.frontend_config());
                     let compiled = ctx
                         .compile(&*self.isa, &mut ControlPlane::default())
                         .map_err(|e| JitError::Codegen(format!("{:?}", e.inner)))?;

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Runs every cargo-fuzz target of fuzz/ for N seconds each (default 60).
+# Usage: scripts/fuzz.sh [SECONDS]   (needs a nightly toolchain; installs cargo-fuzz if missing)
+set -euo pipefail
+secs="${1:-60}"
+cd "$(dirname "$0")/../fuzz"
+if ! cargo +nightly fuzz --version >/dev/null 2>&1; then
+    cargo install cargo-fuzz
+fi
+for target in $(cargo +nightly fuzz list); do
+    echo "== fuzzing $target for ${secs}s"
+    mkdir -p "corpus/$target"
+    cargo +nightly fuzz run "$target" "corpus/$target" -- -max_total_time="$secs" -max_len=4096 -rss_limit_mb=4096
+done

@@ -1,0 +1,97 @@
+//! The JIT behind the `Evaluator` interface: scores equal to the interpreter's, independent of
+//! the thread count, and `AutoEvaluator` decisions counted deterministically.
+
+use evojit_engine::evaluator::{BackendKind, Evaluator, InterpPath, Interpreter};
+use evojit_engine::fitness::{FitnessSpec, Score, TargetStats};
+use evojit_engine::machine::Kind;
+use evojit_engine::{Cases, Program, isa};
+use evojit_jit::bench::{Xoshiro256PlusPlus, bench_machine, effective_program, random_cases};
+use evojit_jit::{AutoEvaluator, JitEvaluator, evaluator};
+use rand::{RngExt, SeedableRng};
+
+fn population(kind: Kind, n: usize, rng: &mut Xoshiro256PlusPlus) -> Vec<Program> {
+    let m = bench_machine(kind);
+    (0..n)
+        .map(|k| {
+            if k % 3 == 0 {
+                Program::new((0..rng.random_range(0..60)).map(|_| isa::repair(rng.random(), &m)).collect())
+            } else {
+                let len = rng.random_range(1..80);
+                Program::new(effective_program(&m, len, rng).iter().map(isa::encode).collect())
+            }
+        })
+        .collect()
+}
+
+fn same_scores(a: &[Score], b: &[Score]) -> bool {
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(x, y)| {
+            x.error.to_bits() == y.error.to_bits()
+                && x.scale.map(|(p, q)| (p.to_bits(), q.to_bits())) == y.scale.map(|(p, q)| (p.to_bits(), q.to_bits()))
+        })
+}
+
+fn check_kind<T: evojit_jit::JitValue>(kind: Kind) {
+    let m = bench_machine(kind);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+    let pop = population(kind, 48, &mut rng);
+    let refs: Vec<&Program> = pop.iter().collect();
+    let interp = Interpreter::new(InterpPath::Batched);
+    let jit = JitEvaluator::new();
+    for n in [1usize, 13, 64, 301] {
+        let cases: Cases<T> = random_cases(&m, n, &mut rng);
+        let stats = TargetStats::of(&cases);
+        for spec in [FitnessSpec::sae(), FitnessSpec::scaled_mse(), FitnessSpec { metric: evojit_engine::Metric::Mse, linear_scaling: false }] {
+            let want = interp.score(&m, &refs, &cases, &stats, &spec);
+            let got = jit.score(&m, &refs, &cases, &stats, &spec);
+            assert!(same_scores(&want, &got), "{kind:?} n={n} {spec:?}");
+            for threads in [1, 2, 3] {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                let again = pool.install(|| jit.score(&m, &refs, &cases, &stats, &spec));
+                assert!(same_scores(&want, &again), "thread count {threads} changed scores");
+            }
+        }
+        for p in &refs[..8] {
+            let want = interp.predict(&m, p, &cases);
+            let got = Evaluator::<T>::predict(&jit, &m, p, &cases);
+            assert_eq!(format!("{want:?}"), format!("{got:?}"));
+        }
+    }
+}
+
+#[test]
+fn jit_scores_match_interpreter_any_thread_count_f32() {
+    check_kind::<f32>(Kind::F32);
+}
+
+#[test]
+fn jit_scores_match_interpreter_any_thread_count_i32() {
+    check_kind::<i32>(Kind::I32);
+}
+
+#[test]
+fn auto_counts_deterministic_decisions() {
+    let m = bench_machine(Kind::F32);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    let long = Program::new(effective_program(&m, 100, &mut rng).iter().map(isa::encode).collect());
+    let short = Program::new(effective_program(&m, 2, &mut rng).iter().map(isa::encode).collect());
+    let auto = AutoEvaluator::with_threshold(JitEvaluator::new(), 100 * 50);
+    let cases: Cases<f32> = random_cases(&m, 50, &mut rng);
+    let stats = TargetStats::of(&cases);
+    let scores = auto.score(&m, &[&long, &short, &long], &cases, &stats, &FitnessSpec::scaled_mse());
+    let want = Interpreter::default().score(&m, &[&long, &short, &long], &cases, &stats, &FitnessSpec::scaled_mse());
+    assert!(same_scores(&scores, &want));
+    let s = Evaluator::<f32>::stats(&auto);
+    assert_eq!((s.interpreted, s.compiled), (1, 2));
+    assert!(s.compile_ns > 0);
+    assert!(auto.should_compile(100, 50) && !auto.should_compile(2, 50));
+}
+
+#[test]
+fn factory_builds_every_backend() {
+    for kind in [BackendKind::Interp, BackendKind::Jit, BackendKind::Auto] {
+        let e = evaluator::<f32>(kind);
+        let i = evaluator::<i32>(kind);
+        assert_eq!(e.name(), i.name());
+    }
+}
