@@ -35,7 +35,7 @@ impl Default for JitSettings {
             single_pass: true,
             verifier: cfg!(debug_assertions),
             groups: 2,
-            reload_inputs: true,
+            reload_inputs: false,
             rematerialize_constants: false,
         }
     }
@@ -51,6 +51,17 @@ pub enum IsaError {
 }
 
 impl JitSettings {
+    /// The setting for very large case counts, where run time dominates compile time:
+    /// backtracking register allocation and 4 interleaved groups (≈1.5× faster code, ≈4×
+    /// slower compilation; see the crate docs for measurements).
+    pub fn tuned() -> JitSettings {
+        JitSettings {
+            single_pass: false,
+            groups: 4,
+            ..JitSettings::default()
+        }
+    }
+
     /// The host ISA with these settings (native CPU features: SSE4.1 is needed for `pmulld`).
     pub fn isa(&self) -> Result<OwnedTargetIsa, IsaError> {
         let mut flags = settings::builder();
@@ -64,6 +75,9 @@ impl JitSettings {
             if self.single_pass { "single_pass" } else { "backtracking" },
         )?;
         set(&mut flags, "enable_verifier", if self.verifier { "true" } else { "false" })?;
+        // Nothing unwinds through generated code (the only calls are to non-panicking
+        // `extern "C"` functions), so skip building unwind tables.
+        set(&mut flags, "unwind_info", "false")?;
         // Code is copied byte-for-byte into a JIT module: nothing may need relocation.
         set(&mut flags, "is_pic", "false")?;
         let builder = cranelift_native::builder().map_err(|e| IsaError::Host(e.to_string()))?;

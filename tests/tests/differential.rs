@@ -11,10 +11,26 @@ use std::sync::LazyLock;
 use evojit_engine::isa::{self, Instr, Op, Operand};
 use evojit_engine::machine::{Kind, MachineSpec};
 use evojit_engine::{Cases, Program};
-use evojit_jit::{JitEvaluator, diff};
+use evojit_jit::{JitEvaluator, JitSettings, diff};
 use proptest::prelude::*;
 
 static JIT: LazyLock<JitEvaluator> = LazyLock::new(JitEvaluator::new);
+
+/// The other code-generation settings (group counts, register allocators, optimiser), each
+/// checked on fewer programs.
+static VARIANTS: LazyLock<Vec<JitEvaluator>> = LazyLock::new(|| {
+    let d = JitSettings::default();
+    [
+        JitSettings::tuned(),
+        JitSettings { groups: 1, ..d.clone() },
+        JitSettings { groups: 4, ..d.clone() },
+        JitSettings { opt_speed: true, reload_inputs: true, ..d.clone() },
+        JitSettings { groups: 3, rematerialize_constants: true, single_pass: false, ..d },
+    ]
+    .into_iter()
+    .map(|s| JitEvaluator::with_settings(s).expect("host ISA"))
+    .collect()
+});
 
 const INT_OPS: [Op; 9] = [Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Shl, Op::Shr, Op::And, Op::Or, Op::Xor];
 const FLOAT_OPS: [Op; 10] = [Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Sqrt, Op::Abs];
@@ -141,5 +157,21 @@ proptest! {
     fn jit_matches_interpreter_f32((m, p, cases) in scenario::<f32>(Kind::F32, floats)) {
         let r = diff::check(&JIT, &m, &p, &cases);
         prop_assert!(r.is_ok(), "{}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, max_shrink_iters: 2000, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn settings_variants_match_interpreter_i32(v in 0..5usize, (m, p, cases) in scenario::<i32>(Kind::I32, ints)) {
+        let r = diff::check(&VARIANTS[v], &m, &p, &cases);
+        prop_assert!(r.is_ok(), "variant {v}: {}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
+    }
+
+    #[test]
+    fn settings_variants_match_interpreter_f32(v in 0..5usize, (m, p, cases) in scenario::<f32>(Kind::F32, floats)) {
+        let r = diff::check(&VARIANTS[v], &m, &p, &cases);
+        prop_assert!(r.is_ok(), "variant {v}: {}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
     }
 }

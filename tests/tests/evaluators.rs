@@ -82,7 +82,8 @@ fn auto_counts_deterministic_decisions() {
     let want = Interpreter::default().score(&m, &[&long, &short, &long], &cases, &stats, &FitnessSpec::scaled_mse());
     assert!(same_scores(&scores, &want));
     let s = Evaluator::<f32>::stats(&auto);
-    assert_eq!((s.interpreted, s.compiled), (1, 2));
+    // The two copies of `long` are compiled once.
+    assert_eq!((s.interpreted, s.compiled), (1, 1));
     assert!(s.compile_ns > 0);
     assert!(auto.should_compile(100, 50) && !auto.should_compile(2, 50));
 }

@@ -4,6 +4,7 @@
 //! and runs `Context::compile` into a byte buffer with its own `Context`; the bytes (which have
 //! no relocations, see `codegen`) are then copied into one `JITModule`, finalised once.
 
+use std::collections::HashMap;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
@@ -283,21 +284,34 @@ impl Counters {
     }
 }
 
+/// Case count from which [`JitEvaluator::new`] compiles with [`JitSettings::tuned`]: there
+/// the ≈1.5× faster code repays the ≈4× longer compilation (measured crossover ≈170k cases
+/// at 256 instructions).
+pub const DEFAULT_TUNED_MIN_CASES: usize = 200_000;
+
 /// Always compiles (falls back to the interpreter only if code generation fails).
+///
+/// Identical effective programs within one `score` batch are compiled and run once.
 pub struct JitEvaluator {
     compiler: Compiler,
+    tuned: Option<(Compiler, usize)>,
     counters: Counters,
 }
 
 impl JitEvaluator {
-    /// The default settings on the host.
+    /// The default settings on the host, switching to the tuned settings for very large
+    /// case counts (a deterministic choice; results are identical either way).
     pub fn new() -> JitEvaluator {
-        JitEvaluator::with_settings(JitSettings::default()).expect("cranelift supports the host")
+        let mut jit = JitEvaluator::with_settings(JitSettings::default()).expect("cranelift supports the host");
+        jit.tuned = Compiler::new(JitSettings::tuned()).ok().map(|c| (c, DEFAULT_TUNED_MIN_CASES));
+        jit
     }
 
+    /// Exactly these settings for every compilation.
     pub fn with_settings(settings: JitSettings) -> Result<JitEvaluator, IsaError> {
         Ok(JitEvaluator {
             compiler: Compiler::new(settings)?,
+            tuned: None,
             counters: Counters::default(),
         })
     }
@@ -306,9 +320,35 @@ impl JitEvaluator {
         &self.compiler
     }
 
-    /// Compiles a batch, timing it into the stats. `None` if code generation failed.
+    /// Compiles a batch with the default settings, timing it into the stats. `None` if code
+    /// generation failed.
     pub fn compile<T: JitValue>(
         &self,
+        machine: &MachineSpec,
+        codes: &[&[Instr]],
+        entry: Entry,
+    ) -> Option<Vec<CompiledProgram<T>>> {
+        self.compile_with(&self.compiler, machine, codes, entry)
+    }
+
+    /// Compiles a batch with the settings chosen for `cases` fitness cases.
+    pub fn compile_for_cases<T: JitValue>(
+        &self,
+        machine: &MachineSpec,
+        codes: &[&[Instr]],
+        entry: Entry,
+        cases: usize,
+    ) -> Option<Vec<CompiledProgram<T>>> {
+        let compiler = match &self.tuned {
+            Some((tuned, min)) if cases >= *min => tuned,
+            _ => &self.compiler,
+        };
+        self.compile_with(compiler, machine, codes, entry)
+    }
+
+    fn compile_with<T: JitValue>(
+        &self,
+        compiler: &Compiler,
         machine: &MachineSpec,
         codes: &[&[Instr]],
         entry: Entry,
@@ -317,7 +357,7 @@ impl JitEvaluator {
             return Some(Vec::new());
         }
         let t = Instant::now();
-        let result = self.compiler.compile_batch::<T>(machine, codes, entry);
+        let result = compiler.compile_batch::<T>(machine, codes, entry);
         self.counters.compile_ns.fetch_add(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
         match result {
             Ok(c) => {
@@ -342,32 +382,43 @@ impl JitEvaluator {
         target: &TargetStats,
         spec: &FitnessSpec,
     ) -> Vec<Score> {
-        let picked: Vec<usize> = (0..codes.len()).filter(|&k| compile[k] && codes[k].is_some()).collect();
-        let slices: Vec<&[Instr]> = picked.iter().map(|&k| codes[k].as_deref().unwrap_or(&[])).collect();
-        let mut compiled: Vec<Option<CompiledProgram<T>>> = (0..codes.len()).map(|_| None).collect();
-        if let Some(progs) = self.compile::<T>(machine, &slices, Entry::Fused(spec.terms())) {
-            for (k, p) in picked.into_iter().zip(progs) {
-                compiled[k] = Some(p);
+        // Distinct (code, decision) pairs: GP populations hold many copies of one program.
+        let mut index: HashMap<(&[Instr], bool), usize> = HashMap::new();
+        let mut unique: Vec<(&[Instr], bool)> = Vec::new();
+        let slot: Vec<Option<usize>> = codes
+            .iter()
+            .zip(compile)
+            .map(|(c, &jit)| {
+                c.as_deref().map(|c| {
+                    *index.entry((c, jit)).or_insert_with(|| {
+                        unique.push((c, jit));
+                        unique.len() - 1
+                    })
+                })
+            })
+            .collect();
+        let picked: Vec<usize> = (0..unique.len()).filter(|&u| unique[u].1).collect();
+        let slices: Vec<&[Instr]> = picked.iter().map(|&u| unique[u].0).collect();
+        let mut compiled: Vec<Option<CompiledProgram<T>>> = (0..unique.len()).map(|_| None).collect();
+        if let Some(progs) = self.compile_for_cases::<T>(machine, &slices, Entry::Fused(spec.terms()), cases.len()) {
+            for (u, p) in picked.into_iter().zip(progs) {
+                compiled[u] = Some(p);
             }
         }
-        let interpreted = codes
-            .iter()
-            .zip(&compiled)
-            .filter(|(c, p)| c.is_some() && p.is_none())
-            .count();
+        let interpreted = compiled.iter().filter(|p| p.is_none()).count();
         self.counters.interpreted.fetch_add(interpreted as u64, Ordering::Relaxed);
-        codes
+        let scores: Vec<Score> = unique
             .par_iter()
             .zip(compiled.par_iter())
-            .map(|(code, prog)| match (code, prog) {
-                (None, _) => Score::WORST,
-                (Some(_), Some(p)) => fitness::finish(spec, &p.sums(cases), target),
-                (Some(code), None) => {
+            .map(|(&(code, _), prog)| match prog {
+                Some(p) => fitness::finish(spec, &p.sums(cases), target),
+                None => {
                     let sums = Prepared::<T>::new(code, machine).sums_batched(cases, spec);
                     fitness::finish(spec, &sums, target)
                 }
             })
-            .collect()
+            .collect();
+        slot.iter().map(|s| s.map_or(Score::WORST, |u| scores[u])).collect()
     }
 
     fn predict_code<T: JitValue>(
@@ -377,7 +428,7 @@ impl JitEvaluator {
         compile: bool,
         cases: &Cases<T>,
     ) -> Vec<Vec<T>> {
-        if compile && let Some(mut p) = self.compile::<T>(machine, &[code], Entry::Predict) {
+        if compile && let Some(mut p) = self.compile_for_cases::<T>(machine, &[code], Entry::Predict, cases.len()) {
             return p.pop().expect("one program").predict(cases);
         }
         self.counters.interpreted.fetch_add(1, Ordering::Relaxed);
