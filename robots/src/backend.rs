@@ -1,14 +1,16 @@
 //! Chooses the evaluation backend named in a configuration (`interp`, `jit`, `auto`).
+//!
+//! The one place where experiments meet the native-code backends: everything else talks to
+//! the engine's `Evaluator` trait.
 
 use std::sync::Arc;
 
-use evojit_engine::{BackendKind, Evaluator, InterpPath, Interpreter, Value};
+use evojit_engine::{BackendKind, Evaluator};
+
+/// Machine values every backend supports (i32 and f32).
+pub use evojit_jit::JitValue as MachineValue;
 
 /// The evaluator for `kind` on machine values `T`.
-pub fn evaluator<T: Value>(kind: BackendKind) -> Arc<dyn Evaluator<T>> {
-    match kind {
-        BackendKind::Interp | BackendKind::Jit | BackendKind::Auto => {
-            Arc::new(Interpreter::new(InterpPath::Batched))
-        }
-    }
+pub fn evaluator<T: MachineValue>(kind: BackendKind) -> Arc<dyn Evaluator<T>> {
+    evojit_jit::evaluator::<T>(kind)
 }

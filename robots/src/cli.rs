@@ -30,6 +30,8 @@ pub enum Command {
     Regress(RegressArgs),
     /// List the built-in symbolic-regression problems.
     List,
+    /// Measure interpreter and JIT throughput, compile cost, break-even and thread scaling.
+    Bench(crate::bench::BenchArgs),
     /// Apply a saved model to a CSV file: one prediction per row on stdout.
     Eval(EvalArgs),
     /// Launch an experiment from its file (robots/experiments/*.toml).
@@ -234,6 +236,7 @@ fn dispatch(cli: Cli) -> CliResult<()> {
             crate::regress::run(&args)
         }
         Some(Command::List) => crate::regress::list(),
+        Some(Command::Bench(args)) => crate::bench::run(&args),
         Some(Command::Eval(args)) => crate::regress::eval(&args),
         Some(Command::Run(args)) => {
             init_threads(args.threads)?;

@@ -16,11 +16,12 @@ use evojit_engine::machine::ConstantTable;
 use evojit_engine::model::Model;
 use evojit_engine::objective::Regression;
 use evojit_engine::{
-    BackendKind, Cases, Evaluator, FitnessSpec, Kind, MachineSpec, Metric, Op, Program, Value,
+    BackendKind, Cases, Evaluator, FitnessSpec, Kind, MachineSpec, Metric, Op, Program,
 };
 use serde::Serialize;
 
 use crate::cli::{EvalArgs, RegressArgs};
+use crate::backend::MachineValue;
 use crate::error::{CliError, CliResult, UserErr};
 use crate::output;
 
@@ -302,11 +303,11 @@ pub fn demo() -> CliResult<()> {
     run(&args)
 }
 
-fn cases<T: Value>(d: &Dataset) -> CliResult<Cases<T>> {
+fn cases<T: MachineValue>(d: &Dataset) -> CliResult<Cases<T>> {
     Cases::from_f64(&d.columns, &d.target).map_err(|e| CliError::Internal(anyhow::anyhow!("{e}")))
 }
 
-fn evolve<T: Value>(
+fn evolve<T: MachineValue>(
     config: &RegressConfig,
     problem: &Problem,
     dir: &Path,
@@ -557,7 +558,7 @@ fn read_inputs(path: &Path, inputs: &[String]) -> CliResult<Vec<Vec<f64>>> {
     data::Dataset::read_columns(path, inputs).user_err()
 }
 
-fn predict<T: Value>(
+fn predict<T: MachineValue>(
     model: &Model,
     columns: &[Vec<f64>],
     backend: BackendKind,
