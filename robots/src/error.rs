@@ -10,6 +10,8 @@ pub enum CliError {
     User(String),
     /// A failure that is not the user's doing (I/O on our own output, a bug).
     Internal(anyhow::Error),
+    /// An experiment stopped by Ctrl-C after writing its checkpoint: exit code 130.
+    Interrupted,
 }
 
 pub type CliResult<T> = Result<T, CliError>;
@@ -25,7 +27,7 @@ impl CliError {
             CliError::Internal(e) => e
                 .downcast_ref::<std::io::Error>()
                 .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe),
-            CliError::User(_) => false,
+            _ => false,
         }
     }
 
@@ -33,6 +35,7 @@ impl CliError {
         match self {
             CliError::User(_) => 2,
             CliError::Internal(_) => 1,
+            CliError::Interrupted => 130,
         }
     }
 }
@@ -43,6 +46,7 @@ impl fmt::Display for CliError {
             CliError::User(m) => f.write_str(m),
             // `{:#}` prints the whole context chain on one line.
             CliError::Internal(e) => write!(f, "{e:#}"),
+            CliError::Interrupted => f.write_str("interrupted (checkpoint written)"),
         }
     }
 }

@@ -27,6 +27,7 @@ pub mod khepera;
 pub mod record;
 pub mod robot;
 pub mod sensors;
+pub mod snapshot;
 pub mod world;
 
 pub use arena::{ArenaConfig, BodyConfig, LightConfig, PhysicsConfig, ShapeConfig, WallConfig};
@@ -35,4 +36,5 @@ pub use geometry::{Bounds, DVec2, Pose, wrap_angle};
 pub use record::{Frame, RecordEvery, RobotFrame, Trajectory};
 pub use robot::{IrSensorSpec, Robot, RobotSpec};
 pub use sensors::{IrModel, LightModel};
+pub use snapshot::{BodyState, RobotState, WorldState};
 pub use world::{BodyKind, BodyView, ContactTarget, RobotId, World};

@@ -1,0 +1,82 @@
+//! The memory buffer of Experiment 2 (seed §8.1, §8.3): the last events the robot lived
+//! through, each one (8 sensors, 2 motor levels, resulting fitness, state input).
+//!
+//! Replacement once full ([`Policy`]): `fifo` shifts out the oldest event (the paper's first
+//! attempt, which forgot early mistakes); `protect-childhood` keeps the first `protected`
+//! events (recorded during childhood, the noisy period before the buffer first fills) fixed
+//! forever and shifts out the oldest of the others. Events stay in arrival order either way.
+
+use evojit_engine::Cases;
+use serde::{Deserialize, Serialize};
+
+use super::config::Policy;
+
+/// One experience: what the robot sensed, did, felt, and the state it acted in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Event {
+    pub s: [u16; 8],
+    pub m: [i8; 2],
+    pub fitness: i32,
+    pub state: i32,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Buffer {
+    pub capacity: usize,
+    pub policy: Policy,
+    pub protected: usize,
+    pub events: Vec<Event>,
+    /// The buffer has been full once: childhood is over.
+    pub filled: bool,
+}
+
+/// Input register names of the world model g (eq. 5), in register order.
+pub fn model_inputs() -> Vec<String> {
+    let mut v: Vec<String> = (0..8).map(|i| format!("s{i}")).collect();
+    v.extend(["m1", "m2", "state"].map(String::from));
+    v
+}
+
+/// Output register names of g: predicted fitness, next state.
+pub fn model_outputs() -> Vec<String> {
+    vec!["fitness".into(), "next_state".into()]
+}
+
+impl Buffer {
+    pub fn new(capacity: usize, policy: Policy, protected: usize) -> Buffer {
+        Buffer { capacity, policy, protected, events: Vec::with_capacity(capacity), filled: false }
+    }
+
+    pub fn in_childhood(&self) -> bool {
+        !self.filled
+    }
+
+    pub fn push(&mut self, e: Event) {
+        if self.events.len() >= self.capacity {
+            let oldest = match self.policy {
+                Policy::Fifo => 0,
+                Policy::ProtectChildhood => self.protected.min(self.capacity - 1),
+            };
+            self.events.remove(oldest);
+        }
+        self.events.push(e);
+        if self.events.len() >= self.capacity {
+            self.filled = true;
+        }
+    }
+
+    /// The events as regression cases: inputs s0..s7, m1, m2, state; target the fitness.
+    pub fn cases(&self) -> Cases<i32> {
+        let mut inputs = vec![Vec::with_capacity(self.events.len()); 11];
+        for e in &self.events {
+            for k in 0..8 {
+                inputs[k].push(e.s[k] as i32);
+            }
+            inputs[8].push(e.m[0] as i32);
+            inputs[9].push(e.m[1] as i32);
+            inputs[10].push(e.state);
+        }
+        let target = self.events.iter().map(|e| e.fitness).collect();
+        Cases::new(inputs, target).expect("equal columns")
+    }
+}

@@ -1,0 +1,300 @@
+//! Experiment 2: the memory-based world model (seed §8-9, Table 2), as two concurrent
+//! processes sharing the memory buffer and the current best model.
+//!
+//! * Planning ([`PlanSide`], the calling thread): read the 8 sensors, evaluate the best model
+//!   g(s0..s7, m1, m2, state) on all 256 actions in one batch and execute the best one (during
+//!   childhood, with probability `childhood_noise`, a uniformly random one instead), wait one
+//!   300 ms control period, read the sensors again, compute eq. (3) and store the event. The
+//!   chosen action's `next_state` output is the next period's `state` input (eq. 5).
+//! * Learning ([`LearnSide`], a second thread): steady-state GP regression of the fitness
+//!   over the buffer (SAE over its events), publishing its best model through an `ArcSwap`.
+//!
+//! Time modes: `accelerated` (default) hands the learner exactly `tournaments_per_period`
+//! tournaments on the buffer as it stood at the start of each period, while the planner
+//! simulates that period; the two threads meet at the end of every period (the planner
+//! stores its event, the learner its model), so a seed gives the same log whatever the
+//! thread count. `realtime` sleeps each period out on the wall clock while the learner
+//! runs batch after batch on the newest buffer snapshot.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, mpsc};
+use std::time::{Duration, Instant};
+
+use arc_swap::ArcSwap;
+use evojit_engine::model::Model;
+use evojit_engine::objective::Regression;
+use evojit_engine::{Evaluator, FitnessSpec, MachineSpec, Program};
+use evojit_sim::{RobotId, World, WorldState, khepera};
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::{Deserialize, Serialize};
+use serde_json::{Value as Json, json};
+
+use super::buffer::{Buffer, Event, model_inputs, model_outputs};
+use super::config::{MemoryExpConfig, TimeMode};
+use super::learner::{Learner, f64_bit, rng_words};
+use super::lifecycle::Experiment;
+use super::planner::Planner;
+use super::strategy;
+use super::track::{self, Sample};
+use crate::backend;
+
+/// The planning process's state: the robot, the buffer, the state register.
+#[derive(Serialize, Deserialize)]
+pub struct PlanState {
+    pub world: WorldState,
+    pub buffer: Buffer,
+    pub state: i32,
+    pub ir: [u16; 8],
+    #[serde(with = "rng_words")]
+    pub rng: Xoshiro256PlusPlus,
+    pub periods: u64,
+    pub track: Vec<Sample>,
+    pub logged_collisions: u64,
+    pub logged_t: f64,
+}
+
+/// The learning process's state: the population and its current best model.
+#[derive(Serialize, Deserialize)]
+pub struct LearnState {
+    pub learner: Learner,
+    pub best: Program,
+    #[serde(with = "f64_bit")]
+    pub best_error: f64,
+}
+
+pub struct PlanSide {
+    pub world: World,
+    pub id: RobotId,
+    pub s: PlanState,
+    pub planner: Planner,
+}
+
+pub struct LearnSide {
+    pub s: LearnState,
+    pub evaluator: Arc<dyn Evaluator<i32>>,
+}
+
+pub struct MemoryExperiment {
+    pub cfg: MemoryExpConfig,
+    pub plan: PlanSide,
+    pub learn: LearnSide,
+}
+
+pub fn machine() -> MachineSpec {
+    MachineSpec::nordin(model_inputs(), model_outputs())
+}
+
+impl PlanSide {
+    /// One control period with `model`; returns the event to store.
+    fn period(&mut self, cfg: &MemoryExpConfig, model: &Program) -> Event {
+        let s = self.s.ir;
+        let state = self.s.state;
+        let choice = self.planner.choose(model, &s, state);
+        let (m, next_state) =
+            if self.s.buffer.in_childhood() && self.s.rng.random_bool(cfg.memory.childhood_noise) {
+                let a = self.s.rng.random_range(0..khepera::NUM_ACTIONS);
+                let (_, next) = self.planner.outputs_for(model, &s, state, a);
+                (khepera::action_to_levels(a).expect("in range"), next)
+            } else {
+                (choice.m, choice.next_state)
+            };
+        self.world.control_step(self.id, m.0, m.1, khepera::CONTROL_PERIOD);
+        let after = self.world.read_ir(self.id);
+        let fitness = super::fitness(&cfg.fitness, m.0, m.1, &after);
+        self.s.ir = after;
+        self.s.state = next_state;
+        self.s.periods += 1;
+        if self.s.periods % cfg.run.record_every_periods as u64 == 0 {
+            self.s.track.push(Sample::of(&self.world, self.id, m, after));
+        }
+        Event { s, m: [m.0, m.1], fitness, state }
+    }
+}
+
+impl LearnSide {
+    /// `tournaments` of learning on `buffer`, then the best model on it.
+    fn chunk(&mut self, buffer: &Buffer, tournaments: u64, candidates: usize) {
+        if buffer.events.is_empty() {
+            return;
+        }
+        let objective =
+            Regression::new(machine(), self.evaluator.clone(), buffer.cases(), FitnessSpec::sae())
+                .expect("valid cases");
+        self.s.learner.work(&objective, tournaments);
+        let (best, error) = self.s.learner.best(&objective, &self.s.best, candidates);
+        self.s.best = best;
+        self.s.best_error = error;
+    }
+}
+
+impl MemoryExperiment {
+    pub fn new(cfg: MemoryExpConfig) -> anyhow::Result<MemoryExperiment> {
+        let seed = cfg.run.seed;
+        let (mut world, id) = super::new_world(&cfg.arena, &cfg.robot, seed)?;
+        let ir = world.read_ir(id);
+        let learner = Learner::new(cfg.gp.clone(), machine(), seed ^ 0x6c65_6172_6e65_72);
+        let best = learner.member(0).clone();
+        let s = PlanState {
+            world: world.snapshot(),
+            buffer: Buffer::new(cfg.memory.size, cfg.memory.policy, cfg.memory.protected),
+            state: 0,
+            ir,
+            rng: Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x706c_616e),
+            periods: 0,
+            track: Vec::new(),
+            logged_collisions: 0,
+            logged_t: 0.0,
+        };
+        let ls = LearnState { learner, best, best_error: f64::INFINITY };
+        Ok(Self::assemble(cfg, world, id, s, ls))
+    }
+
+    fn assemble(
+        cfg: MemoryExpConfig,
+        world: World,
+        id: RobotId,
+        s: PlanState,
+        ls: LearnState,
+    ) -> MemoryExperiment {
+        let evaluator = backend::evaluator::<i32>(cfg.run.backend);
+        let planner = Planner { machine: machine(), evaluator: evaluator.clone() };
+        MemoryExperiment {
+            plan: PlanSide { world, id, s, planner },
+            learn: LearnSide { s: ls, evaluator },
+            cfg,
+        }
+    }
+
+    pub fn restore(cfg: MemoryExpConfig, state: &Json) -> anyhow::Result<MemoryExperiment> {
+        let plan: PlanState = serde_json::from_value(state["plan"].clone())?;
+        let learn: LearnState = serde_json::from_value(state["learn"].clone())?;
+        let world = World::restore(&cfg.arena, &plan.world)?;
+        Ok(Self::assemble(cfg, world, RobotId(0), plan, learn))
+    }
+
+    fn periods_per_log(&self) -> u64 {
+        ((self.cfg.run.log_every_s / khepera::CONTROL_PERIOD).round() as u64).max(1)
+    }
+
+    fn run_accelerated(&mut self, n: u64) {
+        let cfg = &self.cfg;
+        let (plan, learn) = (&mut self.plan, &mut self.learn);
+        let model = ArcSwap::from_pointee(learn.s.best.clone());
+        let shared = ArcSwap::from_pointee(plan.s.buffer.clone());
+        let (tpp, k) = (cfg.memory.tournaments_per_period, cfg.memory.best_candidates);
+        std::thread::scope(|sc| {
+            let (go_tx, go_rx) = mpsc::channel::<bool>();
+            let (done_tx, done_rx) = mpsc::channel::<()>();
+            let (model, shared) = (&model, &shared);
+            sc.spawn(move || {
+                while let Ok(true) = go_rx.recv() {
+                    learn.chunk(&shared.load_full(), tpp, k);
+                    model.store(Arc::new(learn.s.best.clone()));
+                    let _ = done_tx.send(());
+                }
+            });
+            for _ in 0..n {
+                let current = model.load_full();
+                let _ = go_tx.send(true);
+                let event = plan.period(cfg, &current);
+                // Handshake: the learner has finished this period's tournaments.
+                let _ = done_rx.recv();
+                plan.s.buffer.push(event);
+                shared.store(Arc::new(plan.s.buffer.clone()));
+            }
+            let _ = go_tx.send(false);
+        });
+    }
+
+    fn run_realtime(&mut self, n: u64) {
+        let cfg = &self.cfg;
+        let (plan, learn) = (&mut self.plan, &mut self.learn);
+        let model = ArcSwap::from_pointee(learn.s.best.clone());
+        let shared = ArcSwap::from_pointee(plan.s.buffer.clone());
+        let stop = AtomicBool::new(false);
+        let batch = cfg.gp.effective_batch() as u64;
+        let k = cfg.memory.best_candidates;
+        std::thread::scope(|sc| {
+            let (model, shared, stop) = (&model, &shared, &stop);
+            sc.spawn(move || {
+                while !stop.load(Ordering::Relaxed) {
+                    let buffer = shared.load_full();
+                    if buffer.events.is_empty() {
+                        std::thread::sleep(Duration::from_millis(1));
+                        continue;
+                    }
+                    learn.chunk(&buffer, batch, k);
+                    model.store(Arc::new(learn.s.best.clone()));
+                }
+            });
+            for _ in 0..n {
+                let start = Instant::now();
+                let event = plan.period(cfg, &model.load_full());
+                let period = Duration::from_secs_f64(khepera::CONTROL_PERIOD);
+                if let Some(rest) = period.checked_sub(start.elapsed()) {
+                    std::thread::sleep(rest);
+                }
+                plan.s.buffer.push(event);
+                shared.store(Arc::new(plan.s.buffer.clone()));
+            }
+            stop.store(true, Ordering::Relaxed);
+        });
+    }
+}
+
+impl Experiment for MemoryExperiment {
+    fn sim_seconds(&self) -> f64 {
+        self.plan.world.time()
+    }
+
+    fn advance(&mut self) -> anyhow::Result<Json> {
+        let n = self.periods_per_log();
+        match self.cfg.run.time_mode {
+            TimeMode::Accelerated => self.run_accelerated(n),
+            TimeMode::Realtime => self.run_realtime(n),
+        }
+        let s = &mut self.plan.s;
+        let t = self.plan.world.time();
+        let collisions = self.plan.world.collisions(self.plan.id);
+        let rate = (collisions - s.logged_collisions) as f64 * 60.0 / (t - s.logged_t).max(1e-9);
+        s.logged_collisions = collisions;
+        s.logged_t = t;
+        let (strategy, _) = strategy::classify(track::last(&s.track, 60.0));
+        let st = self.learn.s.learner.stats();
+        Ok(json!({
+            "t_min": t / 60.0,
+            "periods": s.periods,
+            "best": self.learn.s.best_error,
+            "mean": st.mean,
+            "quartiles": st.quartiles,
+            "collisions": collisions,
+            "collisions_per_min": rate,
+            "strategy": strategy.name(),
+            "childhood": s.buffer.in_childhood(),
+            "tournaments": self.learn.s.learner.tournaments,
+            "evaluations": self.learn.s.learner.evaluations,
+        }))
+    }
+
+    fn state(&mut self) -> anyhow::Result<Json> {
+        self.plan.s.world = self.plan.world.snapshot();
+        Ok(
+            json!({ "plan": serde_json::to_value(&self.plan.s)?, "learn": serde_json::to_value(&self.learn.s)? }),
+        )
+    }
+
+    fn model(&self) -> Model {
+        let meta = json!({ "experiment": super::config::MEMORY, "seed": self.cfg.run.seed,
+            "t_min": self.sim_seconds() / 60.0, "sae": self.learn.s.best_error });
+        Model::new(machine(), &self.learn.s.best, None, meta)
+    }
+
+    fn track(&self) -> &[Sample] {
+        &self.plan.s.track
+    }
+
+    fn world(&self) -> &World {
+        &self.plan.world
+    }
+}
