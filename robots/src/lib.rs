@@ -6,5 +6,6 @@
 pub mod backend;
 pub mod cli;
 pub mod error;
+pub mod khepera;
 pub mod output;
 pub mod regress;
