@@ -4,6 +4,7 @@
 //! (`evojit-jit`) and the robot simulator (`evojit-sim`), and owns the `evojit` binary.
 
 pub mod backend;
+pub mod bench;
 pub mod cli;
 pub mod error;
 pub mod khepera;
