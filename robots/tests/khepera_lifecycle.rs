@@ -77,10 +77,8 @@ fn memory_run_writes_everything_and_plot_and_view_work() {
             .unwrap();
     assert!(Path::new(v["picture"].as_str().unwrap()).exists());
     assert!(v["strategy"].is_string());
-    assert!(
-        ok(&evojit(&["view", res.to_str().unwrap(), "--at", "0.5"])).contains("picture"),
-        "--at before minute 1"
-    );
+    let early = evojit(&["view", res.to_str().unwrap(), "--at", "0.5"]);
+    assert_eq!(early.status.code(), Some(2), "no model saved before minute 1");
 }
 
 #[test]
@@ -100,6 +98,8 @@ fn direct_run_and_view() {
     let model: serde_json::Value = serde_json::from_str(&read(&res.join("model.json"))).unwrap();
     assert_eq!(model["machine"]["outputs"][0], "motor1");
     ok(&evojit(&["view", res.to_str().unwrap()]));
+    assert!(ok(&evojit(&["view", res.to_str().unwrap(), "--at", "1.2"])).contains("min-0001"));
+    assert!(res.join("view-min-0001.svg").exists());
     ok(&evojit(&["plot", res.to_str().unwrap()]));
 }
 
