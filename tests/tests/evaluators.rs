@@ -75,7 +75,7 @@ fn auto_counts_deterministic_decisions() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
     let long = Program::new(effective_program(&m, 100, &mut rng).iter().map(isa::encode).collect());
     let short = Program::new(effective_program(&m, 2, &mut rng).iter().map(isa::encode).collect());
-    let auto = AutoEvaluator::with_threshold(JitEvaluator::new(), 100 * 50);
+    let auto = AutoEvaluator::with_model(JitEvaluator::new(), 0, 100 * 50);
     let cases: Cases<f32> = random_cases(&m, 50, &mut rng);
     let stats = TargetStats::of(&cases);
     let scores = auto.score(&m, &[&long, &short, &long], &cases, &stats, &FitnessSpec::scaled_mse());

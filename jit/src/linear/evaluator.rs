@@ -478,36 +478,50 @@ impl<T: JitValue> Evaluator<T> for JitEvaluator {
     }
 }
 
-/// Default break-even work (effective instructions × cases) below which [`AutoEvaluator`]
-/// interprets. Measured with `evojit_jit::bench` on the development machine (see
-/// `jit/README` numbers in the crate docs): compiling a program costs roughly as much as
-/// interpreting it on this many instruction-cases.
-pub const DEFAULT_BREAK_EVEN_WORK: u64 = 16_000;
+/// Break-even model of [`AutoEvaluator`], fitted to `evojit_jit::bench` measurements on the
+/// development machine (AMD EPYC, 2 GHz, default settings, single thread):
+///
+/// * compiling a program of `L` effective instructions costs `a + b·L` with
+///   `a ≈ 150 µs` (function skeleton, module) and `b ≈ 3.5 µs` (f32) … `10 µs` (i32, where
+///   per-lane shifts expand) per instruction — Cranelift spends ≈0.6 µs per IR instruction;
+/// * the JIT saves `g ≈ 0.6 ns` (f32) … `0.95 ns` (i32) per instruction × case over the
+///   batched interpreter (≈1.2 vs ≈4 GPops/s).
+///
+/// Compiling pays when `g·L·n ≥ a + b·L`, i.e. `L·(n − b/g) ≥ a/g`: with
+/// `MIN_CASES = b/g ≈ 8 000` and `MIN_WORK = a/g ≈ 250 000`, a program is compiled iff
+/// `eff_len × (cases − MIN_CASES) ≥ MIN_WORK` (interpreted below that work threshold).
+pub const DEFAULT_MIN_CASES: u64 = 8_000;
+/// See [`DEFAULT_MIN_CASES`].
+pub const DEFAULT_MIN_WORK: u64 = 250_000;
 
-/// Per program: compiles when `effective_len × cases ≥ threshold`, interprets otherwise.
-/// The decision depends only on the program and the case count (never on timing), so results
-/// and statistics are reproducible on any machine.
+/// Per program: compiles when `effective_len × (cases − min_cases) ≥ min_work`, interprets
+/// (batched) otherwise. The decision depends only on the program and the case count (never
+/// on timing), so results and statistics are reproducible on any machine.
 pub struct AutoEvaluator {
     jit: JitEvaluator,
-    threshold: u64,
+    min_cases: u64,
+    min_work: u64,
 }
 
 impl AutoEvaluator {
     pub fn new() -> AutoEvaluator {
-        AutoEvaluator::with_threshold(JitEvaluator::new(), DEFAULT_BREAK_EVEN_WORK)
+        AutoEvaluator::with_model(JitEvaluator::new(), DEFAULT_MIN_CASES, DEFAULT_MIN_WORK)
     }
 
-    pub fn with_threshold(jit: JitEvaluator, threshold: u64) -> AutoEvaluator {
-        AutoEvaluator { jit, threshold }
+    /// A custom break-even model (`min_cases = 0` gives the plain `eff_len × cases ≥ min_work`).
+    pub fn with_model(jit: JitEvaluator, min_cases: u64, min_work: u64) -> AutoEvaluator {
+        AutoEvaluator { jit, min_cases, min_work }
     }
 
-    pub fn threshold(&self) -> u64 {
-        self.threshold
+    /// The model's parameters `(min_cases, min_work)`.
+    pub fn model(&self) -> (u64, u64) {
+        (self.min_cases, self.min_work)
     }
 
     /// The decision for one program.
     pub fn should_compile(&self, effective_len: usize, cases: usize) -> bool {
-        (effective_len as u64).saturating_mul(cases as u64) >= self.threshold
+        let extra = (cases as u64).saturating_sub(self.min_cases);
+        effective_len > 0 && extra > 0 && (effective_len as u64).saturating_mul(extra) >= self.min_work
     }
 }
 
