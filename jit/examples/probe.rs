@@ -21,6 +21,14 @@ fn main() {
     let mut ctx = Context::new();
     let mut fctx = FunctionBuilderContext::new();
     let entry = Entry::Fused(evojit_engine::fitness::Terms::Moments);
+    if std::env::var("SHOW").is_ok() {
+        codegen::build::<f32>(&mut ctx.func, &mut fctx, &code, &m, entry, &s, isa.default_call_conv(), isa.frontend_config());
+        println!("{}", ctx.func.display());
+        ctx.set_disasm(true);
+        let c = ctx.compile(&*isa, &mut ControlPlane::default()).unwrap();
+        println!("{}", c.vcode.clone().unwrap_or_default());
+        return;
+    }
     let n = 200;
     let (mut tb, mut tc) = (0.0, 0.0);
     let mut size = 0;

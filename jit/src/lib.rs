@@ -5,9 +5,31 @@
 //! * [`arena`]: code memory shared by all backends (one module per batch, freed when the
 //!   last function compiled into it is dropped).
 //! * [`settings`]: Cranelift flags and the host ISA.
-//! * [`bench`]: throughput / compile-time / break-even measurements for `evojit bench`.
+//! * [`bench`](mod@bench): throughput / compile-time / break-even measurements for `evojit bench`.
 //!
 //! Later backends (tree GP, CTRNN step functions) sit beside `linear` as their own modules.
+//!
+//! ## Design in brief
+//!
+//! * Only effective instructions are compiled; registers that do not depend on an input are
+//!   constant-folded with the engine's own `Value::apply` (bit-exact by construction).
+//! * One function per program loops over all cases, `groups` × 4 cases per iteration in
+//!   i32x4 / f32x4 lanes; the remainder runs through the same code on a zero-padded block
+//!   (so there is one loop body to compile, and the tail is still JIT code).
+//! * Two entries: predict (writes every output column) and fused fitness (adds |f−y|, (f−y)²
+//!   or f, f², f·y in f64 into the 16 interleaved lanes of the engine's reduction order;
+//!   `fitness::finish` then gives scores bit-identical to the interpreter's).
+//! * A batch compiles in parallel (rayon, one Cranelift `Context` per worker) into
+//!   relocation-free bytes (libm calls go through a pointer table in the argument block),
+//!   copied into one `JITModule` per batch, freed when its last program is dropped.
+//!
+//! ## Measured (AMD EPYC 2 GHz, 2 cores shared; `cargo run --release -p evojit-jit --example bench`)
+//!
+//! f32 `+ − × ÷`, fused scaled MSE, one thread: JIT ≈ 4.5 GPops/s at 256 instructions × 10k
+//! cases (default settings; 7.2 with [`JitSettings::tuned`]), ≈50× the scalar and ≈3.5× the
+//! batched interpreter. Compiling costs ≈0.6 µs per Cranelift IR instruction: ≈1 ms for a
+//! 256-instruction program (single-pass regalloc: ≈2.3× faster to compile than backtracking),
+//! so compiling pays from roughly 8 000 cases on (see [`linear::evaluator::DEFAULT_MIN_CASES`]).
 
 use std::sync::Arc;
 
