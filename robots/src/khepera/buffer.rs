@@ -4,12 +4,14 @@
 //! Replacement once full ([`Policy`]): `fifo` shifts out the oldest event (the paper's first
 //! attempt, which forgot early mistakes); `protect-childhood` keeps the first `protected`
 //! events (recorded during childhood, the noisy period before the buffer first fills) fixed
-//! forever and shifts out the oldest of the others. Events stay in arrival order either way.
+//! forever and shifts out the oldest of the others. Which childhood events are protected:
+//! `protect = "first"` (the first k) or `"painful"` (the k with the most sensor activity,
+//! i.e. the early encounters with obstacles). Unprotected events stay in arrival order.
 
 use evojit_engine::Cases;
 use serde::{Deserialize, Serialize};
 
-use super::config::Policy;
+use super::config::{Policy, Protect};
 
 /// One experience: what the robot sensed, did, felt, and the state it acted in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -25,6 +27,7 @@ pub struct Buffer {
     pub capacity: usize,
     pub policy: Policy,
     pub protected: usize,
+    pub protect: Protect,
     pub events: Vec<Event>,
     /// The buffer has been full once: childhood is over.
     pub filled: bool,
@@ -37,14 +40,28 @@ pub fn model_inputs() -> Vec<String> {
     v
 }
 
+/// A motor level as the model sees it: the paper's 0..=15 (level + 7; 0 = full reverse,
+/// 7 = stop, 15 = full forward). Non-negative inputs keep the bitwise operations and
+/// products monotone in speed, which signed levels would not be.
+pub fn motor_input(level: i8) -> i32 {
+    level as i32 - evojit_sim::khepera::MIN_LEVEL as i32
+}
+
 /// Output register names of g: predicted fitness, next state.
 pub fn model_outputs() -> Vec<String> {
     vec!["fitness".into(), "next_state".into()]
 }
 
 impl Buffer {
-    pub fn new(capacity: usize, policy: Policy, protected: usize) -> Buffer {
-        Buffer { capacity, policy, protected, events: Vec::with_capacity(capacity), filled: false }
+    pub fn new(capacity: usize, policy: Policy, protected: usize, protect: Protect) -> Buffer {
+        Buffer {
+            capacity,
+            policy,
+            protected,
+            protect,
+            events: Vec::with_capacity(capacity),
+            filled: false,
+        }
     }
 
     pub fn in_childhood(&self) -> bool {
@@ -60,8 +77,23 @@ impl Buffer {
             self.events.remove(oldest);
         }
         self.events.push(e);
-        if self.events.len() >= self.capacity {
+        if self.events.len() >= self.capacity && !self.filled {
             self.filled = true;
+            if self.policy == Policy::ProtectChildhood && self.protect == Protect::Painful {
+                // Move the most stimulating childhood events to the protected front (stable).
+                let mut order: Vec<usize> = (0..self.events.len()).collect();
+                let pain = |e: &Event| e.s.iter().map(|&v| v as u32).sum::<u32>();
+                order.sort_by(|&a, &b| {
+                    pain(&self.events[b]).cmp(&pain(&self.events[a])).then(a.cmp(&b))
+                });
+                let mut keep = vec![false; self.events.len()];
+                for &i in &order[..self.protected.min(order.len())] {
+                    keep[i] = true;
+                }
+                let (front, back): (Vec<(usize, Event)>, Vec<(usize, Event)>) =
+                    self.events.iter().copied().enumerate().partition(|(i, _)| keep[*i]);
+                self.events = front.into_iter().chain(back).map(|(_, e)| e).collect();
+            }
         }
     }
 
@@ -72,8 +104,8 @@ impl Buffer {
             for k in 0..8 {
                 inputs[k].push(e.s[k] as i32);
             }
-            inputs[8].push(e.m[0] as i32);
-            inputs[9].push(e.m[1] as i32);
+            inputs[8].push(motor_input(e.m[0]));
+            inputs[9].push(motor_input(e.m[1]));
             inputs[10].push(e.state);
         }
         let target = self.events.iter().map(|e| e.fitness).collect();

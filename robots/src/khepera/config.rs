@@ -86,6 +86,27 @@ pub enum Policy {
     ProtectChildhood,
 }
 
+/// Which childhood events `protect-childhood` keeps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Protect {
+    /// The first `protected` events.
+    First,
+    /// The `protected` childhood events with the most sensor activity Σs: the early
+    /// encounters with obstacles, mistakes and escapes ("crucial to remember", §8.3).
+    Painful,
+}
+
+/// How the planner breaks ties between equally good predicted actions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Ties {
+    /// Uniformly at random (planner RNG): a model indifferent between actions explores.
+    Random,
+    /// Higher pleasure min(m1, m2), then smaller |m1 − m2|, then lower action index.
+    Pleasure,
+}
+
 /// `[memory]`: the event buffer, childhood and learning effort.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -95,6 +116,10 @@ pub struct MemoryConfig {
     pub policy: Policy,
     /// protect-childhood: events kept fixed (≤ size − 1).
     pub protected: usize,
+    /// protect-childhood: which childhood events are kept.
+    pub protect: Protect,
+    /// Planner tie-breaking.
+    pub ties: Ties,
     /// Childhood: probability of a uniformly random action instead of the planned one.
     pub childhood_noise: f64,
     /// Accelerated mode: learning tournaments per control period.

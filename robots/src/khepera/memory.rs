@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Value as Json, json};
 
 use super::buffer::{Buffer, Event, model_inputs, model_outputs};
-use super::config::{MemoryExpConfig, TimeMode};
+use super::config::{MemoryExpConfig, Ties, TimeMode};
 use super::learner::{Learner, f64_bit, rng_words};
 use super::lifecycle::Experiment;
 use super::planner::Planner;
@@ -90,7 +90,8 @@ impl PlanSide {
     fn period(&mut self, cfg: &MemoryExpConfig, model: &Program) -> Event {
         let s = self.s.ir;
         let state = self.s.state;
-        let choice = self.planner.choose(model, &s, state);
+        let rng = (cfg.memory.ties == Ties::Random).then_some(&mut self.s.rng);
+        let choice = self.planner.choose(model, &s, state, rng);
         let (m, next_state) =
             if self.s.buffer.in_childhood() && self.s.rng.random_bool(cfg.memory.childhood_noise) {
                 let a = self.s.rng.random_range(0..khepera::NUM_ACTIONS);
@@ -137,7 +138,12 @@ impl MemoryExperiment {
         let best = learner.member(0).clone();
         let s = PlanState {
             world: world.snapshot(),
-            buffer: Buffer::new(cfg.memory.size, cfg.memory.policy, cfg.memory.protected),
+            buffer: Buffer::new(
+                cfg.memory.size,
+                cfg.memory.policy,
+                cfg.memory.protected,
+                cfg.memory.protect,
+            ),
             state: 0,
             ir,
             rng: Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x706c_616e),

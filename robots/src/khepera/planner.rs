@@ -1,18 +1,22 @@
 //! The planning process's search (seed §8.1): evaluate the world model on all 256 actions in
 //! one batch and pick the best.
 //!
-//! Tie-breaking (a young model often predicts the same fitness for many actions): among the
-//! actions with the highest predicted fitness, prefer the higher known pleasure term
-//! min(m1, m2) of eq. (3), then the smaller |m1 − m2|, then the lower action index
-//! (`16·(m1+7) + (m2+7)`). So a constant model drives straight and fast — the seed's first
-//! post-childhood strategy — rather than an arbitrary corner of the action table.
+//! Tie-breaking (a young model often predicts the same fitness for many actions), `[memory]
+//! ties`: `random` (default) picks uniformly among the best-predicted actions with the
+//! planner's RNG, so a model that is indifferent to the action explores instead of repeating
+//! one action (a robot pressed against a wall by a model that ignores m1, m2 would stay there
+//! for ever); `pleasure` prefers the higher known pleasure term min(m1, m2) of eq. (3), then
+//! the smaller |m1 − m2|, then the lower action index.
 
 use std::sync::Arc;
 
 use evojit_engine::{Cases, Evaluator, MachineSpec, Program};
 use evojit_sim::khepera;
+use rand::RngExt;
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::Controller;
+use super::buffer::motor_input;
 
 /// The 256 actions as (m1, m2) signed levels, in action-index order.
 pub fn actions() -> Vec<(i8, i8)> {
@@ -40,8 +44,8 @@ impl Planner {
         let acts = actions();
         let n = acts.len();
         let mut inputs: Vec<Vec<i32>> = s.iter().map(|&v| vec![v as i32; n]).collect();
-        inputs.push(acts.iter().map(|a| a.0 as i32).collect());
-        inputs.push(acts.iter().map(|a| a.1 as i32).collect());
+        inputs.push(acts.iter().map(|a| motor_input(a.0)).collect());
+        inputs.push(acts.iter().map(|a| motor_input(a.1)).collect());
         inputs.push(vec![state; n]);
         let cases = Cases::new(inputs, Vec::new()).expect("equal columns");
         let mut out = self.evaluator.predict(&self.machine, model, &cases);
@@ -51,19 +55,35 @@ impl Planner {
     }
 
     /// The best action under `model` (tie-breaking in the module doc).
-    pub fn choose(&self, model: &Program, s: &[u16; 8], state: i32) -> Choice {
+    pub fn choose(
+        &self,
+        model: &Program,
+        s: &[u16; 8],
+        state: i32,
+        rng: Option<&mut Xoshiro256PlusPlus>,
+    ) -> Choice {
         let (pred, next) = self.predict_all(model, s, state);
         let acts = actions();
-        let key = |a: usize| {
-            let (l, r) = acts[a];
-            (pred[a], l.min(r), -((l as i32 - r as i32).abs()))
-        };
-        let mut best = 0;
-        for a in 1..acts.len() {
-            if key(a) > key(best) {
-                best = a;
+        let best = match rng {
+            Some(rng) => {
+                let top = pred.iter().copied().max().unwrap_or(0);
+                let tied: Vec<usize> = (0..acts.len()).filter(|&a| pred[a] == top).collect();
+                tied[rng.random_range(0..tied.len())]
             }
-        }
+            None => {
+                let key = |a: usize| {
+                    let (l, r) = acts[a];
+                    (pred[a], l.min(r), -((l as i32 - r as i32).abs()))
+                };
+                let mut best = 0;
+                for a in 1..acts.len() {
+                    if key(a) > key(best) {
+                        best = a;
+                    }
+                }
+                best
+            }
+        };
         Choice { action: best, m: acts[best], predicted: pred[best], next_state: next[best] }
     }
 
@@ -85,11 +105,13 @@ pub struct ModelController {
     pub planner: Planner,
     pub model: Program,
     pub state: i32,
+    /// `Some` for random tie-breaking.
+    pub rng: Option<Xoshiro256PlusPlus>,
 }
 
 impl Controller for ModelController {
     fn act(&mut self, sensors: &[u16; 8]) -> (i8, i8) {
-        let c = self.planner.choose(&self.model, sensors, self.state);
+        let c = self.planner.choose(&self.model, sensors, self.state, self.rng.as_mut());
         self.state = c.next_state;
         c.m
     }

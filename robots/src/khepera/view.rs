@@ -8,7 +8,7 @@ use evojit_engine::model::Model;
 use evojit_sim::khepera;
 use serde::Serialize;
 
-use super::config::ExperimentConfig;
+use super::config::{ExperimentConfig, Ties};
 use super::direct::ProgramController;
 use super::planner::{ModelController, Planner};
 use super::render::{self, Scene};
@@ -17,6 +17,8 @@ use super::track::Sample;
 use super::{Controller, Khepera, Sensor};
 use crate::backend;
 use crate::error::{CliError, CliResult};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 #[derive(Clone, Debug, Serialize)]
 pub struct ViewResult {
@@ -53,10 +55,12 @@ pub fn view(dir: &Path, at: Option<f64>) -> CliResult<ViewResult> {
             evaluator,
             program: model.program(),
         }),
-        ExperimentConfig::Memory(_) => Box::new(ModelController {
+        ExperimentConfig::Memory(c) => Box::new(ModelController {
             planner: Planner { machine: model.machine.clone(), evaluator },
             model: model.program(),
             state: 0,
+            rng: (c.memory.ties == Ties::Random)
+                .then(|| Xoshiro256PlusPlus::seed_from_u64(run.seed)),
         }),
     };
     let (mut world, id) = super::new_world(config.arena(), config.robot(), run.seed)?;
