@@ -9,9 +9,11 @@
 //! Shared here: the fitness of eq. (3), the Khepera's [`Sensor`] and [`Controller`] seams, the
 //! per-period [`track::Sample`]s from which [`strategy`] and [`emergence`] read behaviour.
 //!
-//! Motor encoding everywhere: signed speed levels −7..=8 (7 backward, zero, 8 forward), as
-//! the sim's `khepera` module defines them. A program's motor output `v` (i32) maps to
-//! `level = v.rem_euclid(16) − 7`, so every output value is a valid level.
+//! Motor encoding: the robot is commanded in signed speed levels −7..=8 (7 backward, zero,
+//! 8 forward), as the sim's `khepera` module defines them, and eq. (3) uses these signed
+//! levels. A controller's motor output `v` (i32) maps to `level = v.rem_euclid(16) − 7`, so
+//! every output value is a valid level. The world model's m1, m2 *inputs* are the paper's
+//! 0..=15 (level + 7), see `buffer::motor_input`.
 
 pub mod batch;
 pub mod buffer;
