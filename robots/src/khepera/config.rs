@@ -120,8 +120,12 @@ pub struct MemoryConfig {
     pub protect: Protect,
     /// Planner tie-breaking.
     pub ties: Ties,
-    /// Childhood: probability of a uniformly random action instead of the planned one.
+    /// Childhood: probability of a random action instead of the planned one.
     pub childhood_noise: f64,
+    /// Childhood: periods a random action is held before another is drawn (1: a new one
+    /// every period). Held actions carry the robot across the arena into walls and
+    /// obstacles, for a "stimulating childhood" (§8.3) instead of jitter on the spot.
+    pub childhood_hold: u32,
     /// Accelerated mode: learning tournaments per control period.
     pub tournaments_per_period: u64,
     /// Members re-scored on the current buffer when choosing the best model.
@@ -225,6 +229,7 @@ impl MemoryConfig {
             },
         )?;
         range_f("memory.childhood_noise", self.childhood_noise, 0.0, 1.0)?;
+        range_u("memory.childhood_hold", self.childhood_hold as u64, 1, 1000)?;
         range_u("memory.tournaments_per_period", self.tournaments_per_period, 1, 10_000_000)?;
         range_u("memory.best_candidates", self.best_candidates as u64, 1, 10_000)
     }

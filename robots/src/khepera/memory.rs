@@ -3,7 +3,8 @@
 //!
 //! * Planning ([`PlanSide`], the calling thread): read the 8 sensors, evaluate the best model
 //!   g(s0..s7, m1, m2, state) on all 256 actions in one batch and execute the best one (during
-//!   childhood, with probability `childhood_noise`, a uniformly random one instead), wait one
+//!   childhood, with probability `childhood_noise`, a random action instead, held for
+//!   `childhood_hold` periods), wait one
 //!   300 ms control period, read the sensors again, compute eq. (3) and store the event. The
 //!   chosen action's `next_state` output is the next period's `state` input (eq. 5).
 //! * Learning ([`LearnSide`], a second thread): steady-state GP regression of the fitness
@@ -52,6 +53,9 @@ pub struct PlanState {
     pub track: Vec<Sample>,
     pub logged_collisions: u64,
     pub logged_t: f64,
+    /// Childhood noise: the random action being held and for how many more periods.
+    pub noise_action: usize,
+    pub noise_left: u32,
 }
 
 /// The learning process's state: the population and its current best model.
@@ -94,7 +98,12 @@ impl PlanSide {
         let choice = self.planner.choose(model, &s, state, rng);
         let (m, next_state) =
             if self.s.buffer.in_childhood() && self.s.rng.random_bool(cfg.memory.childhood_noise) {
-                let a = self.s.rng.random_range(0..khepera::NUM_ACTIONS);
+                if self.s.noise_left == 0 {
+                    self.s.noise_action = self.s.rng.random_range(0..khepera::NUM_ACTIONS);
+                    self.s.noise_left = cfg.memory.childhood_hold;
+                }
+                self.s.noise_left -= 1;
+                let a = self.s.noise_action;
                 let (_, next) = self.planner.outputs_for(model, &s, state, a);
                 (khepera::action_to_levels(a).expect("in range"), next)
             } else {
@@ -151,6 +160,8 @@ impl MemoryExperiment {
             track: Vec::new(),
             logged_collisions: 0,
             logged_t: 0.0,
+            noise_action: 0,
+            noise_left: 0,
         };
         let ls = LearnState { learner, best, best_error: f64::INFINITY };
         Ok(Self::assemble(cfg, world, id, s, ls))
