@@ -89,11 +89,10 @@ fn direct_run_and_view() {
     let s = summary(&ok(&run(&file, &res, &[])));
     assert_eq!(s["experiment"], "khepera-direct");
     let log = read(&res.join("log.ndjson"));
-    // 25 tournaments × 6 evaluations × 0.3 s = 45 s per generation equivalent, plus 15 s
-    // for scoring the initial 50 in the first one.
-    assert_eq!(log.lines().count(), 2, "{log}");
+    // 25 tournaments × 4 driving competitors × 0.3 s = 30 s per generation equivalent.
+    assert_eq!(log.lines().count(), 3, "{log}");
     let first: serde_json::Value = serde_json::from_str(log.lines().next().unwrap()).unwrap();
-    assert!((first["t_min"].as_f64().unwrap() - 1.0).abs() < 1e-6, "{first}");
+    assert!((first["t_min"].as_f64().unwrap() - 0.5).abs() < 1e-6, "{first}");
     assert_eq!(first["generation"], 1);
     let model: serde_json::Value = serde_json::from_str(&read(&res.join("model.json"))).unwrap();
     assert_eq!(model["machine"]["outputs"][0], "motor1");

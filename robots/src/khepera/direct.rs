@@ -2,10 +2,14 @@
 //!
 //! A population of 50 i32 linear programs f(s0..s7) = (motor1, motor2) evolves by the
 //! engine's steady-state 4-tournament with batch = 1 — exactly the paper's loop. The
-//! objective is non-stationary: whenever an individual is evaluated (as a tournament
-//! competitor, or as a fresh offspring) it drives the robot for one 300 ms control period
-//! from wherever the robot happens to be (stochastic sampling, no reset); its error is
-//! −fitness of eq. (3) with the sensors read after the period. Outputs map to levels by
+//! objective is non-stationary: each of the 4 competitors of a tournament, when evaluated,
+//! drives the robot for one 300 ms control period from wherever the robot happens to be
+//! (stochastic sampling, no reset); its error is −fitness of eq. (3) with the sensors read
+//! after the period. Offspring are not driven when they are created (the engine's scoring
+//! of fresh offspring, told apart by its batch size, returns "unscored"): they drive when
+//! they first compete, as in the paper's loop. A generation equivalent is thus 25
+//! tournaments = 100 periods = 30 s, so 60 minutes are 120 of them (the paper: "40-60
+//! minutes, or 120-180 generation equivalents"). Outputs map to levels by
 //! `v.rem_euclid(16) − 7`. One log record per generation equivalent (50 evaluations).
 
 use std::sync::{Arc, Mutex};
@@ -145,8 +149,14 @@ impl Experiment for DirectExperiment {
     fn advance(&mut self) -> anyhow::Result<Json> {
         // The engine scores through `Fn`; the robot is one, so evaluations take turns on it.
         let cell = Mutex::new(&mut self.sim);
+        let competitors = self.cfg.gp.tournament_size * self.cfg.gp.effective_batch();
         let objective = FnObjective {
             f: |progs: &[&Program]| {
+                if progs.len() != competitors {
+                    // Fresh offspring (and the initial population): not driven now. They are
+                    // re-scored by driving when they next compete, before any ranking.
+                    return vec![f64::NAN; progs.len()];
+                }
                 let mut sim = cell.lock().unwrap_or_else(|e| e.into_inner());
                 progs.iter().map(|p| sim.drive(p)).collect()
             },
