@@ -3,7 +3,7 @@
 //! Throughput is counted in GPops/s: effective instructions × cases per second. Programs are
 //! generated so that every instruction is effective (built backwards from the output), so the
 //! program length *is* the effective length. All numbers come from wall-clock timing on the
-//! current machine; they inform defaults (e.g. [`crate::linear::DEFAULT_MIN_CASES`]) but
+//! current machine; they inform defaults (e.g. [`crate::linear::DEFAULT_MODEL_F32`]) but
 //! never decisions at run time.
 
 use std::fmt;

@@ -29,7 +29,7 @@
 //! cases (default settings; 7.2 with [`JitSettings::tuned`]), ≈50× the scalar and ≈3.5× the
 //! batched interpreter. Compiling costs ≈0.6 µs per Cranelift IR instruction: ≈1 ms for a
 //! 256-instruction program (single-pass regalloc: ≈2.3× faster to compile than backtracking),
-//! so compiling pays from roughly 8 000 cases on (see [`linear::evaluator::DEFAULT_MIN_CASES`]).
+//! so compiling pays from roughly 5 000–20 000 cases on (see [`linear::evaluator::DEFAULT_MODEL_F32`]).
 
 use std::sync::Arc;
 

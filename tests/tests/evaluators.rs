@@ -85,7 +85,10 @@ fn auto_counts_deterministic_decisions() {
     // The two copies of `long` are compiled once.
     assert_eq!((s.interpreted, s.compiled), (1, 1));
     assert!(s.compile_ns > 0);
-    assert!(auto.should_compile(100, 50) && !auto.should_compile(2, 50));
+    assert!(auto.should_compile(Kind::F32, 100, 50) && !auto.should_compile(Kind::F32, 2, 50));
+    let default = AutoEvaluator::new();
+    assert!(!default.should_compile(Kind::F32, 256, 1000) && default.should_compile(Kind::F32, 256, 20_000));
+    assert!(!default.should_compile(Kind::I32, 256, 10_000) && default.should_compile(Kind::I32, 256, 20_000));
 }
 
 #[test]

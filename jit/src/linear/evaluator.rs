@@ -18,7 +18,7 @@ use evojit_engine::evaluator::{EvalStats, Evaluator};
 use evojit_engine::fitness::{self, FitnessSpec, LANES, LaneSums, Score, TargetStats, Terms};
 use evojit_engine::interp::Prepared;
 use evojit_engine::isa::Instr;
-use evojit_engine::machine::MachineSpec;
+use evojit_engine::machine::{Kind, MachineSpec};
 use evojit_engine::program::Program;
 use rayon::prelude::*;
 
@@ -479,49 +479,56 @@ impl<T: JitValue> Evaluator<T> for JitEvaluator {
 }
 
 /// Break-even model of [`AutoEvaluator`], fitted to `evojit_jit::bench` measurements on the
-/// development machine (AMD EPYC, 2 GHz, default settings, single thread):
+/// development machine (AMD EPYC 2 GHz, default settings, one thread, batches of 32):
 ///
-/// * compiling a program of `L` effective instructions costs `a + b·L` with
-///   `a ≈ 150 µs` (function skeleton, module) and `b ≈ 3.5 µs` (f32) … `10 µs` (i32, where
-///   per-lane shifts expand) per instruction — Cranelift spends ≈0.6 µs per IR instruction;
-/// * the JIT saves `g ≈ 0.6 ns` (f32) … `0.95 ns` (i32) per instruction × case over the
-///   batched interpreter (≈1.2 vs ≈4 GPops/s).
+/// * compiling a program of `L` effective instructions costs about `a + b·L`
+///   (f32: 200 µs at L = 16, 1.07 ms at 256, 3.4 ms at 1024; i32 ≈ 2.5× more per
+///   instruction, as per-lane shifts expand) — Cranelift spends ≈0.6 µs per IR instruction;
+/// * the JIT saves `g` per instruction × case over the batched interpreter
+///   (≈1.0 vs ≈4.2 GPops/s).
 ///
-/// Compiling pays when `g·L·n ≥ a + b·L`, i.e. `L·(n − b/g) ≥ a/g`: with
-/// `MIN_CASES = b/g ≈ 8 000` and `MIN_WORK = a/g ≈ 250 000`, a program is compiled iff
-/// `eff_len × (cases − MIN_CASES) ≥ MIN_WORK` (interpreted below that work threshold).
-pub const DEFAULT_MIN_CASES: u64 = 8_000;
-/// See [`DEFAULT_MIN_CASES`].
-pub const DEFAULT_MIN_WORK: u64 = 250_000;
+/// Compiling pays when `g·L·n ≥ a + b·L`, i.e. `L·(n − b/g) ≥ a/g`. A program is compiled
+/// iff `eff_len × (cases − min_cases) ≥ min_work`, with `(min_cases, min_work) = (b/g, a/g)`
+/// fitted to the measured break-even case counts (f32: 21.7k / 9.8k / 7.4k / 5.1k cases at
+/// L = 16 / 64 / 256 / 1024; i32: 23.3k / 17.5k / 13.2k / 11.5k).
+pub const DEFAULT_MODEL_F32: (u64, u64) = (5_000, 270_000);
+/// See [`DEFAULT_MODEL_F32`].
+pub const DEFAULT_MODEL_I32: (u64, u64) = (12_000, 200_000);
 
-/// Per program: compiles when `effective_len × (cases − min_cases) ≥ min_work`, interprets
-/// (batched) otherwise. The decision depends only on the program and the case count (never
-/// on timing), so results and statistics are reproducible on any machine.
+/// Per program: compiles when `effective_len × (cases − min_cases) ≥ min_work` (model per
+/// machine kind), interprets (batched) otherwise. The decision depends only on the program,
+/// the machine kind and the case count (never on timing), so results and statistics are
+/// reproducible on any machine.
 pub struct AutoEvaluator {
     jit: JitEvaluator,
-    min_cases: u64,
-    min_work: u64,
+    f32_model: (u64, u64),
+    i32_model: (u64, u64),
 }
 
 impl AutoEvaluator {
     pub fn new() -> AutoEvaluator {
-        AutoEvaluator::with_model(JitEvaluator::new(), DEFAULT_MIN_CASES, DEFAULT_MIN_WORK)
+        AutoEvaluator { jit: JitEvaluator::new(), f32_model: DEFAULT_MODEL_F32, i32_model: DEFAULT_MODEL_I32 }
     }
 
-    /// A custom break-even model (`min_cases = 0` gives the plain `eff_len × cases ≥ min_work`).
+    /// One custom model `(min_cases, min_work)` for both machines (`min_cases = 0` gives the
+    /// plain rule `eff_len × cases ≥ min_work`).
     pub fn with_model(jit: JitEvaluator, min_cases: u64, min_work: u64) -> AutoEvaluator {
-        AutoEvaluator { jit, min_cases, min_work }
+        AutoEvaluator { jit, f32_model: (min_cases, min_work), i32_model: (min_cases, min_work) }
     }
 
-    /// The model's parameters `(min_cases, min_work)`.
-    pub fn model(&self) -> (u64, u64) {
-        (self.min_cases, self.min_work)
+    /// The model `(min_cases, min_work)` of a machine kind.
+    pub fn model(&self, kind: Kind) -> (u64, u64) {
+        match kind {
+            Kind::F32 => self.f32_model,
+            Kind::I32 => self.i32_model,
+        }
     }
 
     /// The decision for one program.
-    pub fn should_compile(&self, effective_len: usize, cases: usize) -> bool {
-        let extra = (cases as u64).saturating_sub(self.min_cases);
-        effective_len > 0 && extra > 0 && (effective_len as u64).saturating_mul(extra) >= self.min_work
+    pub fn should_compile(&self, kind: Kind, effective_len: usize, cases: usize) -> bool {
+        let (min_cases, min_work) = self.model(kind);
+        let extra = (cases as u64).saturating_sub(min_cases);
+        effective_len > 0 && extra > 0 && (effective_len as u64).saturating_mul(extra) >= min_work
     }
 }
 
@@ -547,7 +554,7 @@ impl<T: JitValue> Evaluator<T> for AutoEvaluator {
         let codes = effective_codes(machine, programs);
         let compile: Vec<bool> = codes
             .iter()
-            .map(|c| c.as_ref().is_some_and(|c| self.should_compile(c.len(), cases.len())))
+            .map(|c| c.as_ref().is_some_and(|c| self.should_compile(T::KIND, c.len(), cases.len())))
             .collect();
         self.jit.score_codes(machine, &codes, &compile, cases, target, spec)
     }
@@ -555,7 +562,7 @@ impl<T: JitValue> Evaluator<T> for AutoEvaluator {
     fn predict(&self, machine: &MachineSpec, program: &Program, cases: &Cases<T>) -> Vec<Vec<T>> {
         match program.effective(machine) {
             Ok(code) => {
-                let compile = self.should_compile(code.len(), cases.len());
+                let compile = self.should_compile(T::KIND, code.len(), cases.len());
                 self.jit.predict_code(machine, &code, compile, cases)
             }
             Err(_) => vec![vec![T::default(); cases.len()]; machine.outputs.len()],
