@@ -90,19 +90,20 @@ impl Buffer {
                 for &i in &order[..self.protected.min(order.len())] {
                     keep[i] = true;
                 }
-                let (front, back): (Vec<(usize, Event)>, Vec<(usize, Event)>) =
-                    self.events.iter().copied().enumerate().partition(|(i, _)| keep[*i]);
-                self.events = front.into_iter().chain(back).map(|(_, e)| e).collect();
+                let front = self.events.iter().enumerate().filter(|(i, _)| keep[*i]);
+                let back = self.events.iter().enumerate().filter(|(i, _)| !keep[*i]);
+                self.events = front.chain(back).map(|(_, e)| *e).collect();
             }
         }
     }
 
     /// The events as regression cases: inputs s0..s7, m1, m2, state; target the fitness.
     pub fn cases(&self) -> Cases<i32> {
-        let mut inputs = vec![Vec::with_capacity(self.events.len()); 11];
+        let mut inputs: Vec<Vec<i32>> =
+            (0..11).map(|_| Vec::with_capacity(self.events.len())).collect();
         for e in &self.events {
-            for k in 0..8 {
-                inputs[k].push(e.s[k] as i32);
+            for (col, &v) in inputs.iter_mut().zip(&e.s) {
+                col.push(v as i32);
             }
             inputs[8].push(motor_input(e.m[0]));
             inputs[9].push(motor_input(e.m[1]));

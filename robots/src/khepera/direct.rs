@@ -80,7 +80,7 @@ impl DirectSim {
         let after = self.world.read_ir(self.id);
         self.s.ir = after;
         self.s.periods += 1;
-        if self.s.periods % self.record_every == 0 {
+        if self.s.periods.is_multiple_of(self.record_every) {
             self.s.track.push(Sample::of(&self.world, self.id, m, after));
         }
         -(super::fitness(&self.fitness, m.0, m.1, &after) as f64)
@@ -163,7 +163,6 @@ impl Experiment for DirectExperiment {
             stationary: false,
         };
         let report = self.evo.step(&objective);
-        drop(objective);
         let sim = &mut self.sim;
         let t = sim.world.time();
         let collisions = sim.world.collisions(sim.id);

@@ -115,7 +115,7 @@ impl PlanSide {
         self.s.ir = after;
         self.s.state = next_state;
         self.s.periods += 1;
-        if self.s.periods % cfg.run.record_every_periods as u64 == 0 {
+        if self.s.periods.is_multiple_of(cfg.run.record_every_periods as u64) {
             self.s.track.push(Sample::of(&self.world, self.id, m, after));
         }
         Event { s, m: [m.0, m.1], fitness, state }
@@ -143,7 +143,7 @@ impl MemoryExperiment {
         let seed = cfg.run.seed;
         let (mut world, id) = super::new_world(&cfg.arena, &cfg.robot, seed)?;
         let ir = world.read_ir(id);
-        let learner = Learner::new(cfg.gp.clone(), machine(), seed ^ 0x6c65_6172_6e65_72);
+        let learner = Learner::new(cfg.gp.clone(), machine(), seed ^ 0x006c_6561_726e_6572);
         let best = learner.member(0).clone();
         let s = PlanState {
             world: world.snapshot(),
