@@ -72,6 +72,14 @@ pub fn listing(program: &Program, machine: &MachineSpec, effective_only: bool) -
                 let a = machine.register_name(i.src1);
                 if i.op.is_unary() {
                     let _ = writeln!(out, "{dst}={}({a});", i.op.symbol());
+                } else if i.op == Op::Aq {
+                    let b = match i.src2 {
+                        Operand::Reg(r) => machine.register_name(r),
+                        Operand::Imm(v) => {
+                            fmt_f32(machine.constants.get(v as usize).copied().unwrap_or(f32::NAN))
+                        }
+                    };
+                    let _ = writeln!(out, "{dst}=aq({a}, {b});");
                 } else {
                     let b = match i.src2 {
                         Operand::Reg(r) => machine.register_name(r),
@@ -121,7 +129,9 @@ fn finite(e: &E, budget: &mut usize) -> bool {
             matches!(op, Op::Sin | Op::Cos | Op::Log | Op::Sqrt | Op::Abs) && finite(x, budget)
         }
         E::Bin(op, a, b) => {
-            matches!(op, Op::Add | Op::Sub | Op::Mul) && finite(a, budget) && finite(b, budget)
+            matches!(op, Op::Add | Op::Sub | Op::Mul | Op::Aq)
+                && finite(a, budget)
+                && finite(b, budget)
         }
     }
 }
@@ -271,6 +281,13 @@ fn print(e: &E, names: &[String], out: &mut String) {
             out.push_str(pre);
             print(x, names, out);
             out.push_str(post);
+        }
+        E::Bin(Op::Aq, a, b) => {
+            // sympy: a/sqrt(1 + b**2)
+            wrap(a, prec(a) < 2, names, out);
+            out.push_str(" / sqrt(1 + (");
+            print(b, names, out);
+            out.push_str(")**2)");
         }
         E::Bin(op, a, b) => {
             let p = prec(e);

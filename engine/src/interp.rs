@@ -205,5 +205,6 @@ fn apply_block<T: Value>(op: Op, a: &[T; BLOCK], b: &[T; BLOCK], out: &mut [T; B
         Op::Log => each!(Op::Log),
         Op::Sqrt => each!(Op::Sqrt),
         Op::Abs => each!(Op::Abs),
+        Op::Aq => each!(Op::Aq),
     }
 }

@@ -12,7 +12,7 @@
 //! * `op` is always `0b10` (SPARC's arithmetic class); any other value is invalid.
 //! * `op3` selects the operation ([`Op::op3`]); the integer codes are SPARC's own
 //!   (ADD 0x00, AND 0x01, OR 0x02, XOR 0x03, SUB 0x04, SMUL 0x0B, SDIV 0x0F, SLL 0x25,
-//!   SRL 0x26); the float functions use codes of evojit's own in 0x28..0x2D.
+//!   SRL 0x26); the float functions use codes of evojit's own in 0x28..0x2E.
 //! * `rd` must be a writable register (calculation or output), `rs1`/`rs2` any register.
 //! * With `i = 0` the reserved bits 12..5 must be zero; unary operations (float functions)
 //!   read only `rs1` and need `i = 0, rs2 = 0`, so every instruction has exactly one word.
@@ -53,10 +53,13 @@ pub enum Op {
     Log,
     Sqrt,
     Abs,
+    /// Analytic quotient `a / sqrt(1 + b²)` (Ni, Drieberg & Rockett 2013): a smooth
+    /// division without poles, which generalises better than protected division.
+    Aq,
 }
 
 impl Op {
-    pub const ALL: [Op; 15] = [
+    pub const ALL: [Op; 16] = [
         Op::Add,
         Op::Sub,
         Op::Mul,
@@ -72,6 +75,7 @@ impl Op {
         Op::Log,
         Op::Sqrt,
         Op::Abs,
+        Op::Aq,
     ];
 
     /// The SPARC-style `op3` code of this operation.
@@ -92,6 +96,7 @@ impl Op {
             Op::Log => 0x2B,
             Op::Sqrt => 0x2C,
             Op::Abs => 0x2D,
+            Op::Aq => 0x2E,
         }
     }
 
@@ -111,7 +116,7 @@ impl Op {
 
     /// Operations that only make sense on the float machine.
     pub const fn is_float_only(self) -> bool {
-        self.is_unary()
+        self.is_unary() || matches!(self, Op::Aq)
     }
 
     /// The C-like operator symbol used by the disassembler (binary operations).
@@ -132,6 +137,7 @@ impl Op {
             Op::Log => "log",
             Op::Sqrt => "sqrt",
             Op::Abs => "abs",
+            Op::Aq => "aq",
         }
     }
 
@@ -152,6 +158,7 @@ impl Op {
             Op::Log => "log",
             Op::Sqrt => "sqrt",
             Op::Abs => "abs",
+            Op::Aq => "aq",
         }
     }
 }

@@ -300,6 +300,7 @@ impl Value for f32 {
             Op::Log => f32_log(a),
             Op::Sqrt => a.abs().sqrt(),
             Op::Abs => a.abs(),
+            Op::Aq => analytic_quotient(a, b),
             // Integer-only operations never decode on the float machine.
             _ => 0.0,
         }
@@ -317,6 +318,13 @@ impl Value for f32 {
     fn to_f64(self) -> f64 {
         self as f64
     }
+}
+
+/// Analytic quotient `a / sqrt(1 + b²)`, evaluated in exactly this order (the JIT emits the
+/// same four IEEE operations: no fused multiply-add).
+#[inline(always)]
+pub fn analytic_quotient(a: f32, b: f32) -> f32 {
+    a / (1.0 + b * b).sqrt()
 }
 
 /// Protected division (Koza's): `x / 0 = 1` (for both signed zeros); NaN operands propagate.

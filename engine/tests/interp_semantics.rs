@@ -23,7 +23,7 @@ fn float_machine() -> MachineSpec {
         vec!["out".into()],
         ConstantTable::draw(40, 5.0, 1),
     );
-    m.ops.extend([Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Sqrt, Op::Abs]);
+    m.ops.extend([Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Sqrt, Op::Abs, Op::Aq]);
     m
 }
 
@@ -109,6 +109,11 @@ fn protected_log_and_sqrt() {
     assert_eq!(f(Op::Log, -std::f32::consts::E, 0.0), std::f32::consts::E.ln());
     assert_eq!(f(Op::Sqrt, -4.0, 0.0), 2.0);
     assert_eq!(f(Op::Abs, -4.5, 0.0), 4.5);
+    // Analytic quotient: a / sqrt(1 + b^2), no pole at b = 0.
+    assert_eq!(f(Op::Aq, 3.0, 0.0), 3.0);
+    assert_eq!(f(Op::Aq, 5.0, 2.0), 5.0 / 5.0f32.sqrt());
+    assert_eq!(f(Op::Aq, 1.0, f32::INFINITY), 0.0);
+    assert!(f(Op::Aq, 1.0, f32::NAN).is_nan());
     assert_eq!(f(Op::Cos, 0.0, 0.0), 1.0);
 }
 

@@ -13,7 +13,7 @@ pub fn machine(kind: Kind, calc: usize, inputs: usize, outputs: usize) -> Machin
         outputs: (0..outputs).map(|k| format!("y{k}")).collect(),
         ops: match kind {
             Kind::I32 => vec![Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Shl, Op::Shr, Op::And, Op::Or, Op::Xor],
-            Kind::F32 => vec![Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Sqrt, Op::Abs],
+            Kind::F32 => vec![Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Sqrt, Op::Abs, Op::Aq],
         },
         constants: match kind {
             Kind::I32 => Vec::new(),

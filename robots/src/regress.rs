@@ -29,8 +29,10 @@ use crate::output;
 pub const TARGET_R2: f64 = 0.9999;
 /// Generation budget when neither --generations, --evaluations nor --time-limit is given.
 pub const DEFAULT_GENERATIONS: u64 = 200;
+/// Default population of a regression run.
+pub const DEFAULT_POPULATION: usize = 2000;
 /// The float machine's default function set.
-pub const DEFAULT_FLOAT_OPS: [Op; 3] = [Op::Add, Op::Sub, Op::Mul];
+pub const DEFAULT_FLOAT_OPS: [Op; 4] = [Op::Add, Op::Sub, Op::Mul, Op::Aq];
 /// Constant-table size and range of the float machine.
 pub const CONSTANTS: usize = 64;
 pub const CONSTANT_RANGE: f32 = 10.0;
@@ -218,10 +220,9 @@ fn build_config(args: &RegressArgs, problem: &Problem) -> CliResult<RegressConfi
         metric,
         linear_scaling: kind.is_float() && metric == Metric::Mse && !args.no_scaling,
     };
-    let mut gp = GpParams::default();
-    if kind == Kind::I32 {
-        gp.population = 4000;
-    }
+    // Measured over seeds: smaller populations converge prematurely (the i32 machine sticks
+    // at x*x on nordin-square-plus; koza-1 stalls below R² 0.9999).
+    let mut gp = GpParams { population: DEFAULT_POPULATION, ..GpParams::default() };
     if let Some(p) = args.population {
         gp.population = p as usize;
     }

@@ -33,7 +33,8 @@ static VARIANTS: LazyLock<Vec<JitEvaluator>> = LazyLock::new(|| {
 });
 
 const INT_OPS: [Op; 9] = [Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Shl, Op::Shr, Op::And, Op::Or, Op::Xor];
-const FLOAT_OPS: [Op; 10] = [Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Sqrt, Op::Abs];
+const FLOAT_OPS: [Op; 11] =
+    [Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Sqrt, Op::Abs, Op::Aq];
 
 const INT_EDGE: [i32; 14] = [0, 1, -1, i32::MIN, i32::MAX, i32::MIN + 1, 2, 31, 32, 33, -31, -32, 0x7fff, 8191];
 const FLOAT_EDGE: [f32; 22] = [

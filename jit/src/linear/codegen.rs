@@ -289,6 +289,14 @@ impl<T: JitValue> Gen<'_, '_, T> {
                 self.b.ins().sqrt(x)
             }
             (Kind::F32, Op::Abs) => self.b.ins().fabs(a),
+            (Kind::F32, Op::Aq) => {
+                // a / sqrt(1 + b*b), the interpreter's order of operations.
+                let bb = self.b.ins().fmul(b, b);
+                let one = self.splat(T::from_f64(1.0));
+                let s = self.b.ins().fadd(one, bb);
+                let r = self.b.ins().sqrt(s);
+                self.b.ins().fdiv(a, r)
+            }
             (Kind::F32, Op::Sin) => self.call_lanes(a, 0),
             (Kind::F32, Op::Cos) => self.call_lanes(a, 1),
             (Kind::F32, Op::Exp) => self.call_lanes(a, 2),
