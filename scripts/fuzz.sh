@@ -8,7 +8,7 @@ secs="${1:-60}"
 san="${SANITIZER:-none}"
 cd "$(dirname "$0")/../fuzz"
 if ! cargo +nightly fuzz --version >/dev/null 2>&1; then
-    cargo install cargo-fuzz
+    cargo install --locked cargo-fuzz
 fi
 for target in $(cargo +nightly fuzz list); do
     echo "== fuzzing $target for ${secs}s"
