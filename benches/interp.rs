@@ -24,7 +24,11 @@ fn int_machine() -> MachineSpec {
 }
 
 fn float_machine() -> MachineSpec {
-    let mut m = MachineSpec::float(vec!["x".into(), "y".into()], vec!["out".into()], ConstantTable::draw(64, 5.0, 1));
+    let mut m = MachineSpec::float(
+        vec!["x".into(), "y".into()],
+        vec!["out".into()],
+        ConstantTable::draw(64, 5.0, 1),
+    );
     m.ops.extend([Op::Sin, Op::Cos, Op::Sqrt, Op::Abs]);
     m
 }
@@ -60,10 +64,18 @@ fn cases<T: Value>(n: usize, seed: u64, sample: impl Fn(&mut init::Rng) -> T) ->
     Cases::new(vec![x, y], t).expect("equal columns")
 }
 
-fn bench_machine<T: Value>(c: &mut Criterion, name: &str, machine: &MachineSpec, data: impl Fn(usize) -> Cases<T>) {
+fn bench_machine<T: Value>(
+    c: &mut Criterion,
+    name: &str,
+    machine: &MachineSpec,
+    data: impl Fn(usize) -> Cases<T>,
+) {
     let spec = FitnessSpec::sae();
     let mut group = c.benchmark_group(format!("interp-{name}"));
-    group.sample_size(10).warm_up_time(Duration::from_millis(300)).measurement_time(Duration::from_secs(1));
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(1));
     for &n in &CASES {
         let cases = data(n);
         for &len in &LENGTHS {
@@ -71,8 +83,12 @@ fn bench_machine<T: Value>(c: &mut Criterion, name: &str, machine: &MachineSpec,
             let prepared = Prepared::<T>::new(&p.effective(machine).expect("valid"), machine);
             group.throughput(Throughput::Elements((len * n) as u64));
             let id = format!("len{len}/cases{n}");
-            group.bench_function(BenchmarkId::new("scalar", &id), |b| b.iter(|| black_box(prepared.sums_scalar(&cases, &spec))));
-            group.bench_function(BenchmarkId::new("batched", &id), |b| b.iter(|| black_box(prepared.sums_batched(&cases, &spec))));
+            group.bench_function(BenchmarkId::new("scalar", &id), |b| {
+                b.iter(|| black_box(prepared.sums_scalar(&cases, &spec)))
+            });
+            group.bench_function(BenchmarkId::new("batched", &id), |b| {
+                b.iter(|| black_box(prepared.sums_batched(&cases, &spec)))
+            });
         }
     }
     group.finish();

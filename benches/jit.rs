@@ -11,10 +11,10 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use evojit_engine::Cases;
 use evojit_engine::fitness::FitnessSpec;
 use evojit_engine::interp::Prepared;
 use evojit_engine::machine::Kind;
-use evojit_engine::Cases;
 use evojit_jit::bench::{bench_machine, effective_program, random_cases};
 use evojit_jit::{Entry, JitEvaluator, JitValue};
 use rand::SeedableRng;
@@ -33,9 +33,16 @@ fn machine_benches<T: JitValue>(c: &mut Criterion, jit: &JitEvaluator) {
         let prepared = Prepared::<T>::new(&code, &m);
         let compiled = jit.compile::<T>(&m, &[&code], entry).expect("compiles").pop().unwrap();
         let mut group = c.benchmark_group(format!("{}/{len}", T::KIND.name()));
-        group.sample_size(10).warm_up_time(Duration::from_millis(100)).measurement_time(Duration::from_millis(300));
+        group
+            .sample_size(10)
+            .warm_up_time(Duration::from_millis(100))
+            .measurement_time(Duration::from_millis(300));
         for n in CASES {
-            let cases = Cases::new(all.inputs.iter().map(|c| c[..n].to_vec()).collect(), all.target[..n].to_vec()).unwrap();
+            let cases = Cases::new(
+                all.inputs.iter().map(|c| c[..n].to_vec()).collect(),
+                all.target[..n].to_vec(),
+            )
+            .unwrap();
             let work = (len * n) as u64;
             group.throughput(Throughput::Elements(work));
             if work <= 20_000_000 {
@@ -46,7 +53,9 @@ fn machine_benches<T: JitValue>(c: &mut Criterion, jit: &JitEvaluator) {
             group.bench_function(BenchmarkId::new(format!("{n}/interp-batched"), ""), |b| {
                 b.iter(|| black_box(prepared.sums_batched(&cases, &spec)))
             });
-            group.bench_function(BenchmarkId::new(format!("{n}/jit"), ""), |b| b.iter(|| black_box(compiled.sums(&cases))));
+            group.bench_function(BenchmarkId::new(format!("{n}/jit"), ""), |b| {
+                b.iter(|| black_box(compiled.sums(&cases)))
+            });
             group.bench_function(BenchmarkId::new(format!("{n}/jit+compile"), ""), |b| {
                 b.iter(|| {
                     let p = jit.compile::<T>(&m, &[&code], entry).expect("compiles").pop().unwrap();

@@ -14,7 +14,13 @@ fn drive(world: &mut World, id: evojit_sim::RobotId) {
         // A crude avoider so the robot visits walls, corners and obstacles (contact code runs).
         let left: u32 = ir[0..3].iter().map(|&v| v as u32).sum();
         let right: u32 = ir[3..6].iter().map(|&v| v as u32).sum();
-        let (l, r) = if left + right < 600 { (8, 7) } else if left > right { (5, -5) } else { (-5, 5) };
+        let (l, r) = if left + right < 600 {
+            (8, 7)
+        } else if left > right {
+            (5, -5)
+        } else {
+            (-5, 5)
+        };
         world.control_step(id, l, r, khepera::CONTROL_PERIOD);
     }
 }

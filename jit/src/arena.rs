@@ -31,7 +31,9 @@ pub struct CodeBatch {
 
 impl Drop for CodeBatch {
     fn drop(&mut self) {
-        if let Some(module) = self.module.get_mut().map(Option::take).unwrap_or_else(|e| e.into_inner().take()) {
+        if let Some(module) =
+            self.module.get_mut().map(Option::take).unwrap_or_else(|e| e.into_inner().take())
+        {
             // SAFETY: this runs when the last `Arc<CodeBatch>` is dropped, and every function
             // pointer into the module is stored next to such an `Arc`, so none can be called
             // any more.
@@ -49,7 +51,11 @@ pub struct CodeBytes {
 
 /// Copies already-compiled functions into a fresh module and makes them executable.
 /// Returns the batch and one entry address per function, in order.
-pub fn load_batch(isa: &Isa, sig: &Signature, code: &[CodeBytes]) -> Result<(CodeBatch, Vec<usize>), ModuleError> {
+pub fn load_batch(
+    isa: &Isa,
+    sig: &Signature,
+    code: &[CodeBytes],
+) -> Result<(CodeBatch, Vec<usize>), ModuleError> {
     let builder = JITBuilder::with_isa(isa.clone(), cranelift_module::default_libcall_names());
     let mut module = JITModule::new(builder);
     LIVE_BATCHES.fetch_add(1, Ordering::Relaxed);
@@ -63,8 +69,6 @@ pub fn load_batch(isa: &Isa, sig: &Signature, code: &[CodeBytes]) -> Result<(Cod
         module.finalize_definitions()
     })();
     let addrs = ids.iter().map(|&id| module.get_finalized_function(id) as usize).collect();
-    let batch = CodeBatch {
-        module: Mutex::new(Some(module)),
-    };
+    let batch = CodeBatch { module: Mutex::new(Some(module)) };
     result.map(|()| (batch, addrs))
 }

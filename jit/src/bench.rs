@@ -103,13 +103,19 @@ pub fn bench_machine(kind: Kind) -> MachineSpec {
     let inputs: Vec<String> = (0..4).map(|k| format!("x{k}")).collect();
     match kind {
         Kind::I32 => MachineSpec::nordin(inputs, vec!["y".into()]),
-        Kind::F32 => MachineSpec::float(inputs, vec!["y".into()], vec![0.5, 1.0, 2.0, 3.0, -1.0, 0.25]),
+        Kind::F32 => {
+            MachineSpec::float(inputs, vec!["y".into()], vec![0.5, 1.0, 2.0, 3.0, -1.0, 0.25])
+        }
     }
 }
 
 /// A program of exactly `len` instructions, all effective: built backwards from output 0,
 /// each instruction writing a register that is live below it.
-pub fn effective_program(machine: &MachineSpec, len: usize, rng: &mut Xoshiro256PlusPlus) -> Vec<Instr> {
+pub fn effective_program(
+    machine: &MachineSpec,
+    len: usize,
+    rng: &mut Xoshiro256PlusPlus,
+) -> Vec<Instr> {
     let calc = machine.calc_registers;
     let total = machine.register_count();
     let mut live: Vec<u8> = vec![machine.first_output() as u8];
@@ -119,7 +125,11 @@ pub fn effective_program(machine: &MachineSpec, len: usize, rng: &mut Xoshiro256
         let op = machine.ops[rng.random_range(0..machine.ops.len())];
         // Mostly calculation registers as sources, so that chains stay long; inputs often enough.
         let pick = |rng: &mut Xoshiro256PlusPlus| -> u8 {
-            if rng.random_bool(0.6) { rng.random_range(0..calc) as u8 } else { rng.random_range(machine.first_input()..total) as u8 }
+            if rng.random_bool(0.6) {
+                rng.random_range(0..calc) as u8
+            } else {
+                rng.random_range(machine.first_input()..total) as u8
+            }
         };
         let mut src1 = pick(rng);
         let src2 = if rng.random_bool(0.25) {
@@ -128,10 +138,16 @@ pub fn effective_program(machine: &MachineSpec, len: usize, rng: &mut Xoshiro256
         } else {
             Operand::Reg(pick(rng))
         };
-        if live.is_empty() && (src1 as usize) >= machine.first_input() && !matches!(src2, Operand::Reg(r) if (r as usize) < calc) {
+        if live.is_empty()
+            && (src1 as usize) >= machine.first_input()
+            && !matches!(src2, Operand::Reg(r) if (r as usize) < calc)
+        {
             src1 = rng.random_range(0..calc) as u8;
         }
-        for r in [Some(src1), if let Operand::Reg(r) = src2 { Some(r) } else { None }].into_iter().flatten() {
+        for r in [Some(src1), if let Operand::Reg(r) = src2 { Some(r) } else { None }]
+            .into_iter()
+            .flatten()
+        {
             if (r as usize) < machine.first_input() && !live.contains(&r) {
                 live.push(r);
             }
@@ -146,7 +162,11 @@ pub fn effective_program(machine: &MachineSpec, len: usize, rng: &mut Xoshiro256
 }
 
 /// Random cases (moderate magnitudes so float programs do not all end in inf/NaN).
-pub fn random_cases<T: JitValue>(machine: &MachineSpec, n: usize, rng: &mut Xoshiro256PlusPlus) -> Cases<T> {
+pub fn random_cases<T: JitValue>(
+    machine: &MachineSpec,
+    n: usize,
+    rng: &mut Xoshiro256PlusPlus,
+) -> Cases<T> {
     let mut col = || (0..n).map(|_| T::from_f64(rng.random_range(-4.0..4.0))).collect::<Vec<T>>();
     let inputs = (0..machine.inputs.len()).map(|_| col()).collect();
     Cases::new(inputs, col()).expect("equal columns")
@@ -198,27 +218,46 @@ fn run_machine<T: JitValue>(config: &BenchConfig, jit: &JitEvaluator, report: &m
     let max_cases = config.cases.iter().copied().max().unwrap_or(1);
     let all_cases: Cases<T> = random_cases(&machine, max_cases, &mut rng);
     let take = |n: usize| {
-        Cases::new(all_cases.inputs.iter().map(|c| c[..n].to_vec()).collect(), all_cases.target[..n].to_vec())
-            .expect("equal columns")
+        Cases::new(
+            all_cases.inputs.iter().map(|c| c[..n].to_vec()).collect(),
+            all_cases.target[..n].to_vec(),
+        )
+        .expect("equal columns")
     };
     for &len in &config.lengths {
-        let codes: Vec<Vec<Instr>> = (0..config.programs).map(|_| effective_program(&machine, len, &mut rng)).collect();
+        let codes: Vec<Vec<Instr>> =
+            (0..config.programs).map(|_| effective_program(&machine, len, &mut rng)).collect();
         let slices: Vec<&[Instr]> = codes.iter().map(Vec::as_slice).collect();
         let prepared: Vec<Prepared<T>> = codes.iter().map(|c| Prepared::new(c, &machine)).collect();
         // Compile cost: a batch of programs, on one thread and on all.
-        let batch: Vec<Vec<Instr>> = (0..32).map(|_| effective_program(&machine, len, &mut rng)).collect();
+        let batch: Vec<Vec<Instr>> =
+            (0..32).map(|_| effective_program(&machine, len, &mut rng)).collect();
         let batch: Vec<&[Instr]> = batch.iter().map(Vec::as_slice).collect();
-        let c1 = one_thread(|| time_per_call(budget, || drop(jit.compile::<T>(&machine, &batch, entry)))) / batch.len() as f64;
-        let cn = time_per_call(budget, || drop(jit.compile::<T>(&machine, &batch, entry))) / batch.len() as f64;
-        let compiled: Vec<CompiledProgram<T>> = jit.compile::<T>(&machine, &slices, entry).expect("compiles");
+        let c1 = one_thread(|| {
+            time_per_call(budget, || drop(jit.compile::<T>(&machine, &batch, entry)))
+        }) / batch.len() as f64;
+        let cn = time_per_call(budget, || drop(jit.compile::<T>(&machine, &batch, entry)))
+            / batch.len() as f64;
+        let compiled: Vec<CompiledProgram<T>> =
+            jit.compile::<T>(&machine, &slices, entry).expect("compiles");
         let work_per_case = (len * codes.len()) as f64;
         let mut per_case = (0.0, 0.0);
         for &n in &config.cases {
             let cases = take(n);
             let work = work_per_case * n as f64 / 1e9;
-            let s = one_thread(|| time_per_call(budget, || sink(prepared.iter().map(|p| p.sums_scalar(&cases, &spec)))));
-            let b = one_thread(|| time_per_call(budget, || sink(prepared.iter().map(|p| p.sums_batched(&cases, &spec)))));
-            let j = one_thread(|| time_per_call(budget, || sink(compiled.iter().map(|p| p.sums(&cases)))));
+            let s = one_thread(|| {
+                time_per_call(budget, || {
+                    sink(prepared.iter().map(|p| p.sums_scalar(&cases, &spec)))
+                })
+            });
+            let b = one_thread(|| {
+                time_per_call(budget, || {
+                    sink(prepared.iter().map(|p| p.sums_batched(&cases, &spec)))
+                })
+            });
+            let j = one_thread(|| {
+                time_per_call(budget, || sink(compiled.iter().map(|p| p.sums(&cases))))
+            });
             let jc = j + c1 * codes.len() as f64;
             per_case = (b / n as f64, j / n as f64);
             report.throughput.push(Throughput {
@@ -245,15 +284,19 @@ fn run_machine<T: JitValue>(config: &BenchConfig, jit: &JitEvaluator, report: &m
         });
     }
     // Thread scaling: a population of compiled programs at 256 instructions × 10k cases.
-    let (len, n) = (256.min(config.lengths.iter().copied().max().unwrap_or(256)), 10_000.min(max_cases));
-    let pop: Vec<Vec<Instr>> = (0..4 * config.threads.max(1) * 4).map(|_| effective_program(&machine, len, &mut rng)).collect();
+    let (len, n) =
+        (256.min(config.lengths.iter().copied().max().unwrap_or(256)), 10_000.min(max_cases));
+    let pop: Vec<Vec<Instr>> = (0..4 * config.threads.max(1) * 4)
+        .map(|_| effective_program(&machine, len, &mut rng))
+        .collect();
     let pop: Vec<&[Instr]> = pop.iter().map(Vec::as_slice).collect();
     let compiled = jit.compile::<T>(&machine, &pop, entry).expect("compiles");
     let cases = take(n);
     let work = (len * n * pop.len()) as f64 / 1e9;
     let score = || sink(compiled.par_iter().map(|p| p.sums(&cases)).collect::<Vec<_>>());
     let t1 = one_thread(|| time_per_call(budget * 4, score));
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(config.threads.max(1)).build().expect("pool");
+    let pool =
+        rayon::ThreadPoolBuilder::new().num_threads(config.threads.max(1)).build().expect("pool");
     let tn = pool.install(|| time_per_call(budget * 4, score));
     report.scaling.push(Scaling {
         machine: T::KIND,
@@ -274,7 +317,10 @@ fn sink(sums: impl IntoIterator<Item = LaneSums>) {
 
 impl fmt::Display for BenchReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "Throughput, GPops/s (effective instr × cases / s), 1 thread, fused scaled-MSE fitness")?;
+        writeln!(
+            f,
+            "Throughput, GPops/s (effective instr × cases / s), 1 thread, fused scaled-MSE fitness"
+        )?;
         writeln!(
             f,
             "{:<4} {:>5} {:>7} | {:>8} {:>8} {:>8} {:>9} | {:>8} {:>8}",
@@ -295,8 +341,15 @@ impl fmt::Display for BenchReport {
                 t.speedup_vs_batched
             )?;
         }
-        writeln!(f, "\nCompile cost per program (batch of 32) and break-even vs batched interpreter")?;
-        writeln!(f, "{:<4} {:>5} | {:>10} {:>12} | {:>10}", "mach", "len", "µs 1 thr", "µs all thr", "break-even")?;
+        writeln!(
+            f,
+            "\nCompile cost per program (batch of 32) and break-even vs batched interpreter"
+        )?;
+        writeln!(
+            f,
+            "{:<4} {:>5} | {:>10} {:>12} | {:>10}",
+            "mach", "len", "µs 1 thr", "µs all thr", "break-even"
+        )?;
         for c in &self.compile {
             writeln!(
                 f,

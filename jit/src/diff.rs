@@ -38,16 +38,25 @@ pub fn same_f64(a: f64, b: f64) -> bool {
 }
 
 fn same_cols<T: JitValue>(a: &[Vec<T>], b: &[Vec<T>]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same(*p, *q)))
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same(*p, *q)))
 }
 
 fn same_sums(a: &LaneSums, b: &LaneSums) -> bool {
-    a.terms == b.terms && a.sums.iter().zip(&b.sums).all(|(x, y)| x.iter().zip(y).all(|(p, q)| same_f64(*p, *q)))
+    a.terms == b.terms
+        && a.sums.iter().zip(&b.sums).all(|(x, y)| x.iter().zip(y).all(|(p, q)| same_f64(*p, *q)))
 }
 
 /// Checks one (valid) program on `cases` (which need a target column). `Err` describes the
 /// first disagreement.
-pub fn check<T: JitValue>(jit: &JitEvaluator, machine: &MachineSpec, program: &Program, cases: &Cases<T>) -> Result<(), String> {
+pub fn check<T: JitValue>(
+    jit: &JitEvaluator,
+    machine: &MachineSpec,
+    program: &Program,
+    cases: &Cases<T>,
+) -> Result<(), String> {
     let code = program.effective(machine).map_err(|e| format!("invalid program: {e}"))?;
     let prepared = Prepared::<T>::new(&code, machine);
     let n_out = machine.outputs.len();
@@ -88,7 +97,10 @@ pub fn check<T: JitValue>(jit: &JitEvaluator, machine: &MachineSpec, program: &P
             .expect("one program");
         let j = fused.sums(cases);
         if !same_sums(&s, &j) {
-            return Err(format!("fused sums differ ({spec:?}): interp {:?} jit {:?}", s.sums, j.sums));
+            return Err(format!(
+                "fused sums differ ({spec:?}): interp {:?} jit {:?}",
+                s.sums, j.sums
+            ));
         }
     }
     Ok(())

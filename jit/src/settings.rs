@@ -55,11 +55,7 @@ impl JitSettings {
     /// backtracking register allocation and 4 interleaved groups (≈1.5× faster code, ≈4×
     /// slower compilation; see the crate docs for measurements).
     pub fn tuned() -> JitSettings {
-        JitSettings {
-            single_pass: false,
-            groups: 4,
-            ..JitSettings::default()
-        }
+        JitSettings { single_pass: false, groups: 4, ..JitSettings::default() }
     }
 
     /// The host ISA with these settings (native CPU features: SSE4.1 is needed for `pmulld`).

@@ -10,21 +10,13 @@ use indicatif::{ProgressBar, ProgressStyle};
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder, flushed to disk,
 /// then renamed over the target, so a reader (or a killed run) never sees half a file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
     let mut file =
         std::fs::File::create(&tmp).with_context(|| format!("{}: cannot create", tmp.display()))?;
-    file.write_all(bytes)
-        .with_context(|| format!("{}: cannot write", tmp.display()))?;
-    file.sync_all()
-        .with_context(|| format!("{}: cannot sync", tmp.display()))?;
+    file.write_all(bytes).with_context(|| format!("{}: cannot write", tmp.display()))?;
+    file.sync_all().with_context(|| format!("{}: cannot sync", tmp.display()))?;
     drop(file);
     std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot replace", path.display()))?;
     Ok(())

@@ -20,8 +20,8 @@ use evojit_engine::{
 };
 use serde::Serialize;
 
-use crate::cli::{EvalArgs, RegressArgs};
 use crate::backend::MachineValue;
+use crate::cli::{EvalArgs, RegressArgs};
 use crate::error::{CliError, CliResult, UserErr};
 use crate::output;
 
@@ -110,10 +110,8 @@ fn load_problem(args: &RegressArgs) -> CliResult<Problem> {
             test_source: Some(format!("built-in {} test {}", problem.name, problem.test)),
         });
     }
-    let path = args
-        .data
-        .as_ref()
-        .ok_or_else(|| CliError::user("give --problem NAME or --data FILE"))?;
+    let path =
+        args.data.as_ref().ok_or_else(|| CliError::user("give --problem NAME or --data FILE"))?;
     let target = args
         .target
         .as_deref()
@@ -126,10 +124,8 @@ fn load_problem(args: &RegressArgs) -> CliResult<Problem> {
         }
         None => None,
     };
-    let name = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "data".into());
+    let name =
+        path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "data".into());
     Ok(Problem {
         name,
         train_source: path.display().to_string(),
@@ -150,38 +146,28 @@ fn output_name(inputs: &[String]) -> String {
 fn parse_ops(names: &[String], kind: Kind) -> CliResult<Vec<Op>> {
     let mut ops = Vec::new();
     for n in names {
-        let op = Op::ALL
-            .into_iter()
-            .find(|op| op.name() == n.trim())
-            .ok_or_else(|| {
-                let allowed: Vec<&str> = Op::ALL
+        let op = Op::ALL.into_iter().find(|op| op.name() == n.trim()).ok_or_else(|| {
+            let allowed: Vec<&str> =
+                Op::ALL
                     .into_iter()
                     .filter(|op| {
-                        if kind.is_float() {
-                            !op.is_integer_only()
-                        } else {
-                            !op.is_float_only()
-                        }
+                        if kind.is_float() { !op.is_integer_only() } else { !op.is_float_only() }
                     })
                     .map(Op::name)
                     .collect();
-                CliError::user(format!(
-                    "--ops: unknown operation '{n}' (allowed on {}: {})",
-                    kind.name(),
-                    allowed.join(", ")
-                ))
-            })?;
+            CliError::user(format!(
+                "--ops: unknown operation '{n}' (allowed on {}: {})",
+                kind.name(),
+                allowed.join(", ")
+            ))
+        })?;
         ops.push(op);
     }
     Ok(ops)
 }
 
 fn build_config(args: &RegressArgs, problem: &Problem) -> CliResult<RegressConfig> {
-    let kind = args.machine.unwrap_or(if problem.train.integer {
-        Kind::I32
-    } else {
-        Kind::F32
-    });
+    let kind = args.machine.unwrap_or(if problem.train.integer { Kind::I32 } else { Kind::F32 });
     if kind == Kind::I32 && !problem.train.is_integer_valued() {
         return Err(CliError::user(format!(
             "--machine i32: {} has non-integer values; use --machine f32",
@@ -206,16 +192,9 @@ fn build_config(args: &RegressArgs, problem: &Problem) -> CliResult<RegressConfi
         None => {}
     }
     machine.validate().map_err(|e| {
-        CliError::user(format!(
-            "{e} (the data has {} inputs)",
-            problem.train.names.len()
-        ))
+        CliError::user(format!("{e} (the data has {} inputs)", problem.train.names.len()))
     })?;
-    let metric = args.metric.unwrap_or(if kind.is_float() {
-        Metric::Mse
-    } else {
-        Metric::Sae
-    });
+    let metric = args.metric.unwrap_or(if kind.is_float() { Metric::Mse } else { Metric::Sae });
     let fitness = FitnessSpec {
         metric,
         linear_scaling: kind.is_float() && metric == Metric::Mse && !args.no_scaling,
@@ -241,11 +220,7 @@ fn build_config(args: &RegressArgs, problem: &Problem) -> CliResult<RegressConfi
         gp,
         backend: args.backend,
         seed: args.seed,
-        generations: if no_budget {
-            Some(DEFAULT_GENERATIONS)
-        } else {
-            args.generations
-        },
+        generations: if no_budget { Some(DEFAULT_GENERATIONS) } else { args.generations },
         evaluations: args.evaluations,
         time_limit: args.time_limit,
         target_r2: args.target_r2,
@@ -336,13 +311,9 @@ fn evolve<T: MachineValue>(
     };
     output::write_json(&dir.join("header.json"), config)?;
     // The exact data of the run, so that other tools can be compared on the same points.
-    problem
-        .train
-        .to_csv(&dir.join("train.csv"))
-        .map_err(|e| CliError::Internal(e.into()))?;
+    problem.train.to_csv(&dir.join("train.csv")).map_err(|e| CliError::Internal(e.into()))?;
     if let Some(t) = &problem.test {
-        t.to_csv(&dir.join("test.csv"))
-            .map_err(|e| CliError::Internal(e.into()))?;
+        t.to_csv(&dir.join("test.csv")).map_err(|e| CliError::Internal(e.into()))?;
     }
     let log_path = dir.join("log.ndjson");
     let mut log = std::io::BufWriter::new(
@@ -366,25 +337,15 @@ fn evolve<T: MachineValue>(
     let mut report: StepReport = evolution.report();
     let mut generation = 0;
     while generation < budget && !solved(report.best) {
-        if config
-            .evaluations
-            .is_some_and(|e| evolution.evaluations() >= e)
-        {
+        if config.evaluations.is_some_and(|e| evolution.evaluations() >= e) {
             break;
         }
-        if config
-            .time_limit
-            .is_some_and(|t| started.elapsed().as_secs_f64() >= t)
-        {
+        if config.time_limit.is_some_and(|t| started.elapsed().as_secs_f64() >= t) {
             break;
         }
         report = evolution.step(&train);
         generation += 1;
-        writeln!(
-            log,
-            "{}",
-            serde_json::to_string(&report).context("serialising a log record")?
-        )?;
+        writeln!(log, "{}", serde_json::to_string(&report).context("serialising a log record")?)?;
         bar.set_position(generation);
         bar.set_message(format!("best error {:.6e}", report.best));
     }
@@ -404,10 +365,7 @@ fn evolve<T: MachineValue>(
     };
     let r2_train = r2(&train);
     let r2_test = test.as_ref().and_then(r2);
-    let effective = best
-        .effective(&config.machine)
-        .map(|c| c.len())
-        .unwrap_or(0);
+    let effective = best.effective(&config.machine).map(|c| c.len()).unwrap_or(0);
     let listing = disasm::listing(&best, &config.machine, true);
     let expression = config
         .machine
@@ -428,9 +386,7 @@ fn evolve<T: MachineValue>(
             "r2_test": r2_test,
         }),
     );
-    model
-        .save(&model_path)
-        .map_err(|e| CliError::Internal(anyhow::anyhow!("{e}")))?;
+    model.save(&model_path).map_err(|e| CliError::Internal(anyhow::anyhow!("{e}")))?;
     let stats = evaluator.stats();
     Ok(RegressResult {
         problem: config.problem.clone(),
@@ -482,16 +438,8 @@ fn print_report(r: &RegressResult) -> std::io::Result<()> {
         fmt_r2(r.r2_train),
         fmt_r2(r.r2_test)
     )?;
-    writeln!(
-        w,
-        "length       {} instructions, {} effective",
-        r.length, r.effective_length
-    )?;
-    writeln!(
-        w,
-        "backend      {} programs interpreted, {} compiled",
-        r.interpreted, r.compiled
-    )?;
+    writeln!(w, "length       {} instructions, {} effective", r.length, r.effective_length)?;
+    writeln!(w, "backend      {} programs interpreted, {} compiled", r.interpreted, r.compiled)?;
     writeln!(w, "program (effective instructions):")?;
     for line in r.program.lines() {
         writeln!(w, "    {line}")?;
@@ -509,11 +457,7 @@ pub fn list() -> CliResult<()> {
     let mut w = std::io::stdout().lock();
     let rows = data::describe();
     let width = rows.iter().map(|r| r.name.len()).max().unwrap_or(4);
-    writeln!(
-        w,
-        "{:width$}  {:7}  {:>6}  {:>6}  formula",
-        "name", "machine", "train", "test"
-    )?;
+    writeln!(w, "{:width$}  {:7}  {:>6}  {:>6}  formula", "name", "machine", "train", "test")?;
     for r in rows {
         writeln!(
             w,
@@ -533,12 +477,7 @@ pub fn eval(args: &EvalArgs) -> CliResult<()> {
     let model = Model::load(&args.model).user_err()?;
     let inputs = model.machine.inputs.clone();
     let data = read_inputs(&args.data, &inputs)?;
-    let out_name = model
-        .machine
-        .outputs
-        .first()
-        .cloned()
-        .unwrap_or_else(|| "y".into());
+    let out_name = model.machine.outputs.first().cloned().unwrap_or_else(|| "y".into());
     let predictions: Vec<f64> = match model.machine.kind {
         Kind::I32 => predict::<i32>(&model, &data, args.backend)?,
         Kind::F32 => predict::<f32>(&model, &data, args.backend)?,

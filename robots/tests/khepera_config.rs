@@ -16,7 +16,11 @@ fn shipped_files_load() {
         ExperimentConfig::Memory(c) => {
             assert_eq!(c.gp.population, 10_000);
             assert_eq!(c.memory.size, 50);
-            assert_eq!(c.arena, evojit_sim::ArenaConfig::default(), "the file spells out the seed arena");
+            assert_eq!(
+                c.arena,
+                evojit_sim::ArenaConfig::default(),
+                "the file spells out the seed arena"
+            );
         }
         _ => panic!("wrong kind"),
     }

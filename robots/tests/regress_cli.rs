@@ -4,10 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn evojit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_evojit"))
-        .args(args)
-        .output()
-        .expect("the evojit binary runs")
+    Command::new(env!("CARGO_BIN_EXE_evojit")).args(args).output().expect("the evojit binary runs")
 }
 
 fn temp_dir(name: &str) -> PathBuf {
@@ -25,7 +22,8 @@ fn json(out: &Output) -> serde_json::Value {
         String::from_utf8_lossy(&out.stderr)
     );
     let text = String::from_utf8_lossy(&out.stdout);
-    serde_json::from_str(text.trim()).unwrap_or_else(|e| panic!("stdout is not one JSON object ({e}): {text}"))
+    serde_json::from_str(text.trim())
+        .unwrap_or_else(|e| panic!("stdout is not one JSON object ({e}): {text}"))
 }
 
 /// Asserts a user error: exit code 2, one line on stderr containing every `needle`.
@@ -47,17 +45,36 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
 #[test]
 fn koza1_reaches_test_r2() {
     let dir = temp_dir("koza1");
-    let out = evojit(&["regress", "--problem", "koza-1", "--seed", "1", "--json", "--out", dir.to_str().unwrap()]);
+    let out = evojit(&[
+        "regress",
+        "--problem",
+        "koza-1",
+        "--seed",
+        "1",
+        "--json",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     let v = json(&out);
     assert_eq!(v["problem"], "koza-1");
     assert_eq!(v["seed"], 1);
     let r2_test = v["r2_test"].as_f64().unwrap();
     assert!(r2_test >= 0.999, "test R² {r2_test}");
-    for key in ["r2_train", "error", "evaluations", "seconds", "effective_length", "program", "expression", "model"] {
+    for key in [
+        "r2_train",
+        "error",
+        "evaluations",
+        "seconds",
+        "effective_length",
+        "program",
+        "expression",
+        "model",
+    ] {
         assert!(!v[key].is_null(), "missing {key}");
     }
     let model = PathBuf::from(v["model"].as_str().unwrap());
-    let saved: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    let saved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
     assert!(saved["code"].as_array().is_some_and(|c| !c.is_empty()));
     assert_eq!(saved["machine"]["kind"], "f32");
     assert!(dir.join("log.ndjson").exists() && dir.join("header.json").exists());
@@ -66,7 +83,16 @@ fn koza1_reaches_test_r2() {
 #[test]
 fn nordin_square_plus_is_solved_exactly_on_i32() {
     let dir = temp_dir("nordin");
-    let v = json(&evojit(&["regress", "--problem", "nordin-square-plus", "--seed", "1", "--json", "--out", dir.to_str().unwrap()]));
+    let v = json(&evojit(&[
+        "regress",
+        "--problem",
+        "nordin-square-plus",
+        "--seed",
+        "1",
+        "--json",
+        "--out",
+        dir.to_str().unwrap(),
+    ]));
     assert_eq!(v["machine"], "i32");
     assert_eq!(v["error"].as_f64(), Some(0.0));
     assert_eq!(v["r2_test"].as_f64(), Some(1.0), "an exact program is exact on the test range too");
@@ -91,15 +117,29 @@ fn user_csv_end_to_end_and_backends_agree() {
     let data = write(&dir, "train.csv", &text);
     let out_dir = dir.join("run");
     let v = json(&evojit(&[
-        "regress", "--data", data.to_str().unwrap(), "--target", "y", "--seed", "2", "--generations", "40",
-        "--json", "--out", out_dir.to_str().unwrap(),
+        "regress",
+        "--data",
+        data.to_str().unwrap(),
+        "--target",
+        "y",
+        "--seed",
+        "2",
+        "--generations",
+        "40",
+        "--json",
+        "--out",
+        out_dir.to_str().unwrap(),
     ]));
     let r2 = v["r2_train"].as_f64().unwrap();
     assert!(r2 > 0.9, "train R² {r2}");
     let model = v["model"].as_str().unwrap();
     let interp = evojit(&["eval", model, data.to_str().unwrap(), "--backend", "interp"]);
     let jit = evojit(&["eval", model, data.to_str().unwrap(), "--backend", "jit"]);
-    assert!(interp.status.success() && jit.status.success(), "{}", String::from_utf8_lossy(&jit.stderr));
+    assert!(
+        interp.status.success() && jit.status.success(),
+        "{}",
+        String::from_utf8_lossy(&jit.stderr)
+    );
     let lines = String::from_utf8_lossy(&interp.stdout).lines().count();
     assert_eq!(lines, 1001, "a header and one prediction per row");
     assert_eq!(interp.stdout, jit.stdout, "interp and jit predictions differ");
@@ -117,21 +157,44 @@ fn malformed_csv_files_are_user_errors() {
     ];
     for (name, text, needles) in cases {
         let p = write(&dir, name, text);
-        let out = evojit(&["regress", "--data", p.to_str().unwrap(), "--target", "y", "--generations", "1"]);
+        let out = evojit(&[
+            "regress",
+            "--data",
+            p.to_str().unwrap(),
+            "--target",
+            "y",
+            "--generations",
+            "1",
+        ]);
         user_error(&out, needles);
     }
     let missing = dir.join("missing.csv");
-    user_error(&evojit(&["regress", "--data", missing.to_str().unwrap(), "--target", "y"]), &["missing.csv"]);
+    user_error(
+        &evojit(&["regress", "--data", missing.to_str().unwrap(), "--target", "y"]),
+        &["missing.csv"],
+    );
 }
 
 #[test]
 fn bad_flags_are_user_errors() {
-    user_error(&evojit(&["regress", "--problem", "no-such-problem"]), &["no-such-problem", "koza-1"]);
-    user_error(&evojit(&["regress", "--problem", "koza-1", "--machine", "f64"]), &["f64", "i32, f32"]);
+    user_error(
+        &evojit(&["regress", "--problem", "no-such-problem"]),
+        &["no-such-problem", "koza-1"],
+    );
+    user_error(
+        &evojit(&["regress", "--problem", "koza-1", "--machine", "f64"]),
+        &["f64", "i32, f32"],
+    );
     user_error(&evojit(&["regress", "--problem", "koza-1", "--population", "2"]), &["population"]);
-    user_error(&evojit(&["regress", "--problem", "koza-1", "--backend", "gpu"]), &["interp, jit, auto"]);
+    user_error(
+        &evojit(&["regress", "--problem", "koza-1", "--backend", "gpu"]),
+        &["interp, jit, auto"],
+    );
     user_error(&evojit(&["regress", "--problem", "koza-1", "--max-len", "5000"]), &["max-len"]);
-    user_error(&evojit(&["regress", "--problem", "koza-1", "--ops", "add,frobnicate"]), &["frobnicate", "allowed"]);
+    user_error(
+        &evojit(&["regress", "--problem", "koza-1", "--ops", "add,frobnicate"]),
+        &["frobnicate", "allowed"],
+    );
     user_error(&evojit(&["regress", "--problem", "koza-1", "--time-limit=-3"]), &["time-limit"]);
     user_error(&evojit(&["regress", "--problem", "koza-1", "--machine", "i32"]), &["non-integer"]);
 }
@@ -151,17 +214,29 @@ fn bad_model_files_are_user_errors() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 
     let not_json = write(&dir, "garbage.json", "{ not json");
-    user_error(&evojit(&["eval", not_json.to_str().unwrap(), data.to_str().unwrap()]), &["garbage.json"]);
+    user_error(
+        &evojit(&["eval", not_json.to_str().unwrap(), data.to_str().unwrap()]),
+        &["garbage.json"],
+    );
     let mut bad_word = good.clone();
     bad_word["code"] = serde_json::json!([2321121286u32, 0u32]);
     let p = write(&dir, "badword.json", &bad_word.to_string());
-    user_error(&evojit(&["eval", p.to_str().unwrap(), data.to_str().unwrap()]), &["badword.json", "code[1]"]);
+    user_error(
+        &evojit(&["eval", p.to_str().unwrap(), data.to_str().unwrap()]),
+        &["badword.json", "code[1]"],
+    );
     let mut bad_machine = good.clone();
     bad_machine["machine"]["calc_registers"] = serde_json::json!(40);
     let p = write(&dir, "badmachine.json", &bad_machine.to_string());
-    user_error(&evojit(&["eval", p.to_str().unwrap(), data.to_str().unwrap()]), &["badmachine.json", "calc_registers"]);
+    user_error(
+        &evojit(&["eval", p.to_str().unwrap(), data.to_str().unwrap()]),
+        &["badmachine.json", "calc_registers"],
+    );
     let other_cols = write(&dir, "other.csv", "z\n1\n");
-    user_error(&evojit(&["eval", ok.to_str().unwrap(), other_cols.to_str().unwrap()]), &["other.csv", "'x'"]);
+    user_error(
+        &evojit(&["eval", ok.to_str().unwrap(), other_cols.to_str().unwrap()]),
+        &["other.csv", "'x'"],
+    );
 }
 
 #[test]

@@ -32,11 +32,24 @@ static VARIANTS: LazyLock<Vec<JitEvaluator>> = LazyLock::new(|| {
     .collect()
 });
 
-const INT_OPS: [Op; 9] = [Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Shl, Op::Shr, Op::And, Op::Or, Op::Xor];
-const FLOAT_OPS: [Op; 11] =
-    [Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Sqrt, Op::Abs, Op::Aq];
+const INT_OPS: [Op; 9] =
+    [Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Shl, Op::Shr, Op::And, Op::Or, Op::Xor];
+const FLOAT_OPS: [Op; 11] = [
+    Op::Add,
+    Op::Sub,
+    Op::Mul,
+    Op::Div,
+    Op::Sin,
+    Op::Cos,
+    Op::Exp,
+    Op::Log,
+    Op::Sqrt,
+    Op::Abs,
+    Op::Aq,
+];
 
-const INT_EDGE: [i32; 14] = [0, 1, -1, i32::MIN, i32::MAX, i32::MIN + 1, 2, 31, 32, 33, -31, -32, 0x7fff, 8191];
+const INT_EDGE: [i32; 14] =
+    [0, 1, -1, i32::MIN, i32::MAX, i32::MIN + 1, 2, 31, 32, 33, -31, -32, 0x7fff, 8191];
 const FLOAT_EDGE: [f32; 22] = [
     0.0,
     -0.0,
@@ -122,8 +135,8 @@ fn scenario<T: evojit_jit::JitValue + std::fmt::Debug>(
     kind: Kind,
     value: fn() -> BoxedStrategy<T>,
 ) -> impl Strategy<Value = (MachineSpec, Program, Cases<T>)> {
-    (1..=6usize, 1..=4usize, 1..=3usize, case_count(), prop::collection::vec(word(kind), 0..=40)).prop_flat_map(
-        move |(calc, inputs, outputs, n, words)| {
+    (1..=6usize, 1..=4usize, 1..=3usize, case_count(), prop::collection::vec(word(kind), 0..=40))
+        .prop_flat_map(move |(calc, inputs, outputs, n, words)| {
             let m = machine(kind, calc, inputs, outputs);
             let code: Vec<u32> = words.iter().map(|&w| isa::repair(w, &m)).collect();
             let program = Program::load(code, &m).expect("repaired words are valid");
@@ -133,9 +146,8 @@ fn scenario<T: evojit_jit::JitValue + std::fmt::Debug>(
                 prop::collection::vec(prop::collection::vec(value(), n), inputs),
                 prop::collection::vec(value(), n),
             )
-        },
-    )
-    .prop_map(|(m, p, cols, target)| (m, p, Cases::new(cols, target).expect("equal columns")))
+        })
+        .prop_map(|(m, p, cols, target)| (m, p, Cases::new(cols, target).expect("equal columns")))
 }
 
 fn ints() -> BoxedStrategy<i32> {

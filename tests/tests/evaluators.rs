@@ -14,7 +14,9 @@ fn population(kind: Kind, n: usize, rng: &mut Xoshiro256PlusPlus) -> Vec<Program
     (0..n)
         .map(|k| {
             if k % 3 == 0 {
-                Program::new((0..rng.random_range(0..60)).map(|_| isa::repair(rng.random(), &m)).collect())
+                Program::new(
+                    (0..rng.random_range(0..60)).map(|_| isa::repair(rng.random(), &m)).collect(),
+                )
             } else {
                 let len = rng.random_range(1..80);
                 Program::new(effective_program(&m, len, rng).iter().map(isa::encode).collect())
@@ -27,7 +29,8 @@ fn same_scores(a: &[Score], b: &[Score]) -> bool {
     a.len() == b.len()
         && a.iter().zip(b).all(|(x, y)| {
             x.error.to_bits() == y.error.to_bits()
-                && x.scale.map(|(p, q)| (p.to_bits(), q.to_bits())) == y.scale.map(|(p, q)| (p.to_bits(), q.to_bits()))
+                && x.scale.map(|(p, q)| (p.to_bits(), q.to_bits()))
+                    == y.scale.map(|(p, q)| (p.to_bits(), q.to_bits()))
         })
 }
 
@@ -41,7 +44,11 @@ fn check_kind<T: evojit_jit::JitValue>(kind: Kind) {
     for n in [1usize, 13, 64, 301] {
         let cases: Cases<T> = random_cases(&m, n, &mut rng);
         let stats = TargetStats::of(&cases);
-        for spec in [FitnessSpec::sae(), FitnessSpec::scaled_mse(), FitnessSpec { metric: evojit_engine::Metric::Mse, linear_scaling: false }] {
+        for spec in [
+            FitnessSpec::sae(),
+            FitnessSpec::scaled_mse(),
+            FitnessSpec { metric: evojit_engine::Metric::Mse, linear_scaling: false },
+        ] {
             let want = interp.score(&m, &refs, &cases, &stats, &spec);
             let got = jit.score(&m, &refs, &cases, &stats, &spec);
             assert!(same_scores(&want, &got), "{kind:?} n={n} {spec:?}");
@@ -78,8 +85,15 @@ fn auto_counts_deterministic_decisions() {
     let auto = AutoEvaluator::with_model(JitEvaluator::new(), 0, 100 * 50);
     let cases: Cases<f32> = random_cases(&m, 50, &mut rng);
     let stats = TargetStats::of(&cases);
-    let scores = auto.score(&m, &[&long, &short, &long], &cases, &stats, &FitnessSpec::scaled_mse());
-    let want = Interpreter::default().score(&m, &[&long, &short, &long], &cases, &stats, &FitnessSpec::scaled_mse());
+    let scores =
+        auto.score(&m, &[&long, &short, &long], &cases, &stats, &FitnessSpec::scaled_mse());
+    let want = Interpreter::default().score(
+        &m,
+        &[&long, &short, &long],
+        &cases,
+        &stats,
+        &FitnessSpec::scaled_mse(),
+    );
     assert!(same_scores(&scores, &want));
     let s = Evaluator::<f32>::stats(&auto);
     // The two copies of `long` are compiled once.
@@ -87,8 +101,14 @@ fn auto_counts_deterministic_decisions() {
     assert!(s.compile_ns > 0);
     assert!(auto.should_compile(Kind::F32, 100, 50) && !auto.should_compile(Kind::F32, 2, 50));
     let default = AutoEvaluator::new();
-    assert!(!default.should_compile(Kind::F32, 256, 1000) && default.should_compile(Kind::F32, 256, 20_000));
-    assert!(!default.should_compile(Kind::I32, 256, 10_000) && default.should_compile(Kind::I32, 256, 20_000));
+    assert!(
+        !default.should_compile(Kind::F32, 256, 1000)
+            && default.should_compile(Kind::F32, 256, 20_000)
+    );
+    assert!(
+        !default.should_compile(Kind::I32, 256, 10_000)
+            && default.should_compile(Kind::I32, 256, 20_000)
+    );
 }
 
 #[test]

@@ -17,7 +17,12 @@ fn rss_flat_over_10k_batches() {
     let jit = JitEvaluator::new();
     let m = MachineSpec::float(vec!["x".into()], vec!["y".into()], vec![1.0, 2.0]);
     let code: Vec<Instr> = (0..16)
-        .map(|k| Instr { op: [Op::Add, Op::Mul][k % 2], dst: 5, src1: if k == 0 { 6 } else { 5 }, src2: Operand::Imm(1) })
+        .map(|k| Instr {
+            op: [Op::Add, Op::Mul][k % 2],
+            dst: 5,
+            src1: if k == 0 { 6 } else { 5 },
+            src2: Operand::Imm(1),
+        })
         .collect();
     let x: Vec<f32> = (0..8).map(|k| k as f32).collect();
     let cases = evojit_engine::Cases::new(vec![x], vec![0.0; 8]).unwrap();

@@ -18,7 +18,11 @@ fn machine(kind: Kind, ops: &[Op]) -> MachineSpec {
         inputs: vec!["x0".into(), "x1".into()],
         outputs: vec!["y".into()],
         ops: ops.to_vec(),
-        constants: if kind == Kind::F32 { vec![0.0, -0.0, 1.0, f32::NAN, -2.5] } else { Vec::new() },
+        constants: if kind == Kind::F32 {
+            vec![0.0, -0.0, 1.0, f32::NAN, -2.5]
+        } else {
+            Vec::new()
+        },
     }
 }
 
@@ -77,7 +81,20 @@ fn int_shifts_mask_amount_per_lane() {
     }
 }
 
-const FLOATS: [f32; 12] = [0.0, -0.0, 1.0, -1.0, f32::NAN, -f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 1e-40, f32::MAX, 0.5, -3.0];
+const FLOATS: [f32; 12] = [
+    0.0,
+    -0.0,
+    1.0,
+    -1.0,
+    f32::NAN,
+    -f32::NAN,
+    f32::INFINITY,
+    f32::NEG_INFINITY,
+    1e-40,
+    f32::MAX,
+    0.5,
+    -3.0,
+];
 
 fn float_pairs() -> Vec<(f32, f32)> {
     FLOATS.iter().flat_map(|&a| FLOATS.iter().map(move |&b| (a, b))).collect()

@@ -161,7 +161,9 @@ struct Gen<'a, 'b, T> {
 
 impl<T: JitValue> Gen<'_, '_, T> {
     fn splat(&mut self, c: T) -> V {
-        if !self.remat_consts && let Some(&v) = self.consts.get(&c.bits()) {
+        if !self.remat_consts
+            && let Some(&v) = self.consts.get(&c.bits())
+        {
             return v;
         }
         let s = match T::KIND {
@@ -371,7 +373,11 @@ pub fn build<T: JitValue>(
     let cols: Vec<V> = used
         .iter()
         .enumerate()
-        .map(|(k, &u)| if u { b.ins().load(types::I64, flags(), inputs, 8 * k as i32) } else { inputs })
+        .map(
+            |(k, &u)| {
+                if u { b.ins().load(types::I64, flags(), inputs, 8 * k as i32) } else { inputs }
+            },
+        )
         .collect();
     let (outs, target, sums, base8) = match entry {
         Entry::Predict => {
@@ -394,9 +400,12 @@ pub fn build<T: JitValue>(
 
     b.switch_to_block(body);
     let off = b.block_params(body)[0];
-    let mut regs: Vec<Reg<T>> = (0..machine.register_count())
-        .map(|r| if r < first_input { Reg::Const(T::default()) } else { Reg::Input(r - first_input) })
-        .collect();
+    let mut regs: Vec<Reg<T>> =
+        (0..machine.register_count())
+            .map(|r| {
+                if r < first_input { Reg::Const(T::default()) } else { Reg::Input(r - first_input) }
+            })
+            .collect();
     let mut g = Gen::<T> {
         b: &mut b,
         groups,

@@ -71,7 +71,16 @@ impl Compiler {
                 || (Context::new(), FunctionBuilderContext::new()),
                 |(ctx, fctx), code| {
                     ctx.clear();
-                    codegen::build::<T>(&mut ctx.func, fctx, code, machine, entry, &self.settings, cc, self.isa.frontend_config());
+                    codegen::build::<T>(
+                        &mut ctx.func,
+                        fctx,
+                        code,
+                        machine,
+                        entry,
+                        &self.settings,
+                        cc,
+                        self.isa.frontend_config(),
+                    );
                     let compiled = ctx
                         .compile(&*self.isa, &mut ControlPlane::default())
                         .map_err(|e| JitError::Codegen(format!("{:?}", e.inner)))?;
@@ -142,7 +151,8 @@ impl<T: JitValue> CompiledProgram<T> {
 
     fn check(&self, cases: &Cases<T>) {
         assert!(
-            cases.inputs.len() >= self.n_inputs && cases.inputs.iter().all(|c| c.len() == cases.len()),
+            cases.inputs.len() >= self.n_inputs
+                && cases.inputs.iter().all(|c| c.len() == cases.len()),
             "cases have {} input columns, the machine reads {}",
             cases.inputs.len(),
             self.n_inputs
@@ -222,7 +232,11 @@ impl<T: JitValue> CompiledProgram<T> {
 
     /// Every output on every case, `result[output][case]` (a `Predict` program).
     pub fn predict(&self, cases: &Cases<T>) -> Vec<Vec<T>> {
-        assert_eq!(self.entry, Entry::Predict, "predict() needs a program compiled with Entry::Predict");
+        assert_eq!(
+            self.entry,
+            Entry::Predict,
+            "predict() needs a program compiled with Entry::Predict"
+        );
         self.check(cases);
         let n = cases.len();
         let main = n - n % self.block();
@@ -302,7 +316,8 @@ impl JitEvaluator {
     /// The default settings on the host, switching to the tuned settings for very large
     /// case counts (a deterministic choice; results are identical either way).
     pub fn new() -> JitEvaluator {
-        let mut jit = JitEvaluator::with_settings(JitSettings::default()).expect("cranelift supports the host");
+        let mut jit = JitEvaluator::with_settings(JitSettings::default())
+            .expect("cranelift supports the host");
         jit.tuned = Compiler::new(JitSettings::tuned()).ok().map(|c| (c, DEFAULT_TUNED_MIN_CASES));
         jit
     }
@@ -399,8 +414,11 @@ impl JitEvaluator {
             .collect();
         let picked: Vec<usize> = (0..unique.len()).filter(|&u| unique[u].1).collect();
         let slices: Vec<&[Instr]> = picked.iter().map(|&u| unique[u].0).collect();
-        let mut compiled: Vec<Option<CompiledProgram<T>>> = (0..unique.len()).map(|_| None).collect();
-        if let Some(progs) = self.compile_for_cases::<T>(machine, &slices, Entry::Fused(spec.terms()), cases.len()) {
+        let mut compiled: Vec<Option<CompiledProgram<T>>> =
+            (0..unique.len()).map(|_| None).collect();
+        if let Some(progs) =
+            self.compile_for_cases::<T>(machine, &slices, Entry::Fused(spec.terms()), cases.len())
+        {
             for (u, p) in picked.into_iter().zip(progs) {
                 compiled[u] = Some(p);
             }
@@ -428,7 +446,10 @@ impl JitEvaluator {
         compile: bool,
         cases: &Cases<T>,
     ) -> Vec<Vec<T>> {
-        if compile && let Some(mut p) = self.compile_for_cases::<T>(machine, &[code], Entry::Predict, cases.len()) {
+        if compile
+            && let Some(mut p) =
+                self.compile_for_cases::<T>(machine, &[code], Entry::Predict, cases.len())
+        {
             return p.pop().expect("one program").predict(cases);
         }
         self.counters.interpreted.fetch_add(1, Ordering::Relaxed);
@@ -507,7 +528,11 @@ pub struct AutoEvaluator {
 
 impl AutoEvaluator {
     pub fn new() -> AutoEvaluator {
-        AutoEvaluator { jit: JitEvaluator::new(), f32_model: DEFAULT_MODEL_F32, i32_model: DEFAULT_MODEL_I32 }
+        AutoEvaluator {
+            jit: JitEvaluator::new(),
+            f32_model: DEFAULT_MODEL_F32,
+            i32_model: DEFAULT_MODEL_I32,
+        }
     }
 
     /// One custom model `(min_cases, min_work)` for both machines (`min_cases = 0` gives the

@@ -7,4 +7,7 @@ pub mod codegen;
 pub mod evaluator;
 
 pub use codegen::{Entry, JitValue};
-pub use evaluator::{AutoEvaluator, CompiledProgram, Compiler, DEFAULT_MODEL_F32, DEFAULT_MODEL_I32, DEFAULT_TUNED_MIN_CASES, JitError, JitEvaluator};
+pub use evaluator::{
+    AutoEvaluator, CompiledProgram, Compiler, DEFAULT_MODEL_F32, DEFAULT_MODEL_I32,
+    DEFAULT_TUNED_MIN_CASES, JitError, JitEvaluator,
+};
