@@ -246,9 +246,9 @@ pub struct Evolution {
     machine: MachineSpec,
     population: Vec<Program>,
     /// Cached errors; NaN means "not scored yet" (objective NaNs are stored as +inf).
-    #[serde(with = "f64_bits")]
+    #[serde(with = "crate::exact::f64_vec")]
     errors: Vec<f64>,
-    #[serde(with = "rng_state")]
+    #[serde(with = "crate::exact::rng")]
     rng: Xoshiro256PlusPlus,
     evaluations: u64,
     steps: u64,
@@ -493,40 +493,3 @@ fn sanitize(e: Option<f64>) -> f64 {
     }
 }
 
-/// f64s as their bit patterns: exact, and JSON has no inf/NaN.
-mod f64_bits {
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
-
-    pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
-        v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>().serialize(s)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-        Ok(Vec::<u64>::deserialize(d)?.into_iter().map(f64::from_bits).collect())
-    }
-}
-
-/// The generator's state as four little-endian u64 words.
-mod rng_state {
-    use rand::SeedableRng;
-    use rand_xoshiro::Xoshiro256PlusPlus;
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
-
-    pub fn serialize<S: Serializer>(rng: &Xoshiro256PlusPlus, s: S) -> Result<S::Ok, S::Error> {
-        let bytes = rng.state();
-        let words: Vec<u64> = bytes
-            .chunks_exact(8)
-            .map(|c| u64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
-            .collect();
-        words.serialize(s)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Xoshiro256PlusPlus, D::Error> {
-        let words = <[u64; 4]>::deserialize(d)?;
-        let mut seed = [0u8; 32];
-        for (k, w) in words.iter().enumerate() {
-            seed[8 * k..8 * k + 8].copy_from_slice(&w.to_le_bytes());
-        }
-        Ok(Xoshiro256PlusPlus::from_seed(seed))
-    }
-}

@@ -11,6 +11,7 @@ pub mod disasm;
 pub mod effective;
 pub mod evaluator;
 pub mod evolve;
+pub mod exact;
 pub mod fitness;
 pub mod init;
 pub mod interp;

@@ -17,7 +17,7 @@ use crate::error::{CliError, CliResult};
     long_about = "JIT-compiling linear genetic programming and evolutionary robotics.\n\n\
                   Without a subcommand, runs the memory-based Khepera experiment (Nordin & Banzhaf)\n\
                   for a few simulated minutes and shows the strategy it found.\n\
-                  `evojit regress --problem koza1` is the symbolic-regression example."
+                  `evojit regress --problem koza-1` is the symbolic-regression example."
 )]
 pub struct Cli {
     #[command(subcommand)]
