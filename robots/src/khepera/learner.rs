@@ -23,9 +23,9 @@ pub struct Learner {
     params: GpParams,
     machine: MachineSpec,
     population: Vec<Program>,
-    #[serde(with = "f64_bits")]
+    #[serde(with = "evojit_engine::exact::f64_vec")]
     errors: Vec<f64>,
-    #[serde(with = "rng_words")]
+    #[serde(with = "evojit_engine::exact::rng")]
     rng: Xoshiro256PlusPlus,
     pub tournaments: u64,
     pub evaluations: u64,
@@ -168,56 +168,5 @@ impl Learner {
             mean: finite.iter().sum::<f64>() / finite.len() as f64,
             quartiles: [q(0.25), q(0.5), q(0.75)],
         }
-    }
-}
-
-/// f64s as bit patterns: exact, and JSON has no inf/NaN.
-pub mod f64_bits {
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
-
-    pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
-        v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>().serialize(s)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-        Ok(Vec::<u64>::deserialize(d)?.into_iter().map(f64::from_bits).collect())
-    }
-}
-
-/// One f64 as its bit pattern.
-pub mod f64_bit {
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
-
-    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-        v.to_bits().serialize(s)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-        Ok(f64::from_bits(u64::deserialize(d)?))
-    }
-}
-
-/// A xoshiro256++ generator as its four state words.
-pub mod rng_words {
-    use rand::SeedableRng;
-    use rand_xoshiro::Xoshiro256PlusPlus;
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
-
-    pub fn serialize<S: Serializer>(rng: &Xoshiro256PlusPlus, s: S) -> Result<S::Ok, S::Error> {
-        let bytes = rng.state();
-        let words: Vec<u64> = bytes
-            .chunks_exact(8)
-            .map(|c| u64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
-            .collect();
-        words.serialize(s)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Xoshiro256PlusPlus, D::Error> {
-        let words = <[u64; 4]>::deserialize(d)?;
-        let mut seed = [0u8; 32];
-        for (k, w) in words.iter().enumerate() {
-            seed[8 * k..8 * k + 8].copy_from_slice(&w.to_le_bytes());
-        }
-        Ok(Xoshiro256PlusPlus::from_seed(seed))
     }
 }

@@ -33,7 +33,7 @@ use serde_json::{Value as Json, json};
 
 use super::buffer::{Buffer, Event, model_inputs, model_outputs};
 use super::config::{MemoryExpConfig, Ties, TimeMode};
-use super::learner::{Learner, f64_bit, rng_words};
+use super::learner::Learner;
 use super::lifecycle::Experiment;
 use super::planner::Planner;
 use super::strategy;
@@ -47,7 +47,7 @@ pub struct PlanState {
     pub buffer: Buffer,
     pub state: i32,
     pub ir: [u16; 8],
-    #[serde(with = "rng_words")]
+    #[serde(with = "evojit_engine::exact::rng")]
     pub rng: Xoshiro256PlusPlus,
     pub periods: u64,
     pub track: Vec<Sample>,
@@ -63,7 +63,7 @@ pub struct PlanState {
 pub struct LearnState {
     pub learner: Learner,
     pub best: Program,
-    #[serde(with = "f64_bit")]
+    #[serde(with = "evojit_engine::exact::f64_one")]
     pub best_error: f64,
 }
 
