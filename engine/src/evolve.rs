@@ -492,4 +492,3 @@ fn sanitize(e: Option<f64>) -> f64 {
         _ => f64::INFINITY,
     }
 }
-
