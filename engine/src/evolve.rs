@@ -363,6 +363,45 @@ impl Evolution {
         self.report()
     }
 
+    /// Runs `count` steady-state tournaments (in batches of at most `params.batch` disjoint
+    /// ones) and returns the number run: the unit of work for a learner whose budget is set per
+    /// control period rather than per generation (the memory-based Khepera experiment).
+    pub fn tournaments(&mut self, objective: &dyn Objective, count: u64) -> u64 {
+        let variation = self.params.variation();
+        let batch = self.params.effective_batch() as u64;
+        let mut done = 0;
+        while done < count {
+            let n = (count - done).min(batch) as usize;
+            let sel = SteadyStateTournament { size: self.params.tournament_size, batch: n };
+            self.round(objective, &variation, &sel);
+            done += n as u64;
+        }
+        done
+    }
+
+    /// Re-scores the members `idx` on `objective`, stores and returns their errors.
+    pub fn rescore_members(&mut self, objective: &dyn Objective, idx: &[usize]) -> Vec<f64> {
+        self.rescore(objective, idx);
+        idx.iter().map(|&i| self.errors[i]).collect()
+    }
+
+    /// The indices of the `k` members with the lowest cached errors, best first (ties: lower
+    /// index first).
+    pub fn ranked(&self, k: usize) -> Vec<usize> {
+        let cmp = |a: &usize, b: &usize| {
+            rank_key(self.errors[*a]).total_cmp(&rank_key(self.errors[*b])).then(a.cmp(b))
+        };
+        let mut order: Vec<usize> = (0..self.population.len()).collect();
+        let k = k.min(order.len());
+        if k == 0 {
+            return Vec::new();
+        }
+        order.select_nth_unstable_by(k - 1, cmp);
+        order.truncate(k);
+        order.sort_by(cmp);
+        order
+    }
+
     /// One selection round; returns the number of offspring evaluated.
     fn round(
         &mut self,

@@ -143,7 +143,7 @@ impl MemoryExperiment {
         let seed = cfg.run.seed;
         let (mut world, id) = super::new_world(&cfg.arena, &cfg.robot, seed)?;
         let ir = world.read_ir(id);
-        let learner = Learner::new(cfg.gp.clone(), machine(), seed ^ 0x006c_6561_726e_6572);
+        let learner = Learner::new(cfg.gp.clone(), machine(), seed ^ 0x006c_6561_726e_6572)?;
         let best = learner.member(0).clone();
         let s = PlanState {
             world: world.snapshot(),
@@ -290,7 +290,7 @@ impl Experiment for MemoryExperiment {
             "strategy": strategy.name(),
             "childhood": s.buffer.in_childhood(),
             "tournaments": self.learn.s.learner.tournaments,
-            "evaluations": self.learn.s.learner.evaluations,
+            "evaluations": self.learn.s.learner.evaluations(),
         }))
     }
 
