@@ -12,12 +12,39 @@ pub fn machine(kind: Kind, calc: usize, inputs: usize, outputs: usize) -> Machin
         inputs: (0..inputs).map(|k| format!("x{k}")).collect(),
         outputs: (0..outputs).map(|k| format!("y{k}")).collect(),
         ops: match kind {
-            Kind::I32 => vec![Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Shl, Op::Shr, Op::And, Op::Or, Op::Xor],
-            Kind::F32 => vec![Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Sqrt, Op::Abs, Op::Aq],
+            Kind::I32 => {
+                vec![Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Shl, Op::Shr, Op::And, Op::Or, Op::Xor]
+            }
+            Kind::F32 => vec![
+                Op::Add,
+                Op::Sub,
+                Op::Mul,
+                Op::Div,
+                Op::Sin,
+                Op::Cos,
+                Op::Exp,
+                Op::Log,
+                Op::Sqrt,
+                Op::Abs,
+                Op::Aq,
+            ],
         },
         constants: match kind {
             Kind::I32 => Vec::new(),
-            Kind::F32 => vec![0.0, -0.0, 1.0, -1.0, f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 1e-40, f32::MAX, 0.5, 2.0, 3.5],
+            Kind::F32 => vec![
+                0.0,
+                -0.0,
+                1.0,
+                -1.0,
+                f32::NAN,
+                f32::INFINITY,
+                f32::NEG_INFINITY,
+                1e-40,
+                f32::MAX,
+                0.5,
+                2.0,
+                3.5,
+            ],
         },
     }
 }
@@ -26,11 +53,20 @@ pub fn run<T: JitValue>(data: &[u8], kind: Kind, from_bits: fn(u32) -> T) {
     if data.len() < 4 {
         return;
     }
-    let calc = 1 + data[0] as usize % 6;
+    // Bit 7 of the first byte restricts the machine to the direct x86-64 tier's operations,
+    // so that half of the inputs exercise that tier rather than Cranelift.
+    let direct_only = data[0] & 0x80 != 0;
+    let calc = 1 + (data[0] & 0x7F) as usize % 12;
     let inputs = 1 + data[1] as usize % 4;
     let outputs = 1 + data[2] as usize % 3;
     let n = data[3] as usize % 48;
-    let m = machine(kind, calc, inputs, outputs);
+    let mut m = machine(kind, calc, inputs, outputs);
+    if direct_only {
+        m.ops.retain(|op| {
+            !matches!(op, Op::Div | Op::Sin | Op::Cos | Op::Exp | Op::Log)
+                || (kind == Kind::F32 && *op == Op::Div)
+        });
+    }
     let rest = &data[4..];
     // Values: one 32-bit word per case per column (wrapping over the available bytes).
     let values_len = (4 * n * (inputs + 1)).min(rest.len() / 2 / 4 * 4);

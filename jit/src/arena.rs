@@ -10,7 +10,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use cranelift_codegen::ir::Signature;
-use cranelift_jit::{JITBuilder, JITModule};
+use cranelift_jit::{ArenaMemoryProvider, JITBuilder, JITModule};
 use cranelift_module::{Module, ModuleError};
 
 use crate::settings::Isa;
@@ -51,24 +51,43 @@ pub struct CodeBytes {
 
 /// Copies already-compiled functions into a fresh module and makes them executable.
 /// Returns the batch and one entry address per function, in order.
+///
+/// The functions are laid out in one blob, defined as a single module function: one
+/// allocation and one `mprotect` per batch. (Defining them one by one costs three system calls
+/// per function with cranelift-jit's default provider, ≈10 µs each: more than the direct tier
+/// needs to compile a function.) This works because the code is position independent.
 pub fn load_batch(
     isa: &Isa,
     sig: &Signature,
     code: &[CodeBytes],
 ) -> Result<(CodeBatch, Vec<usize>), ModuleError> {
-    let builder = JITBuilder::with_isa(isa.clone(), cranelift_module::default_libcall_names());
+    let align = code.iter().map(|c| c.alignment.max(1)).max().unwrap_or(16) as usize;
+    let mut blob = Vec::with_capacity(code.iter().map(|c| c.bytes.len() + align).sum());
+    let mut offsets = Vec::with_capacity(code.len());
+    for c in code {
+        let a = c.alignment.max(1) as usize;
+        // int3 between functions: never executed.
+        blob.resize(blob.len().next_multiple_of(a), 0xCC);
+        offsets.push(blob.len());
+        blob.extend_from_slice(&c.bytes);
+    }
+    if blob.is_empty() {
+        blob.push(0xCC);
+    }
+    let mut builder = JITBuilder::with_isa(isa.clone(), cranelift_module::default_libcall_names());
+    let reserve = blob.len().next_multiple_of(4096) + 4096;
+    let provider = ArenaMemoryProvider::new_with_size(reserve).map_err(|e| {
+        ModuleError::Backend(anyhow::anyhow!("reserving {reserve} bytes of code memory: {e}"))
+    })?;
+    builder.memory_provider(Box::new(provider));
     let mut module = JITModule::new(builder);
     LIVE_BATCHES.fetch_add(1, Ordering::Relaxed);
-    let mut ids = Vec::with_capacity(code.len());
     let result = (|| {
-        for c in code {
-            let id = module.declare_anonymous_function(sig)?;
-            module.define_function_bytes(id, c.alignment, &c.bytes, &[])?;
-            ids.push(id);
-        }
-        module.finalize_definitions()
+        let id = module.declare_anonymous_function(sig)?;
+        module.define_function_bytes(id, align as u64, &blob, &[])?;
+        module.finalize_definitions()?;
+        Ok(module.get_finalized_function(id) as usize)
     })();
-    let addrs = ids.iter().map(|&id| module.get_finalized_function(id) as usize).collect();
     let batch = CodeBatch { module: Mutex::new(Some(module)) };
-    result.map(|()| (batch, addrs))
+    result.map(|base| (batch, offsets.into_iter().map(|o| base + o).collect()))
 }

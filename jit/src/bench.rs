@@ -73,7 +73,9 @@ pub struct CompileCost {
     pub length: usize,
     pub us_per_program_1_thread: f64,
     pub us_per_program_all_threads: f64,
-    /// Cases at which compile + JIT run equals batched interpretation.
+    /// The same batch compiled by Cranelift only (the direct tier off), one thread.
+    pub us_per_program_cranelift: f64,
+    /// Cases at which compile + JIT run equals batched interpretation (default settings).
     pub break_even_cases: f64,
 }
 
@@ -192,6 +194,11 @@ fn one_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {
 pub fn run(config: &BenchConfig) -> BenchReport {
     let start = Instant::now();
     let jit = JitEvaluator::new();
+    let cranelift = JitEvaluator::with_settings(crate::JitSettings {
+        direct: false,
+        ..crate::JitSettings::default()
+    })
+    .expect("host ISA");
     let mut report = BenchReport {
         config: config.clone(),
         throughput: Vec::new(),
@@ -201,15 +208,20 @@ pub fn run(config: &BenchConfig) -> BenchReport {
     };
     for &kind in &config.machines {
         match kind {
-            Kind::F32 => run_machine::<f32>(config, &jit, &mut report),
-            Kind::I32 => run_machine::<i32>(config, &jit, &mut report),
+            Kind::F32 => run_machine::<f32>(config, &jit, &cranelift, &mut report),
+            Kind::I32 => run_machine::<i32>(config, &jit, &cranelift, &mut report),
         }
     }
     report.seconds = start.elapsed().as_secs_f64();
     report
 }
 
-fn run_machine<T: JitValue>(config: &BenchConfig, jit: &JitEvaluator, report: &mut BenchReport) {
+fn run_machine<T: JitValue>(
+    config: &BenchConfig,
+    jit: &JitEvaluator,
+    cranelift: &JitEvaluator,
+    report: &mut BenchReport,
+) {
     let machine = bench_machine(T::KIND);
     let spec = FitnessSpec::scaled_mse();
     let entry = Entry::Fused(spec.terms());
@@ -238,12 +250,19 @@ fn run_machine<T: JitValue>(config: &BenchConfig, jit: &JitEvaluator, report: &m
         }) / batch.len() as f64;
         let cn = time_per_call(budget, || drop(jit.compile::<T>(&machine, &batch, entry)))
             / batch.len() as f64;
-        let compiled: Vec<CompiledProgram<T>> =
+        let ccl = one_thread(|| {
+            time_per_call(budget, || drop(cranelift.compile::<T>(&machine, &batch, entry)))
+        }) / batch.len() as f64;
+        // The code compiling is charged for: the default settings (small case counts).
+        let base: Vec<CompiledProgram<T>> =
             jit.compile::<T>(&machine, &slices, entry).expect("compiles");
         let work_per_case = (len * codes.len()) as f64;
         let mut per_case = (0.0, 0.0);
         for &n in &config.cases {
             let cases = take(n);
+            // What the evaluators run at this case count.
+            let compiled: Vec<CompiledProgram<T>> =
+                jit.compile_for_cases::<T>(&machine, &slices, entry, n).expect("compiles");
             let work = work_per_case * n as f64 / 1e9;
             let s = one_thread(|| {
                 time_per_call(budget, || {
@@ -259,7 +278,12 @@ fn run_machine<T: JitValue>(config: &BenchConfig, jit: &JitEvaluator, report: &m
                 time_per_call(budget, || sink(compiled.iter().map(|p| p.sums(&cases))))
             });
             let jc = j + c1 * codes.len() as f64;
-            per_case = (b / n as f64, j / n as f64);
+            if n == max_cases {
+                let jb = one_thread(|| {
+                    time_per_call(budget, || sink(base.iter().map(|p| p.sums(&cases))))
+                });
+                per_case = (b / n as f64, jb / n as f64);
+            }
             report.throughput.push(Throughput {
                 machine: T::KIND,
                 length: len,
@@ -280,6 +304,7 @@ fn run_machine<T: JitValue>(config: &BenchConfig, jit: &JitEvaluator, report: &m
             length: len,
             us_per_program_1_thread: c1 * 1e6,
             us_per_program_all_threads: cn * 1e6,
+            us_per_program_cranelift: ccl * 1e6,
             break_even_cases: if gain > 0.0 { c1 / gain } else { f64::INFINITY },
         });
     }
@@ -290,7 +315,7 @@ fn run_machine<T: JitValue>(config: &BenchConfig, jit: &JitEvaluator, report: &m
         .map(|_| effective_program(&machine, len, &mut rng))
         .collect();
     let pop: Vec<&[Instr]> = pop.iter().map(Vec::as_slice).collect();
-    let compiled = jit.compile::<T>(&machine, &pop, entry).expect("compiles");
+    let compiled = jit.compile_for_cases::<T>(&machine, &pop, entry, n).expect("compiles");
     let cases = take(n);
     let work = (len * n * pop.len()) as f64 / 1e9;
     let score = || sink(compiled.par_iter().map(|p| p.sums(&cases)).collect::<Vec<_>>());
@@ -347,17 +372,18 @@ impl fmt::Display for BenchReport {
         )?;
         writeln!(
             f,
-            "{:<4} {:>5} | {:>10} {:>12} | {:>10}",
-            "mach", "len", "µs 1 thr", "µs all thr", "break-even"
+            "{:<4} {:>5} | {:>10} {:>12} {:>14} | {:>10}",
+            "mach", "len", "µs 1 thr", "µs all thr", "µs cranelift", "break-even"
         )?;
         for c in &self.compile {
             writeln!(
                 f,
-                "{:<4} {:>5} | {:>10.1} {:>12.1} | {:>10.0}",
+                "{:<4} {:>5} | {:>10.1} {:>12.1} {:>14.1} | {:>10.0}",
                 c.machine.name(),
                 c.length,
                 c.us_per_program_1_thread,
                 c.us_per_program_all_threads,
+                c.us_per_program_cranelift,
                 c.break_even_cases
             )?;
         }

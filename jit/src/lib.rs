@@ -1,10 +1,12 @@
-//! evojit's native-code backends, built on Cranelift.
+//! evojit's native-code backends: Cranelift, plus a direct x86-64 tier for the common case.
 //!
 //! * [`linear`]: linear register-machine programs → one SIMD loop per program over all
 //!   fitness cases, with the fitness reduction fused in, bit-identical to the interpreter.
+//!   Two code generators produce the same function: [`linear::direct`] (one pass, x86-64
+//!   AVX2, the vector operations) and [`linear::codegen`] (Cranelift IR, every operation).
 //! * [`arena`]: code memory shared by all backends (one module per batch, freed when the
 //!   last function compiled into it is dropped).
-//! * [`settings`]: Cranelift flags and the host ISA.
+//! * [`settings`]: code-generation settings and the host ISA.
 //! * [`bench`](mod@bench): throughput / compile-time / break-even measurements for `evojit bench`.
 //!
 //! Later backends (tree GP, CTRNN step functions) sit beside `linear` as their own modules.
@@ -19,17 +21,16 @@
 //! * Two entries: predict (writes every output column) and fused fitness (adds |f−y|, (f−y)²
 //!   or f, f², f·y in f64 into the 16 interleaved lanes of the engine's reduction order;
 //!   `fitness::finish` then gives scores bit-identical to the interpreter's).
-//! * A batch compiles in parallel (rayon, one Cranelift `Context` per worker) into
-//!   relocation-free bytes (libm calls go through a pointer table in the argument block),
-//!   copied into one `JITModule` per batch, freed when its last program is dropped.
+//! * A batch compiles in parallel (rayon) into relocation-free bytes (libm calls go through a
+//!   pointer table in the argument block), laid out in one blob in one `JITModule` per
+//!   batch, freed when its last program is dropped.
 //!
-//! ## Measured (AMD EPYC 2 GHz, 2 cores shared; `cargo run --release -p evojit-jit --example bench`)
+//! ## Measured (AMD EPYC 2 GHz, 2 cores shared; `evojit bench`)
 //!
-//! f32 `+ − × ÷`, fused scaled MSE, one thread: JIT ≈ 4.5 GPops/s at 256 instructions × 10k
-//! cases (default settings; 7.2 with [`JitSettings::tuned`]), ≈50× the scalar and ≈3.5× the
-//! batched interpreter. Compiling costs ≈0.6 µs per Cranelift IR instruction: ≈1 ms for a
-//! 256-instruction program (single-pass regalloc: ≈2.3× faster to compile than backtracking),
-//! so compiling pays from roughly 5 000–20 000 cases on (see [`linear::evaluator::DEFAULT_MODEL_F32`]).
+//! 256 instructions, fused scaled MSE, one thread: the direct tier compiles a program in
+//! ≈37 µs (Cranelift: ≈0.95 ms f32, 2.4 ms i32) and runs at ≈8.3 GPops/s on f32 `+ − × ÷`
+//! and ≈17 on i32 at 10k cases (the batched interpreter: ≈1.3 and ≈1.0), so compiling pays
+//! from ≈150-450 cases on (see [`linear::evaluator::DIRECT_MODEL_F32`]).
 
 use std::sync::Arc;
 

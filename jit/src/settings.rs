@@ -26,6 +26,12 @@ pub struct JitSettings {
     pub reload_inputs: bool,
     /// Materialise splatted constants at every use instead of once per iteration (same trade).
     pub rematerialize_constants: bool,
+    /// Compile with the direct x86-64 tier (`linear::direct`) whenever it supports the program
+    /// and the host, and with Cranelift otherwise.
+    pub direct: bool,
+    /// Interleaved groups of 4 cases in direct-tier code (1-4). One group compiles fastest
+    /// (small case counts); more hide latency (see [`JitSettings::wide`]).
+    pub direct_groups: usize,
 }
 
 impl Default for JitSettings {
@@ -37,6 +43,8 @@ impl Default for JitSettings {
             groups: 2,
             reload_inputs: false,
             rematerialize_constants: false,
+            direct: true,
+            direct_groups: 1,
         }
     }
 }
@@ -55,7 +63,14 @@ impl JitSettings {
     /// backtracking register allocation and 4 interleaved groups (≈1.5× faster code, ≈4×
     /// slower compilation; see the crate docs for measurements).
     pub fn tuned() -> JitSettings {
-        JitSettings { single_pass: false, groups: 4, ..JitSettings::default() }
+        JitSettings { single_pass: false, groups: 4, direct_groups: 4, ..JitSettings::default() }
+    }
+
+    /// The setting for medium case counts: direct-tier code with 4 interleaved groups, ≈2.8×
+    /// (f32) / 1.8× (i32) faster than 1 group at 256 instructions, for ≈2.7× the compile time
+    /// (`cargo run --release -p evojit-jit --example direct_groups`).
+    pub fn wide() -> JitSettings {
+        JitSettings { direct_groups: 4, ..JitSettings::default() }
     }
 
     /// The host ISA with these settings (native CPU features: SSE4.1 is needed for `pmulld`).

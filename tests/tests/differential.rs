@@ -16,11 +16,15 @@ use proptest::prelude::*;
 
 static JIT: LazyLock<JitEvaluator> = LazyLock::new(JitEvaluator::new);
 
-/// The other code-generation settings (group counts, register allocators, optimiser), each
-/// checked on fewer programs.
+/// The other code-generation settings (tiers, group counts, register allocators, optimiser),
+/// each checked on fewer programs.
 static VARIANTS: LazyLock<Vec<JitEvaluator>> = LazyLock::new(|| {
     let d = JitSettings::default();
     [
+        JitSettings { direct: false, ..d.clone() },
+        JitSettings { direct_groups: 1, ..d.clone() },
+        JitSettings { direct_groups: 3, ..d.clone() },
+        JitSettings { direct_groups: 4, ..d.clone() },
         JitSettings::tuned(),
         JitSettings { groups: 1, ..d.clone() },
         JitSettings { groups: 4, ..d.clone() },
@@ -47,6 +51,11 @@ const FLOAT_OPS: [Op; 11] = [
     Op::Abs,
     Op::Aq,
 ];
+
+/// The operations of the direct x86-64 tier.
+const DIRECT_INT_OPS: [Op; 8] =
+    [Op::Add, Op::Sub, Op::Mul, Op::Shl, Op::Shr, Op::And, Op::Or, Op::Xor];
+const DIRECT_FLOAT_OPS: [Op; 7] = [Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sqrt, Op::Abs, Op::Aq];
 
 const INT_EDGE: [i32; 14] =
     [0, 1, -1, i32::MIN, i32::MAX, i32::MIN + 1, 2, 31, 32, 33, -31, -32, 0x7fff, 8191];
@@ -113,10 +122,11 @@ fn case_count() -> impl Strategy<Value = usize> {
 }
 
 /// A word: raw random bits (to be repaired) or a valid instruction built from fields.
-fn word(kind: Kind) -> impl Strategy<Value = u32> {
-    let ops = match kind {
-        Kind::I32 => INT_OPS.to_vec(),
-        Kind::F32 => FLOAT_OPS.to_vec(),
+fn word(kind: Kind, ops: Option<&'static [Op]>) -> impl Strategy<Value = u32> {
+    let ops = match (ops, kind) {
+        (Some(ops), _) => ops.to_vec(),
+        (None, Kind::I32) => INT_OPS.to_vec(),
+        (None, Kind::F32) => FLOAT_OPS.to_vec(),
     };
     prop_oneof![
         1 => any::<u32>(),
@@ -135,9 +145,24 @@ fn scenario<T: evojit_jit::JitValue + std::fmt::Debug>(
     kind: Kind,
     value: fn() -> BoxedStrategy<T>,
 ) -> impl Strategy<Value = (MachineSpec, Program, Cases<T>)> {
-    (1..=6usize, 1..=4usize, 1..=3usize, case_count(), prop::collection::vec(word(kind), 0..=40))
+    scenario_with(kind, None, 1..=6, 0..=40, value)
+}
+
+/// Scenarios on machines with `ops` only (all of the machine's when `None`).
+fn scenario_with<T: evojit_jit::JitValue + std::fmt::Debug>(
+    kind: Kind,
+    ops: Option<&'static [Op]>,
+    calc: std::ops::RangeInclusive<usize>,
+    len: std::ops::RangeInclusive<usize>,
+    value: fn() -> BoxedStrategy<T>,
+) -> impl Strategy<Value = (MachineSpec, Program, Cases<T>)> {
+    let words = prop::collection::vec(word(kind, ops), len);
+    (calc, 1..=4usize, 1..=3usize, case_count(), words)
         .prop_flat_map(move |(calc, inputs, outputs, n, words)| {
-            let m = machine(kind, calc, inputs, outputs);
+            let mut m = machine(kind, calc, inputs, outputs);
+            if let Some(ops) = ops {
+                m.ops = ops.to_vec();
+            }
             let code: Vec<u32> = words.iter().map(|&w| isa::repair(w, &m)).collect();
             let program = Program::load(code, &m).expect("repaired words are valid");
             (
@@ -177,13 +202,55 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 400, max_shrink_iters: 2000, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
-    fn settings_variants_match_interpreter_i32(v in 0..5usize, (m, p, cases) in scenario::<i32>(Kind::I32, ints)) {
+    fn settings_variants_match_interpreter_i32(v in 0..9usize, (m, p, cases) in scenario::<i32>(Kind::I32, ints)) {
         let r = diff::check(&VARIANTS[v], &m, &p, &cases);
         prop_assert!(r.is_ok(), "variant {v}: {}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
     }
 
     #[test]
-    fn settings_variants_match_interpreter_f32(v in 0..5usize, (m, p, cases) in scenario::<f32>(Kind::F32, floats)) {
+    fn settings_variants_match_interpreter_f32(v in 0..9usize, (m, p, cases) in scenario::<f32>(Kind::F32, floats)) {
+        let r = diff::check(&VARIANTS[v], &m, &p, &cases);
+        prop_assert!(r.is_ok(), "variant {v}: {}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
+    }
+}
+
+/// The direct tier must really have compiled the program under test: these machines use its
+/// operations only, and it runs on every x86-64 CI machine (AVX2).
+fn assert_direct<T: evojit_jit::JitValue>(m: &MachineSpec, p: &Program) {
+    let code = p.effective(m).expect("valid");
+    assert!(evojit_jit::linear::direct::host_supported(), "the direct tier needs x86-64 + AVX2");
+    assert!(
+        evojit_jit::linear::direct::supports::<T>(&code, m, evojit_jit::Entry::Predict),
+        "program outside the direct tier: {code:?}"
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, max_shrink_iters: 2000, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Long programs over many registers, so that the direct tier's allocator spills.
+    #[test]
+    fn direct_tier_matches_interpreter_i32((m, p, cases) in scenario_with::<i32>(Kind::I32, Some(&DIRECT_INT_OPS), 1..=16, 0..=160, ints)) {
+        assert_direct::<i32>(&m, &p);
+        let r = diff::check(&JIT, &m, &p, &cases);
+        prop_assert!(r.is_ok(), "{}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
+    }
+
+    #[test]
+    fn direct_tier_matches_interpreter_f32((m, p, cases) in scenario_with::<f32>(Kind::F32, Some(&DIRECT_FLOAT_OPS), 1..=16, 0..=160, floats)) {
+        assert_direct::<f32>(&m, &p);
+        let r = diff::check(&JIT, &m, &p, &cases);
+        prop_assert!(r.is_ok(), "{}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
+    }
+
+    #[test]
+    fn direct_tier_groups_match_interpreter_f32(v in 1..4usize, (m, p, cases) in scenario_with::<f32>(Kind::F32, Some(&DIRECT_FLOAT_OPS), 1..=16, 0..=160, floats)) {
+        let r = diff::check(&VARIANTS[v], &m, &p, &cases);
+        prop_assert!(r.is_ok(), "variant {v}: {}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
+    }
+
+    #[test]
+    fn direct_tier_groups_match_interpreter_i32(v in 1..4usize, (m, p, cases) in scenario_with::<i32>(Kind::I32, Some(&DIRECT_INT_OPS), 1..=16, 0..=160, ints)) {
         let r = diff::check(&VARIANTS[v], &m, &p, &cases);
         prop_assert!(r.is_ok(), "variant {v}: {}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
     }

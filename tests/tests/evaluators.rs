@@ -6,6 +6,7 @@ use evojit_engine::fitness::{FitnessSpec, Score, TargetStats};
 use evojit_engine::machine::Kind;
 use evojit_engine::{Cases, Program, isa};
 use evojit_jit::bench::{Xoshiro256PlusPlus, bench_machine, effective_program, random_cases};
+use evojit_jit::linear::Tier;
 use evojit_jit::{AutoEvaluator, JitEvaluator, evaluator};
 use rand::{RngExt, SeedableRng};
 
@@ -99,15 +100,28 @@ fn auto_counts_deterministic_decisions() {
     // The two copies of `long` are compiled once.
     assert_eq!((s.interpreted, s.compiled), (1, 1));
     assert!(s.compile_ns > 0);
-    assert!(auto.should_compile(Kind::F32, 100, 50) && !auto.should_compile(Kind::F32, 2, 50));
+    let cl = Tier::Cranelift;
+    assert!(
+        auto.should_compile(Kind::F32, cl, 100, 50) && !auto.should_compile(Kind::F32, cl, 2, 50)
+    );
     let default = AutoEvaluator::new();
     assert!(
-        !default.should_compile(Kind::F32, 256, 1000)
-            && default.should_compile(Kind::F32, 256, 20_000)
+        !default.should_compile(Kind::F32, cl, 256, 1000)
+            && default.should_compile(Kind::F32, cl, 256, 20_000)
     );
     assert!(
-        !default.should_compile(Kind::I32, 256, 10_000)
-            && default.should_compile(Kind::I32, 256, 20_000)
+        !default.should_compile(Kind::I32, cl, 256, 10_000)
+            && default.should_compile(Kind::I32, cl, 256, 20_000)
+    );
+    // The direct tier compiles so much faster that it pays from a few hundred cases on.
+    let d = Tier::Direct;
+    assert!(
+        !default.should_compile(Kind::F32, d, 256, 100)
+            && default.should_compile(Kind::F32, d, 256, 1000)
+    );
+    assert!(
+        !default.should_compile(Kind::I32, d, 256, 50)
+            && default.should_compile(Kind::I32, d, 256, 1000)
     );
 }
 

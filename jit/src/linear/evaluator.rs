@@ -63,13 +63,23 @@ impl Compiler {
         codes: &[&[Instr]],
         entry: Entry,
     ) -> Result<Vec<CompiledProgram<T>>, JitError> {
-        let groups = self.settings.groups;
         let cc = self.isa.default_call_conv();
-        let bytes: Vec<CodeBytes> = codes
+        let direct = self.settings.direct && super::direct::host_supported();
+        let bytes: Vec<(CodeBytes, usize)> = codes
             .par_iter()
             .map_init(
                 || (Context::new(), FunctionBuilderContext::new()),
                 |(ctx, fctx), code| {
+                    if direct
+                        && let Some(b) = super::direct::compile::<T>(
+                            code,
+                            machine,
+                            entry,
+                            self.settings.direct_groups,
+                        )
+                    {
+                        return Ok((b, self.settings.direct_groups));
+                    }
                     ctx.clear();
                     codegen::build::<T>(
                         &mut ctx.func,
@@ -87,19 +97,25 @@ impl Compiler {
                     if !compiled.buffer.relocs().is_empty() {
                         return Err(JitError::Relocations);
                     }
-                    Ok(CodeBytes {
-                        bytes: compiled.code_buffer().to_vec(),
-                        alignment: compiled.buffer.alignment as u64,
-                    })
+                    Ok((
+                        CodeBytes {
+                            bytes: compiled.code_buffer().to_vec(),
+                            alignment: compiled.buffer.alignment as u64,
+                        },
+                        self.settings.groups,
+                    ))
                 },
             )
             .collect::<Result<_, _>>()?;
+        let (groups, bytes): (Vec<usize>, Vec<CodeBytes>) =
+            bytes.into_iter().map(|(b, g)| (g, b)).unzip();
         let (batch, addrs) = arena::load_batch(&self.isa, &self.sig, &bytes)?;
         let batch = Arc::new(batch);
         Ok(addrs
             .into_iter()
             .zip(codes)
-            .map(|(addr, code)| CompiledProgram {
+            .zip(groups)
+            .map(|((addr, code), groups)| CompiledProgram {
                 addr,
                 _batch: batch.clone(),
                 groups,
@@ -299,16 +315,31 @@ impl Counters {
 }
 
 /// Case count from which [`JitEvaluator::new`] compiles with [`JitSettings::tuned`]: there
-/// the ≈1.5× faster code repays the ≈4× longer compilation (measured crossover ≈170k cases
-/// at 256 instructions).
+/// the ≈1.5× faster Cranelift code repays the ≈4× longer compilation (measured crossover
+/// ≈170k cases at 256 instructions).
 pub const DEFAULT_TUNED_MIN_CASES: usize = 200_000;
+
+/// Case count from which [`JitEvaluator::new`] compiles with [`JitSettings::wide`]: 4 groups
+/// of direct-tier code repay their extra ≈55 µs of compile time (256 instructions) from
+/// ≈1000 cases on (f32; `--example direct_groups` and `direct_timing`).
+pub const DEFAULT_WIDE_MIN_CASES: usize = 1_000;
+
+/// The two code generators.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tier {
+    /// [`super::direct`]: one-pass x86-64 emission (vector operations only).
+    Direct,
+    /// Cranelift: every operation, every host Cranelift supports.
+    Cranelift,
+}
 
 /// Always compiles (falls back to the interpreter only if code generation fails).
 ///
 /// Identical effective programs within one `score` batch are compiled and run once.
 pub struct JitEvaluator {
     compiler: Compiler,
-    tuned: Option<(Compiler, usize)>,
+    /// Compilers for larger case counts: `(min_cases, compiler)`, ascending.
+    by_cases: Vec<(usize, Compiler)>,
     counters: Counters,
 }
 
@@ -318,7 +349,14 @@ impl JitEvaluator {
     pub fn new() -> JitEvaluator {
         let mut jit = JitEvaluator::with_settings(JitSettings::default())
             .expect("cranelift supports the host");
-        jit.tuned = Compiler::new(JitSettings::tuned()).ok().map(|c| (c, DEFAULT_TUNED_MIN_CASES));
+        for (min, settings) in [
+            (DEFAULT_WIDE_MIN_CASES, JitSettings::wide()),
+            (DEFAULT_TUNED_MIN_CASES, JitSettings::tuned()),
+        ] {
+            if let Ok(c) = Compiler::new(settings) {
+                jit.by_cases.push((min, c));
+            }
+        }
         jit
     }
 
@@ -326,13 +364,25 @@ impl JitEvaluator {
     pub fn with_settings(settings: JitSettings) -> Result<JitEvaluator, IsaError> {
         Ok(JitEvaluator {
             compiler: Compiler::new(settings)?,
-            tuned: None,
+            by_cases: Vec::new(),
             counters: Counters::default(),
         })
     }
 
     pub fn compiler(&self) -> &Compiler {
         &self.compiler
+    }
+
+    /// The tier that compiles `code` (with the default settings).
+    pub fn tier<T: JitValue>(&self, machine: &MachineSpec, code: &[Instr], entry: Entry) -> Tier {
+        if self.compiler.settings.direct
+            && super::direct::host_supported()
+            && super::direct::supports::<T>(code, machine, entry)
+        {
+            Tier::Direct
+        } else {
+            Tier::Cranelift
+        }
     }
 
     /// Compiles a batch with the default settings, timing it into the stats. `None` if code
@@ -354,10 +404,12 @@ impl JitEvaluator {
         entry: Entry,
         cases: usize,
     ) -> Option<Vec<CompiledProgram<T>>> {
-        let compiler = match &self.tuned {
-            Some((tuned, min)) if cases >= *min => tuned,
-            _ => &self.compiler,
-        };
+        let compiler = self
+            .by_cases
+            .iter()
+            .rev()
+            .find(|(min, _)| cases >= *min)
+            .map_or(&self.compiler, |(_, c)| c);
         self.compile_with(compiler, machine, codes, entry)
     }
 
@@ -499,8 +551,9 @@ impl<T: JitValue> Evaluator<T> for JitEvaluator {
     }
 }
 
-/// Break-even model of [`AutoEvaluator`], fitted to `evojit_jit::bench` measurements on the
-/// development machine (AMD EPYC 2 GHz, default settings, one thread, batches of 32):
+/// Break-even model of [`AutoEvaluator`] for Cranelift-compiled programs, fitted to
+/// `evojit_jit::bench` measurements on the development machine (AMD EPYC 2 GHz, default
+/// settings, one thread, batches of 32):
 ///
 /// * compiling a program of `L` effective instructions costs about `a + b·L`
 ///   (f32: 200 µs at L = 16, 1.07 ms at 256, 3.4 ms at 1024; i32 ≈ 2.5× more per
@@ -515,15 +568,26 @@ impl<T: JitValue> Evaluator<T> for JitEvaluator {
 pub const DEFAULT_MODEL_F32: (u64, u64) = (5_000, 270_000);
 /// See [`DEFAULT_MODEL_F32`].
 pub const DEFAULT_MODEL_I32: (u64, u64) = (12_000, 200_000);
+/// The same model for programs the direct tier compiles (`evojit bench`, break-even against
+/// the batched interpreter at L = 16 / 64 / 256 / 1024; see the README's table).
+pub const DIRECT_MODEL_F32: (u64, u64) = (DIRECT_F32_MIN_CASES, DIRECT_F32_MIN_WORK);
+/// See [`DIRECT_MODEL_F32`].
+pub const DIRECT_MODEL_I32: (u64, u64) = (DIRECT_I32_MIN_CASES, DIRECT_I32_MIN_WORK);
+const DIRECT_F32_MIN_CASES: u64 = 330;
+const DIRECT_F32_MIN_WORK: u64 = 2_000;
+const DIRECT_I32_MIN_CASES: u64 = 150;
+const DIRECT_I32_MIN_WORK: u64 = 2_500;
 
 /// Per program: compiles when `effective_len × (cases − min_cases) ≥ min_work` (model per
-/// machine kind), interprets (batched) otherwise. The decision depends only on the program,
-/// the machine kind and the case count (never on timing), so results and statistics are
-/// reproducible on any machine.
+/// machine kind and tier), interprets (batched) otherwise. The decision depends only on the
+/// program, the machine kind and the case count (never on timing), so results and statistics
+/// are reproducible on any machine.
 pub struct AutoEvaluator {
     jit: JitEvaluator,
     f32_model: (u64, u64),
     i32_model: (u64, u64),
+    direct_f32_model: (u64, u64),
+    direct_i32_model: (u64, u64),
 }
 
 impl AutoEvaluator {
@@ -532,28 +596,50 @@ impl AutoEvaluator {
             jit: JitEvaluator::new(),
             f32_model: DEFAULT_MODEL_F32,
             i32_model: DEFAULT_MODEL_I32,
+            direct_f32_model: DIRECT_MODEL_F32,
+            direct_i32_model: DIRECT_MODEL_I32,
         }
     }
 
-    /// One custom model `(min_cases, min_work)` for both machines (`min_cases = 0` gives the
-    /// plain rule `eff_len × cases ≥ min_work`).
+    /// One custom model `(min_cases, min_work)` for both machines and tiers (`min_cases = 0`
+    /// gives the plain rule `eff_len × cases ≥ min_work`).
     pub fn with_model(jit: JitEvaluator, min_cases: u64, min_work: u64) -> AutoEvaluator {
-        AutoEvaluator { jit, f32_model: (min_cases, min_work), i32_model: (min_cases, min_work) }
+        let m = (min_cases, min_work);
+        AutoEvaluator { jit, f32_model: m, i32_model: m, direct_f32_model: m, direct_i32_model: m }
     }
 
-    /// The model `(min_cases, min_work)` of a machine kind.
-    pub fn model(&self, kind: Kind) -> (u64, u64) {
-        match kind {
-            Kind::F32 => self.f32_model,
-            Kind::I32 => self.i32_model,
+    /// The model `(min_cases, min_work)` of a machine kind and tier.
+    pub fn model(&self, kind: Kind, tier: Tier) -> (u64, u64) {
+        match (kind, tier) {
+            (Kind::F32, Tier::Cranelift) => self.f32_model,
+            (Kind::I32, Tier::Cranelift) => self.i32_model,
+            (Kind::F32, Tier::Direct) => self.direct_f32_model,
+            (Kind::I32, Tier::Direct) => self.direct_i32_model,
         }
     }
 
     /// The decision for one program.
-    pub fn should_compile(&self, kind: Kind, effective_len: usize, cases: usize) -> bool {
-        let (min_cases, min_work) = self.model(kind);
+    pub fn should_compile(
+        &self,
+        kind: Kind,
+        tier: Tier,
+        effective_len: usize,
+        cases: usize,
+    ) -> bool {
+        let (min_cases, min_work) = self.model(kind, tier);
         let extra = (cases as u64).saturating_sub(min_cases);
         effective_len > 0 && extra > 0 && (effective_len as u64).saturating_mul(extra) >= min_work
+    }
+
+    fn decide<T: JitValue>(
+        &self,
+        machine: &MachineSpec,
+        code: &[Instr],
+        cases: usize,
+        entry: Entry,
+    ) -> bool {
+        let tier = self.jit.tier::<T>(machine, code, entry);
+        self.should_compile(T::KIND, tier, code.len(), cases)
     }
 }
 
@@ -579,7 +665,11 @@ impl<T: JitValue> Evaluator<T> for AutoEvaluator {
         let codes = effective_codes(machine, programs);
         let compile: Vec<bool> = codes
             .iter()
-            .map(|c| c.as_ref().is_some_and(|c| self.should_compile(T::KIND, c.len(), cases.len())))
+            .map(|c| {
+                c.as_ref().is_some_and(|c| {
+                    self.decide::<T>(machine, c, cases.len(), Entry::Fused(spec.terms()))
+                })
+            })
             .collect();
         self.jit.score_codes(machine, &codes, &compile, cases, target, spec)
     }
@@ -587,7 +677,7 @@ impl<T: JitValue> Evaluator<T> for AutoEvaluator {
     fn predict(&self, machine: &MachineSpec, program: &Program, cases: &Cases<T>) -> Vec<Vec<T>> {
         match program.effective(machine) {
             Ok(code) => {
-                let compile = self.should_compile(T::KIND, code.len(), cases.len());
+                let compile = self.decide::<T>(machine, &code, cases.len(), Entry::Predict);
                 self.jit.predict_code(machine, &code, compile, cases)
             }
             Err(_) => vec![vec![T::default(); cases.len()]; machine.outputs.len()],

@@ -1,13 +1,16 @@
 //! The linear-GP backend: register-machine programs compiled to SIMD loops over all cases.
 //!
-//! [`codegen`] builds the IR of one program, [`evaluator`] compiles batches in parallel and
+//! [`codegen`] builds the Cranelift IR of one program, [`direct`] emits x86-64 code for it in
+//! one pass (the fast-compiling tier), [`evaluator`] compiles batches in parallel and
 //! implements [`evojit_engine::Evaluator`] for always-JIT and auto (break-even) evaluation.
 
 pub mod codegen;
+pub mod direct;
 pub mod evaluator;
 
 pub use codegen::{Entry, JitValue};
 pub use evaluator::{
     AutoEvaluator, CompiledProgram, Compiler, DEFAULT_MODEL_F32, DEFAULT_MODEL_I32,
-    DEFAULT_TUNED_MIN_CASES, JitError, JitEvaluator,
+    DEFAULT_TUNED_MIN_CASES, DEFAULT_WIDE_MIN_CASES, DIRECT_MODEL_F32, DIRECT_MODEL_I32, JitError,
+    JitEvaluator, Tier,
 };

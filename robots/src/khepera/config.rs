@@ -66,6 +66,14 @@ pub struct RobotConfig {
     pub motor_noise: f64,
     /// Clearance (m) of the random start pose from everything.
     pub start_clearance: f64,
+    /// Wheel speed (m/s) per motor level; the sim's Khepera default is 0.008 (one Khepera
+    /// speed unit). The seed does not say which commands its 16 levels were sent as.
+    #[serde(default = "default_speed_per_level")]
+    pub speed_per_level: f64,
+}
+
+fn default_speed_per_level() -> f64 {
+    evojit_sim::khepera::SPEED_PER_LEVEL
 }
 
 /// `[fitness]`: eq. (3), fitness = α(m1 + m2 − |m1 − m2|) − β Σ s_i with signed levels.
@@ -203,7 +211,8 @@ impl RobotConfig {
     fn validate(&self) -> Result<(), String> {
         range_f("robot.ir_noise", self.ir_noise, 0.0, 500.0)?;
         range_f("robot.motor_noise", self.motor_noise, 0.0, 1.0)?;
-        range_f("robot.start_clearance", self.start_clearance, 0.0, 0.2)
+        range_f("robot.start_clearance", self.start_clearance, 0.0, 0.2)?;
+        range_f("robot.speed_per_level", self.speed_per_level, 0.001, 0.1)
     }
 }
 

@@ -63,12 +63,11 @@ impl Learner {
         k: usize,
     ) -> (Program, f64) {
         let order = self.evolution.ranked(k);
-        let incumbent_error =
-            objective
-                .score(&[incumbent])
-                .first()
-                .copied()
-                .map_or(f64::INFINITY, |e| if e.is_nan() { f64::INFINITY } else { e });
+        let incumbent_error = objective
+            .score(&[incumbent])
+            .first()
+            .copied()
+            .map_or(f64::INFINITY, |e| if e.is_nan() { f64::INFINITY } else { e });
         let errors = self.evolution.rescore_members(objective, &order);
         let mut best = (incumbent.clone(), incumbent_error);
         for (&i, &e) in order.iter().zip(&errors) {

@@ -74,6 +74,7 @@ pub fn robot_spec(r: &RobotConfig) -> RobotSpec {
     let mut spec = RobotSpec::khepera();
     spec.ir_model.noise_sigma = r.ir_noise;
     spec.motor_noise = r.motor_noise;
+    spec.speed_per_level = r.speed_per_level;
     spec
 }
 

@@ -1,0 +1,528 @@
+//! A minimal x86-64 assembler for the direct tier: VEX-encoded 128-bit AVX/AVX2 operations on
+//! xmm registers, the handful of 64-bit integer instructions a counted loop needs, and a
+//! RIP-relative constant pool placed after the code.
+//!
+//! Only the forms the direct compiler emits are implemented, so every encoding here is
+//! exercised by the differential tests (a wrong byte shows up as a wrong lane, not silently).
+//! Reference: Intel SDM vol. 2, §2.1 (ModRM/SIB) and §2.3 (VEX).
+
+/// A 64-bit general-purpose register, by hardware number (0 = rax … 15 = r15).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Gpr(pub u8);
+
+pub const RAX: Gpr = Gpr(0);
+pub const RCX: Gpr = Gpr(1);
+pub const RDX: Gpr = Gpr(2);
+pub const RBX: Gpr = Gpr(3);
+pub const RSP: Gpr = Gpr(4);
+pub const RBP: Gpr = Gpr(5);
+pub const RSI: Gpr = Gpr(6);
+pub const RDI: Gpr = Gpr(7);
+pub const R8: Gpr = Gpr(8);
+pub const R9: Gpr = Gpr(9);
+pub const R10: Gpr = Gpr(10);
+pub const R11: Gpr = Gpr(11);
+pub const R12: Gpr = Gpr(12);
+pub const R13: Gpr = Gpr(13);
+pub const R14: Gpr = Gpr(14);
+pub const R15: Gpr = Gpr(15);
+
+impl Gpr {
+    /// Callee-saved in the System V ABI (must be pushed before use).
+    pub fn callee_saved(self) -> bool {
+        matches!(self.0, 3 | 5 | 12..=15)
+    }
+}
+
+/// An xmm register, 0..16.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Xmm(pub u8);
+
+/// A memory operand.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mem {
+    /// `[base + index + disp]` (scale 1).
+    Base { base: Gpr, index: Option<Gpr>, disp: i32 },
+    /// Entry `k` of the constant pool (16 bytes each), addressed RIP-relative.
+    Const(u32),
+}
+
+impl Mem {
+    pub fn at(base: Gpr, disp: i32) -> Mem {
+        Mem::Base { base, index: None, disp }
+    }
+
+    pub fn indexed(base: Gpr, index: Gpr, disp: i32) -> Mem {
+        Mem::Base { base, index: Some(index), disp }
+    }
+
+    /// The same location `bytes` further on (constant pool entries cannot be offset).
+    pub fn offset(self, bytes: i32) -> Mem {
+        match self {
+            Mem::Base { base, index, disp } => Mem::Base { base, index, disp: disp + bytes },
+            Mem::Const(_) => panic!("constant pool operands have no offset form"),
+        }
+    }
+}
+
+/// The r/m operand of a vector instruction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rm {
+    Reg(Xmm),
+    Mem(Mem),
+}
+
+/// VEX opcode map.
+#[derive(Clone, Copy)]
+pub enum Map {
+    M0F = 1,
+    M0F38 = 2,
+    M0F3A = 3,
+}
+
+/// VEX implied prefix.
+#[derive(Clone, Copy)]
+pub enum Pp {
+    None = 0,
+    P66 = 1,
+    F3 = 2,
+}
+
+/// Vector operations by (prefix, map, opcode, ModRM.reg extension).
+#[derive(Clone, Copy)]
+pub struct VOp {
+    pp: Pp,
+    map: Map,
+    opcode: u8,
+}
+
+const fn vop(pp: Pp, map: Map, opcode: u8) -> VOp {
+    VOp { pp, map, opcode }
+}
+
+pub const VMOVUPS_LOAD: VOp = vop(Pp::None, Map::M0F, 0x10);
+pub const VMOVUPS_STORE: VOp = vop(Pp::None, Map::M0F, 0x11);
+pub const VSQRTPS: VOp = vop(Pp::None, Map::M0F, 0x51);
+pub const VANDPS: VOp = vop(Pp::None, Map::M0F, 0x54);
+pub const VXORPS: VOp = vop(Pp::None, Map::M0F, 0x57);
+pub const VADDPS: VOp = vop(Pp::None, Map::M0F, 0x58);
+pub const VMULPS: VOp = vop(Pp::None, Map::M0F, 0x59);
+pub const VCVTPS2PD: VOp = vop(Pp::None, Map::M0F, 0x5A);
+pub const VSUBPS: VOp = vop(Pp::None, Map::M0F, 0x5C);
+pub const VDIVPS: VOp = vop(Pp::None, Map::M0F, 0x5E);
+pub const VCMPPS: VOp = vop(Pp::None, Map::M0F, 0xC2);
+pub const VANDPD: VOp = vop(Pp::P66, Map::M0F, 0x54);
+pub const VADDPD: VOp = vop(Pp::P66, Map::M0F, 0x58);
+pub const VMULPD: VOp = vop(Pp::P66, Map::M0F, 0x59);
+pub const VSUBPD: VOp = vop(Pp::P66, Map::M0F, 0x5C);
+pub const VPSHIFTD_IMM: VOp = vop(Pp::P66, Map::M0F, 0x72);
+pub const VPAND: VOp = vop(Pp::P66, Map::M0F, 0xDB);
+pub const VPOR: VOp = vop(Pp::P66, Map::M0F, 0xEB);
+pub const VPXOR: VOp = vop(Pp::P66, Map::M0F, 0xEF);
+pub const VPSUBD: VOp = vop(Pp::P66, Map::M0F, 0xFA);
+pub const VPADDD: VOp = vop(Pp::P66, Map::M0F, 0xFE);
+pub const VPMULLD: VOp = vop(Pp::P66, Map::M0F38, 0x40);
+pub const VPSRLVD: VOp = vop(Pp::P66, Map::M0F38, 0x45);
+pub const VPSLLVD: VOp = vop(Pp::P66, Map::M0F38, 0x47);
+pub const VBLENDVPS: VOp = vop(Pp::P66, Map::M0F3A, 0x4A);
+pub const VCVTDQ2PD: VOp = vop(Pp::F3, Map::M0F, 0xE6);
+
+/// ModRM.reg extensions of `VPSHIFTD_IMM`.
+pub const SHIFT_RIGHT_LOGICAL: u8 = 2;
+pub const SHIFT_LEFT: u8 = 6;
+
+/// A forward jump whose target is bound later.
+pub struct Label(usize);
+
+/// The code buffer.
+pub struct Asm {
+    buf: Vec<u8>,
+    /// (position of a rel32 to the constant pool, end of its instruction, pool entry).
+    fixups: Vec<(usize, usize, u32)>,
+}
+
+impl Asm {
+    pub fn with_capacity(bytes: usize) -> Asm {
+        Asm { buf: Vec::with_capacity(bytes), fixups: Vec::new() }
+    }
+
+    /// The position of the next instruction.
+    pub fn pos(&self) -> usize {
+        self.buf.len()
+    }
+
+    /// Appends one encoded instruction.
+    fn put(&mut self, e: &Enc, fixup: Option<(usize, u32)>) {
+        let at = self.buf.len();
+        if let Some((rel, k)) = fixup {
+            self.fixups.push((at + rel, at + e.n, k));
+        }
+        // A fixed-size copy compiles to one vector store; a variable-length one to memmove.
+        self.buf.extend_from_slice(&e.b);
+        self.buf.truncate(at + e.n);
+    }
+
+    /// A VEX-encoded 128-bit instruction: `reg` is ModRM.reg (destination or extension),
+    /// `vvvv` the extra source (0 when unused), `imm` a trailing immediate byte.
+    fn vex(&mut self, op: VOp, w: bool, reg: u8, vvvv: u8, rm: Rm, imm: Option<u8>) {
+        let rm = match rm {
+            Rm::Reg(x) => RmAny::Reg(x.0),
+            Rm::Mem(m) => RmAny::Mem(m),
+        };
+        let (x, b) = match rm {
+            RmAny::Reg(r) => (0, r >> 3),
+            RmAny::Mem(Mem::Base { base, index, .. }) => {
+                (index.map_or(0, |i| i.0 >> 3), base.0 >> 3)
+            }
+            RmAny::Mem(Mem::Const(_)) => (0, 0),
+        };
+        let r = reg >> 3;
+        let tail = ((!vvvv & 0xF) << 3) | op.pp as u8;
+        let mut e = Enc::default();
+        if x == 0 && b == 0 && !w && matches!(op.map, Map::M0F) {
+            e.byte(0xC5);
+            e.byte(((r ^ 1) << 7) | tail);
+        } else {
+            e.byte(0xC4);
+            e.byte(((r ^ 1) << 7) | ((x ^ 1) << 6) | ((b ^ 1) << 5) | op.map as u8);
+            e.byte(((w as u8) << 7) | tail);
+        }
+        e.byte(op.opcode);
+        let fixup = e.modrm(reg, rm);
+        if let Some(i) = imm {
+            e.byte(i);
+        }
+        self.put(&e, fixup);
+    }
+
+    /// `dst = op(a, b)` (three-operand form).
+    pub fn v3(&mut self, op: VOp, dst: Xmm, a: Xmm, b: Rm) {
+        self.vex(op, false, dst.0, a.0, b, None);
+    }
+
+    /// `dst = op(src)` (two-operand form: moves, conversions, square root).
+    pub fn v2(&mut self, op: VOp, dst: Xmm, src: Rm) {
+        self.vex(op, false, dst.0, 0, src, None);
+    }
+
+    /// `vmovups [mem], src`.
+    pub fn store(&mut self, mem: Mem, src: Xmm) {
+        self.vex(VMOVUPS_STORE, false, src.0, 0, Rm::Mem(mem), None);
+    }
+
+    pub fn load(&mut self, dst: Xmm, mem: Mem) {
+        self.v2(VMOVUPS_LOAD, dst, Rm::Mem(mem));
+    }
+
+    /// `vcmpps dst, a, b, pred` (predicate 0 = EQ_OQ).
+    pub fn vcmpps(&mut self, dst: Xmm, a: Xmm, b: Rm, pred: u8) {
+        self.vex(VCMPPS, false, dst.0, a.0, b, Some(pred));
+    }
+
+    /// `dst = mask ? b : a`, lane by lane on the mask's sign bits.
+    pub fn vblendvps(&mut self, dst: Xmm, a: Xmm, b: Rm, mask: Xmm) {
+        self.vex(VBLENDVPS, false, dst.0, a.0, b, Some(mask.0 << 4));
+    }
+
+    /// `vpslld / vpsrld dst, src, imm` (`ext` = [`SHIFT_LEFT`] or [`SHIFT_RIGHT_LOGICAL`]).
+    pub fn vpshiftd_imm(&mut self, ext: u8, dst: Xmm, src: Xmm, imm: u8) {
+        self.vex(VPSHIFTD_IMM, false, ext, dst.0, Rm::Reg(src), Some(imm));
+    }
+
+    /// Variable per-lane shifts (AVX2; W0 is part of the encoding).
+    pub fn vpshiftvd(&mut self, op: VOp, dst: Xmm, a: Xmm, b: Rm) {
+        self.vex(op, false, dst.0, a.0, b, None);
+    }
+
+    /// `vpshufd dst, src, imm`.
+    pub fn vpshufd(&mut self, dst: Xmm, src: Xmm, imm: u8) {
+        self.vex(vop(Pp::P66, Map::M0F, 0x70), false, dst.0, 0, Rm::Reg(src), Some(imm));
+    }
+
+    // --- 64-bit integer instructions ---------------------------------------------------
+
+    fn rex(e: &mut Enc, w: bool, reg: u8, rm: RmAny) {
+        let (x, b) = match rm {
+            RmAny::Reg(r) => (0, r >> 3),
+            RmAny::Mem(Mem::Base { base, index, .. }) => {
+                (index.map_or(0, |i| i.0 >> 3), base.0 >> 3)
+            }
+            RmAny::Mem(Mem::Const(_)) => (0, 0),
+        };
+        let rex = 0x40 | ((w as u8) << 3) | ((reg >> 3) << 2) | (x << 1) | b;
+        if rex != 0x40 {
+            e.byte(rex);
+        }
+    }
+
+    fn gpr_insn(&mut self, opcode: &[u8], reg: u8, rm: RmAny, imm: Option<Imm>) {
+        let mut e = Enc::default();
+        Self::rex(&mut e, true, reg, rm);
+        for &b in opcode {
+            e.byte(b);
+        }
+        let fixup = e.modrm(reg, rm);
+        match imm {
+            Some(Imm::I8(v)) => e.byte(v as u8),
+            Some(Imm::I32(v)) => e.i32(v),
+            None => {}
+        }
+        self.put(&e, fixup);
+    }
+
+    /// `mov dst, [mem]`.
+    pub fn mov_load(&mut self, dst: Gpr, mem: Mem) {
+        self.gpr_insn(&[0x8B], dst.0, RmAny::Mem(mem), None);
+    }
+
+    /// `lea dst, [mem]`.
+    pub fn lea(&mut self, dst: Gpr, mem: Mem) {
+        self.gpr_insn(&[0x8D], dst.0, RmAny::Mem(mem), None);
+    }
+
+    /// `shl dst, imm`.
+    pub fn shl_imm(&mut self, dst: Gpr, imm: u8) {
+        self.gpr_insn(&[0xC1], 4, RmAny::Reg(dst.0), Some(Imm::I8(imm as i8)));
+    }
+
+    /// `add dst, imm32`.
+    pub fn add_imm(&mut self, dst: Gpr, imm: i32) {
+        self.gpr_insn(&[0x81], 0, RmAny::Reg(dst.0), Some(Imm::I32(imm)));
+    }
+
+    /// `sub dst, imm32`.
+    pub fn sub_imm(&mut self, dst: Gpr, imm: i32) {
+        self.gpr_insn(&[0x81], 5, RmAny::Reg(dst.0), Some(Imm::I32(imm)));
+    }
+
+    /// `and dst, imm32`.
+    pub fn and_imm(&mut self, dst: Gpr, imm: i32) {
+        self.gpr_insn(&[0x81], 4, RmAny::Reg(dst.0), Some(Imm::I32(imm)));
+    }
+
+    /// `add dst, src`.
+    pub fn add(&mut self, dst: Gpr, src: Gpr) {
+        self.gpr_insn(&[0x01], src.0, RmAny::Reg(dst.0), None);
+    }
+
+    /// `cmp a, b` (flags of `a − b`).
+    pub fn cmp(&mut self, a: Gpr, b: Gpr) {
+        self.gpr_insn(&[0x39], b.0, RmAny::Reg(a.0), None);
+    }
+
+    /// `test a, a`.
+    pub fn test(&mut self, a: Gpr) {
+        self.gpr_insn(&[0x85], a.0, RmAny::Reg(a.0), None);
+    }
+
+    /// `xor dst, dst` (32-bit form, zero-extends).
+    pub fn zero(&mut self, dst: Gpr) {
+        if dst.0 >= 8 {
+            self.buf.push(0x45);
+        }
+        self.buf.push(0x31);
+        self.buf.push(0xC0 | ((dst.0 & 7) << 3) | (dst.0 & 7));
+    }
+
+    pub fn push(&mut self, r: Gpr) {
+        if r.0 >= 8 {
+            self.buf.push(0x41);
+        }
+        self.buf.push(0x50 | (r.0 & 7));
+    }
+
+    pub fn pop(&mut self, r: Gpr) {
+        if r.0 >= 8 {
+            self.buf.push(0x41);
+        }
+        self.buf.push(0x58 | (r.0 & 7));
+    }
+
+    pub fn ret(&mut self) {
+        self.buf.push(0xC3);
+    }
+
+    /// `jz` to a label bound later.
+    pub fn jz_forward(&mut self) -> Label {
+        self.buf.extend_from_slice(&[0x0F, 0x84]);
+        let at = self.pos();
+        self.buf.extend_from_slice(&[0; 4]);
+        Label(at)
+    }
+
+    /// Binds `label` to the current position.
+    pub fn bind(&mut self, label: Label) {
+        let rel = (self.pos() - (label.0 + 4)) as i32;
+        self.buf[label.0..label.0 + 4].copy_from_slice(&rel.to_le_bytes());
+    }
+
+    /// `jb target` (unsigned below) to an earlier position.
+    pub fn jb_back(&mut self, target: usize) {
+        self.buf.extend_from_slice(&[0x0F, 0x82]);
+        let rel = target as i64 - (self.pos() as i64 + 4);
+        self.buf.extend_from_slice(&(rel as i32).to_le_bytes());
+    }
+
+    /// Appends the constant pool (16-byte aligned, after the code) and resolves references.
+    pub fn finish(mut self, pool: &[[u32; 4]]) -> Vec<u8> {
+        while !self.buf.len().is_multiple_of(16) {
+            // int3 padding: never executed.
+            self.buf.push(0xCC);
+        }
+        let base = self.buf.len();
+        for entry in pool {
+            for w in entry {
+                self.buf.extend_from_slice(&w.to_le_bytes());
+            }
+        }
+        for &(at, end, k) in &self.fixups {
+            let rel = (base + 16 * k as usize) as i64 - end as i64;
+            self.buf[at..at + 4].copy_from_slice(&(rel as i32).to_le_bytes());
+        }
+        self.buf
+    }
+}
+
+/// One instruction being encoded (at most 15 bytes on x86-64), kept in registers/stack and
+/// appended to the buffer in one go.
+#[derive(Default)]
+struct Enc {
+    b: [u8; 16],
+    n: usize,
+}
+
+impl Enc {
+    fn byte(&mut self, b: u8) {
+        self.b[self.n] = b;
+        self.n += 1;
+    }
+
+    fn i32(&mut self, v: i32) {
+        self.b[self.n..self.n + 4].copy_from_slice(&v.to_le_bytes());
+        self.n += 4;
+    }
+
+    /// ModRM (+ SIB + displacement) for `reg` and `rm`; returns the position (in this
+    /// instruction) of a pending constant-pool rel32, if any.
+    fn modrm(&mut self, reg: u8, rm: RmAny) -> Option<(usize, u32)> {
+        let reg = (reg & 7) << 3;
+        match rm {
+            RmAny::Reg(r) => {
+                self.byte(0xC0 | reg | (r & 7));
+                None
+            }
+            RmAny::Mem(Mem::Const(k)) => {
+                self.byte(reg | 0b101);
+                let at = self.n;
+                self.i32(0);
+                Some((at, k))
+            }
+            RmAny::Mem(Mem::Base { base, index, disp }) => {
+                let b = base.0 & 7;
+                let mode = if disp == 0 && b != 5 {
+                    0
+                } else if (-128..=127).contains(&disp) {
+                    1
+                } else {
+                    2
+                };
+                if index.is_some() || b == 4 {
+                    self.byte((mode << 6) | reg | 0b100);
+                    let i = index.map_or(0b100, |i| {
+                        debug_assert!(i != RSP, "rsp cannot be an index");
+                        i.0 & 7
+                    });
+                    self.byte((i << 3) | b);
+                } else {
+                    self.byte((mode << 6) | reg | b);
+                }
+                match mode {
+                    1 => self.byte(disp as i8 as u8),
+                    2 => self.i32(disp),
+                    _ => {}
+                }
+                None
+            }
+        }
+    }
+}
+
+#[derive(Clone, Copy)]
+enum RmAny {
+    Reg(u8),
+    Mem(Mem),
+}
+
+#[derive(Clone, Copy)]
+enum Imm {
+    I8(i8),
+    I32(i32),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // Expected bytes from the Intel SDM / GNU as.
+    #[test]
+    fn encodings() {
+        let mut a = Asm::with_capacity(64);
+        a.v3(VADDPS, Xmm(0), Xmm(1), Rm::Reg(Xmm(2)));
+        assert_eq!(a.buf, [0xC5, 0xF0, 0x58, 0xC2]);
+        let mut a = Asm::with_capacity(64);
+        a.v3(VMULPS, Xmm(9), Xmm(10), Rm::Reg(Xmm(11)));
+        // vmulps xmm9, xmm10, xmm11 = c4 41 28 59 cb
+        assert_eq!(a.buf, [0xC4, 0x41, 0x28, 0x59, 0xCB]);
+        let mut a = Asm::with_capacity(64);
+        a.load(Xmm(3), Mem::indexed(R12, RDX, 16));
+        // vmovups xmm3, [r12+rdx+16] = c4 c1 78 10 5c 14 10
+        assert_eq!(a.buf, [0xC4, 0xC1, 0x78, 0x10, 0x5C, 0x14, 0x10]);
+        let mut a = Asm::with_capacity(64);
+        a.store(Mem::at(RSP, 0x120), Xmm(4));
+        // vmovups [rsp+0x120], xmm4 = c5 f8 11 a4 24 20 01 00 00
+        assert_eq!(a.buf, [0xC5, 0xF8, 0x11, 0xA4, 0x24, 0x20, 0x01, 0x00, 0x00]);
+        let mut a = Asm::with_capacity(64);
+        a.vpshiftvd(VPSLLVD, Xmm(1), Xmm(2), Rm::Reg(Xmm(3)));
+        // vpsllvd xmm1, xmm2, xmm3 = c4 e2 69 47 cb
+        assert_eq!(a.buf, [0xC4, 0xE2, 0x69, 0x47, 0xCB]);
+        let mut a = Asm::with_capacity(64);
+        a.vblendvps(Xmm(1), Xmm(2), Rm::Reg(Xmm(3)), Xmm(4));
+        // vblendvps xmm1, xmm2, xmm3, xmm4 = c4 e3 69 4a cb 40
+        assert_eq!(a.buf, [0xC4, 0xE3, 0x69, 0x4A, 0xCB, 0x40]);
+        let mut a = Asm::with_capacity(64);
+        a.vpshiftd_imm(SHIFT_LEFT, Xmm(1), Xmm(2), 5);
+        // vpslld xmm1, xmm2, 5 = c5 f1 72 f2 05
+        assert_eq!(a.buf, [0xC5, 0xF1, 0x72, 0xF2, 0x05]);
+        let mut a = Asm::with_capacity(64);
+        a.mov_load(R13, Mem::at(RDI, 8));
+        // mov r13, [rdi+8] = 4c 8b 6f 08
+        assert_eq!(a.buf, [0x4C, 0x8B, 0x6F, 0x08]);
+        let mut a = Asm::with_capacity(64);
+        a.mov_load(RAX, Mem::at(RBP, 0));
+        // mov rax, [rbp+0] = 48 8b 45 00
+        assert_eq!(a.buf, [0x48, 0x8B, 0x45, 0x00]);
+        let mut a = Asm::with_capacity(64);
+        a.cmp(RDX, RSI);
+        // cmp rdx, rsi = 48 39 f2
+        assert_eq!(a.buf, [0x48, 0x39, 0xF2]);
+        let mut a = Asm::with_capacity(64);
+        a.lea(R11, Mem::indexed(R10, RDX, 32));
+        a.zero(RDX);
+        a.push(R12);
+        // lea r11, [r10+rdx+32] = 4d 8d 5c 12 20 ; xor edx, edx = 31 d2 ; push r12 = 41 54
+        assert_eq!(a.buf, [0x4D, 0x8D, 0x5C, 0x12, 0x20, 0x31, 0xD2, 0x41, 0x54]);
+    }
+
+    #[test]
+    fn constant_pool_is_rip_relative() {
+        let mut a = Asm::with_capacity(64);
+        a.vcmpps(Xmm(0), Xmm(1), Rm::Mem(Mem::Const(1)), 0);
+        let code = a.finish(&[[0; 4], [7; 4]]);
+        // c5 f0 c2 05 <rel32> 00: the rel32 counts from the end of the instruction (after
+        // the predicate byte) to entry 1 at offset 16 + 16.
+        assert_eq!(&code[..4], &[0xC5, 0xF0, 0xC2, 0x05]);
+        let rel = i32::from_le_bytes(code[4..8].try_into().unwrap());
+        assert_eq!(9 + rel as usize, 32);
+        assert_eq!(&code[32..36], &7u32.to_le_bytes());
+    }
+}

@@ -1,0 +1,615 @@
+//! The direct tier: linear programs → x86-64 AVX2 machine code in one pass, without an IR.
+//!
+//! Cranelift spends ≈0.6 µs per IR instruction, so a 256-instruction program costs ≈1 ms to
+//! compile and only pays from thousands of cases on. A linear GP program is straight-line
+//! code over a tiny register file, which needs none of an optimising compiler's machinery:
+//! this tier walks the effective code once, allocates xmm registers with Belady's
+//! furthest-next-use rule (optimal for straight-line code), and emits VEX instructions
+//! directly. It produces the same function as [`super::codegen`] (same [`Args`] block, same
+//! loop of `groups` × 4 cases, same fused reduction order), so it plugs into the same code
+//! memory and the same evaluators; the differential tests run both tiers.
+//!
+//! It covers the vector operations (`+ − × ÷ √ |x| aq` on f32, `+ − × ∧ ∨ ⊕ << >>` on i32),
+//! which are the default function sets of both machines. Programs with transcendental calls
+//! or integer division, too many input columns, or a host without AVX2 return `None` and go
+//! to Cranelift.
+//!
+//! Exactness: the same IEEE operations in the same order as the interpreter (no FMA; MXCSR is
+//! the process default, as for the interpreter). `x/0 = 1` is a `vcmpps eq` on the divisor
+//! (true for ±0, false for NaN, like `b == 0.0`) and a blend; shifts mask their amount to 5
+//! bits like `wrapping_shl`. Commutative operations may swap their operands to use a memory
+//! operand, which can only change which NaN propagates (see `diff`'s canonical NaN rule).
+//!
+//! [`Args`]: super::codegen::Args
+
+pub mod asm;
+
+use asm::{Asm, Gpr, Mem, Rm, Xmm};
+use evojit_engine::fitness::Terms;
+use evojit_engine::isa::{Instr, Op, Operand};
+use evojit_engine::machine::{Kind, MachineSpec};
+
+use super::codegen::{Entry, JitValue, MAX_GROUPS};
+use crate::arena::CodeBytes;
+
+/// Whether the host can run direct-tier code (x86-64 with AVX2, System V calls).
+pub fn host_supported() -> bool {
+    #[cfg(all(target_arch = "x86_64", unix))]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(all(target_arch = "x86_64", unix)))]
+    {
+        false
+    }
+}
+
+/// Whether this tier compiles `code` (independent of the host).
+pub fn supports<T: JitValue>(code: &[Instr], machine: &MachineSpec, entry: Entry) -> bool {
+    let ops_ok = code.iter().all(|i| match T::KIND {
+        Kind::F32 => {
+            matches!(i.op, Op::Add | Op::Sub | Op::Mul | Op::Div | Op::Sqrt | Op::Abs | Op::Aq)
+        }
+        Kind::I32 => matches!(
+            i.op,
+            Op::Add | Op::Sub | Op::Mul | Op::And | Op::Or | Op::Xor | Op::Shl | Op::Shr
+        ),
+    });
+    ops_ok && columns_needed(code, machine, entry) <= COLUMN_REGS.len()
+}
+
+/// Input columns the code reads, plus output columns for `Predict`.
+fn columns_needed(code: &[Instr], machine: &MachineSpec, entry: Entry) -> usize {
+    let first = machine.first_input();
+    let mut used = 0u64;
+    for i in code {
+        for r in i.reads() {
+            if r as usize >= first {
+                used |= 1 << (r as usize - first);
+            }
+        }
+    }
+    let outputs = match entry {
+        Entry::Predict => machine.outputs.len(),
+        Entry::Fused(_) => 0,
+    };
+    used.count_ones() as usize + outputs
+}
+
+// Fixed integer registers. rdi holds `&Args` on entry (System V).
+const ARGS: Gpr = asm::RDI;
+const N_BYTES: Gpr = asm::RSI;
+const OFF: Gpr = asm::RDX;
+// Fused only.
+const TARGET: Gpr = asm::R8;
+const SUMS: Gpr = asm::R9;
+const BASE8: Gpr = asm::R10;
+const TMP: Gpr = asm::R11;
+/// Column pointers (inputs read, then outputs for `Predict`).
+const COLUMN_REGS: [Gpr; 8] =
+    [asm::RAX, asm::RCX, asm::RBX, asm::RBP, asm::R12, asm::R13, asm::R14, asm::R15];
+
+/// xmm0..13 hold machine-register values; xmm14/15 are scratch within one instruction.
+const ALLOCATABLE: u8 = 14;
+const SCRATCH: Xmm = Xmm(15);
+const SCRATCH2: Xmm = Xmm(14);
+
+const NEVER: u32 = u32::MAX;
+
+// Offsets into `Args` (see `codegen::Args`).
+const A_INPUTS: i32 = 0;
+const A_OUTPUTS: i32 = 8;
+const A_TARGET: i32 = 16;
+const A_SUMS: i32 = 24;
+const A_N: i32 = 32;
+const A_LANE_BASE: i32 = 40;
+
+#[derive(Clone, Copy, PartialEq)]
+enum Loc<T> {
+    Const(T),
+    /// The untouched input column `k`.
+    Input(usize),
+    /// Computed: per group in an xmm register and/or its spill slot.
+    Dyn,
+}
+
+#[derive(Clone, Copy, Default)]
+struct Val {
+    reg: Option<u8>,
+    /// The spill slot holds the value.
+    spilled: bool,
+    /// Instruction index of the next read (`NEVER` if dead).
+    next_use: u32,
+}
+
+struct Compiler<'a, T> {
+    a: Asm,
+    groups: usize,
+    locs: Vec<Loc<T>>,
+    vals: Vec<[Val; MAX_GROUPS]>,
+    /// Owner (machine register, group) of each allocatable xmm.
+    owner: [Option<(u8, u8)>; ALLOCATABLE as usize],
+    pool: Vec<[u32; 4]>,
+    columns: &'a [Option<Gpr>],
+    frame_slots: usize,
+}
+
+fn splat(bits: u32) -> [u32; 4] {
+    [bits; 4]
+}
+
+impl<T: JitValue> Compiler<'_, T> {
+    fn constant(&mut self, entry: [u32; 4]) -> Mem {
+        let k = match self.pool.iter().position(|e| *e == entry) {
+            Some(k) => k,
+            None => {
+                self.pool.push(entry);
+                self.pool.len() - 1
+            }
+        };
+        Mem::Const(k as u32)
+    }
+
+    fn slot(&self, r: u8, g: usize) -> Mem {
+        Mem::at(asm::RSP, (16 * (r as usize * self.groups + g)) as i32)
+    }
+
+    /// Where the value of register `r` for group `g` can be read now.
+    fn operand(&mut self, r: u8, g: usize) -> Rm {
+        match self.locs[r as usize] {
+            Loc::Const(c) => Rm::Mem(self.constant(splat(c.bits()))),
+            Loc::Input(k) => Rm::Mem(Mem::indexed(
+                self.columns[k].expect("column register of a read input"),
+                OFF,
+                (16 * g) as i32,
+            )),
+            Loc::Dyn => {
+                let v = self.vals[r as usize][g];
+                match v.reg {
+                    Some(x) => Rm::Reg(Xmm(x)),
+                    None => {
+                        debug_assert!(v.spilled, "a live value is in a register or spilled");
+                        Rm::Mem(self.slot(r, g))
+                    }
+                }
+            }
+        }
+    }
+
+    /// A free allocatable register not in `keep`, evicting the value read furthest ahead.
+    fn alloc(&mut self, keep: &[Option<Xmm>; 2]) -> Xmm {
+        if let Some(x) = (0..ALLOCATABLE)
+            .find(|&x| self.owner[x as usize].is_none() && !keep.contains(&Some(Xmm(x))))
+        {
+            return Xmm(x);
+        }
+        let victim = (0..ALLOCATABLE)
+            .filter(|&x| !keep.contains(&Some(Xmm(x))))
+            .max_by_key(|&x| {
+                let (r, g) = self.owner[x as usize].expect("all registers are taken");
+                self.vals[r as usize][g as usize].next_use
+            })
+            .expect("at most two registers are kept");
+        let (r, g) = self.owner[victim as usize].take().expect("taken");
+        let v = &mut self.vals[r as usize][g as usize];
+        v.reg = None;
+        if !v.spilled {
+            v.spilled = true;
+            let slot = self.slot(r, g as usize);
+            self.a.store(slot, Xmm(victim));
+        }
+        Xmm(victim)
+    }
+
+    /// Forgets every group's value of machine register `r`.
+    fn kill(&mut self, r: u8) {
+        if self.locs[r as usize] == Loc::Dyn {
+            for g in 0..self.groups {
+                if let Some(x) = self.vals[r as usize][g].reg {
+                    self.free(Xmm(x));
+                }
+                self.vals[r as usize][g] = Val::default();
+            }
+        }
+    }
+
+    fn free(&mut self, x: Xmm) {
+        if let Some((r, g)) = self.owner[x.0 as usize].take() {
+            self.vals[r as usize][g as usize].reg = None;
+        }
+    }
+
+    /// `a` in a register: itself, or loaded into `d`.
+    fn in_reg(&mut self, d: Xmm, a: Rm) -> Xmm {
+        match a {
+            Rm::Reg(x) => x,
+            Rm::Mem(m) => {
+                self.a.load(d, m);
+                d
+            }
+        }
+    }
+
+    /// Emits `d = op(a, b)` for one group. `b_const` is the second operand if constant.
+    fn emit(&mut self, op: Op, d: Xmm, a: Rm, b: Rm, b_const: Option<T>) {
+        use asm::*;
+        let commutes = matches!(
+            (T::KIND, op),
+            (_, Op::Add | Op::Mul) | (Kind::I32, Op::And | Op::Or | Op::Xor)
+        );
+        let simple = match (T::KIND, op) {
+            (Kind::F32, Op::Add) => Some(VADDPS),
+            (Kind::F32, Op::Sub) => Some(VSUBPS),
+            (Kind::F32, Op::Mul) => Some(VMULPS),
+            (Kind::F32, Op::Div) if b_const.is_some() => Some(VDIVPS),
+            (Kind::I32, Op::Add) => Some(VPADDD),
+            (Kind::I32, Op::Sub) => Some(VPSUBD),
+            (Kind::I32, Op::Mul) => Some(VPMULLD),
+            (Kind::I32, Op::And) => Some(VPAND),
+            (Kind::I32, Op::Or) => Some(VPOR),
+            (Kind::I32, Op::Xor) => Some(VPXOR),
+            _ => None,
+        };
+        if let Some(vop) = simple {
+            // A memory first operand would need a load; a commutative op takes it second.
+            let (a, b) = match (a, b) {
+                (Rm::Mem(_), Rm::Reg(_)) if commutes => (b, a),
+                _ => (a, b),
+            };
+            let ra = self.in_reg(d, a);
+            self.a.v3(vop, d, ra, b);
+            return;
+        }
+        match (T::KIND, op) {
+            (Kind::F32, Op::Div) => {
+                // d = (b == 0) ? 1 : a / b
+                let rb = self.in_reg(SCRATCH2, b);
+                let zero = self.constant(splat(0));
+                self.a.vcmpps(SCRATCH, rb, Rm::Mem(zero), 0);
+                let ra = self.in_reg(d, a);
+                self.a.v3(VDIVPS, d, ra, Rm::Reg(rb));
+                let one = self.constant(splat(1.0f32.to_bits()));
+                self.a.vblendvps(d, d, Rm::Mem(one), SCRATCH);
+            }
+            (Kind::F32, Op::Abs | Op::Sqrt) => {
+                let mask = self.constant(splat(0x7FFF_FFFF));
+                match a {
+                    Rm::Reg(x) => self.a.v3(VANDPS, d, x, Rm::Mem(mask)),
+                    Rm::Mem(m) => {
+                        self.a.load(d, mask);
+                        self.a.v3(VANDPS, d, d, Rm::Mem(m));
+                    }
+                }
+                if op == Op::Sqrt {
+                    self.a.v2(VSQRTPS, d, Rm::Reg(d));
+                }
+            }
+            (Kind::F32, Op::Aq) => {
+                // d = a / sqrt(1 + b*b), in the interpreter's order.
+                let rb = self.in_reg(SCRATCH, b);
+                self.a.v3(VMULPS, SCRATCH, rb, Rm::Reg(rb));
+                let one = self.constant(splat(1.0f32.to_bits()));
+                self.a.v3(VADDPS, SCRATCH, SCRATCH, Rm::Mem(one));
+                self.a.v2(VSQRTPS, SCRATCH, Rm::Reg(SCRATCH));
+                let ra = self.in_reg(d, a);
+                self.a.v3(VDIVPS, d, ra, Rm::Reg(SCRATCH));
+            }
+            (Kind::I32, Op::Shl | Op::Shr) => {
+                let left = op == Op::Shl;
+                if let Some(c) = b_const {
+                    let ra = self.in_reg(d, a);
+                    let ext = if left { SHIFT_LEFT } else { SHIFT_RIGHT_LOGICAL };
+                    self.a.vpshiftd_imm(ext, d, ra, (c.bits() & 31) as u8);
+                } else {
+                    let mask = self.constant(splat(31));
+                    match b {
+                        Rm::Reg(x) => self.a.v3(VPAND, SCRATCH, x, Rm::Mem(mask)),
+                        Rm::Mem(m) => {
+                            self.a.load(SCRATCH, mask);
+                            self.a.v3(VPAND, SCRATCH, SCRATCH, Rm::Mem(m));
+                        }
+                    }
+                    let ra = self.in_reg(d, a);
+                    self.a.vpshiftvd(if left { VPSLLVD } else { VPSRLVD }, d, ra, Rm::Reg(SCRATCH));
+                }
+            }
+            _ => unreachable!("checked by `supports`"),
+        }
+    }
+}
+
+/// Next-use links of straight-line code: for instruction `i`, the next read of the value it
+/// defines, and of each value it reads (`NEVER` when dead). Outputs are read at `code.len()`.
+fn next_uses(
+    code: &[Instr],
+    registers: usize,
+    live_out: impl Iterator<Item = usize>,
+) -> (Vec<u32>, Vec<[u32; 2]>) {
+    let mut last = vec![NEVER; registers];
+    for r in live_out {
+        last[r] = code.len() as u32;
+    }
+    let mut def = vec![NEVER; code.len()];
+    let mut src = vec![[NEVER; 2]; code.len()];
+    for (i, ins) in code.iter().enumerate().rev() {
+        def[i] = last[ins.dst as usize];
+        last[ins.dst as usize] = NEVER;
+        let reads = operands(ins);
+        for (k, r) in reads.iter().enumerate() {
+            if let Some(r) = r {
+                src[i][k] = last[*r as usize];
+            }
+        }
+        for r in reads.into_iter().flatten() {
+            last[r as usize] = i as u32;
+        }
+    }
+    (def, src)
+}
+
+/// The registers an instruction reads, as (first, second).
+fn operands(i: &Instr) -> [Option<u8>; 2] {
+    let b = match (i.op.is_unary(), i.src2) {
+        (false, Operand::Reg(r)) => Some(r),
+        _ => None,
+    };
+    [Some(i.src1), b]
+}
+
+/// Compiles `code` (the effective instructions of a program valid on `machine`) to a
+/// relocation-free function with the [`super::codegen::Args`] signature, or `None` if this
+/// tier does not support it (see [`supports`]).
+pub fn compile<T: JitValue>(
+    code: &[Instr],
+    machine: &MachineSpec,
+    entry: Entry,
+    groups: usize,
+) -> Option<CodeBytes> {
+    assert!((1..=MAX_GROUPS).contains(&groups));
+    if !supports::<T>(code, machine, entry) {
+        return None;
+    }
+    let first_input = machine.first_input();
+    let first_output = machine.first_output();
+    let registers = machine.register_count();
+
+    // Column registers: inputs in order of column, then outputs.
+    let mut columns: Vec<Option<Gpr>> = vec![None; machine.inputs.len()];
+    let mut next_col = 0;
+    for i in code {
+        for r in i.reads() {
+            let r = r as usize;
+            if r >= first_input && columns[r - first_input].is_none() {
+                columns[r - first_input] = Some(COLUMN_REGS[next_col]);
+                next_col += 1;
+            }
+        }
+    }
+    let outputs: Vec<Gpr> = match entry {
+        Entry::Predict => (0..machine.outputs.len()).map(|o| COLUMN_REGS[next_col + o]).collect(),
+        Entry::Fused(_) => Vec::new(),
+    };
+    let used_gprs: Vec<Gpr> = columns.iter().flatten().chain(&outputs).copied().collect();
+    let saved: Vec<Gpr> = used_gprs.iter().copied().filter(|r| r.callee_saved()).collect();
+
+    let frame_slots = registers * groups + groups;
+    // Keep rsp 16-byte aligned is not required (no calls); just reserve the slots.
+    let frame = (16 * frame_slots) as i32;
+
+    let mut c = Compiler::<T> {
+        a: Asm::with_capacity(64 + code.len() * groups * 12),
+        groups,
+        locs: (0..registers)
+            .map(|r| {
+                if r < first_input { Loc::Const(T::default()) } else { Loc::Input(r - first_input) }
+            })
+            .collect(),
+        vals: vec![[Val::default(); MAX_GROUPS]; registers],
+        owner: [None; ALLOCATABLE as usize],
+        pool: Vec::new(),
+        columns: &columns,
+        frame_slots,
+    };
+
+    // Prologue.
+    for &r in &saved {
+        c.a.push(r);
+    }
+    c.a.sub_imm(asm::RSP, frame);
+    c.a.mov_load(N_BYTES, Mem::at(ARGS, A_N));
+    c.a.shl_imm(N_BYTES, 2);
+    c.a.mov_load(TMP, Mem::at(ARGS, A_INPUTS));
+    for (k, col) in columns.iter().enumerate() {
+        if let Some(reg) = col {
+            c.a.mov_load(*reg, Mem::at(TMP, 8 * k as i32));
+        }
+    }
+    match entry {
+        Entry::Predict => {
+            c.a.mov_load(TMP, Mem::at(ARGS, A_OUTPUTS));
+            for (o, reg) in outputs.iter().enumerate() {
+                c.a.mov_load(*reg, Mem::at(TMP, 8 * o as i32));
+            }
+        }
+        Entry::Fused(_) => {
+            c.a.mov_load(TARGET, Mem::at(ARGS, A_TARGET));
+            c.a.mov_load(SUMS, Mem::at(ARGS, A_SUMS));
+            c.a.mov_load(BASE8, Mem::at(ARGS, A_LANE_BASE));
+            c.a.shl_imm(BASE8, 3);
+        }
+    }
+    c.a.test(N_BYTES);
+    let skip = c.a.jz_forward();
+    c.a.zero(OFF);
+    let top = c.a.pos();
+
+    // Body: instruction-major, so the groups' independent chains interleave.
+    let live_out: Vec<usize> = match entry {
+        Entry::Predict => (0..machine.outputs.len()).map(|o| first_output + o).collect(),
+        Entry::Fused(_) => vec![first_output],
+    };
+    let (def_next, src_next) = next_uses(code, registers, live_out.iter().copied());
+    for (i, ins) in code.iter().enumerate() {
+        let a_loc = c.locs[ins.src1 as usize];
+        let (b_loc, b_reg) = match (ins.op.is_unary(), ins.src2) {
+            (true, _) => (Loc::Const(T::default()), None),
+            (false, Operand::Imm(v)) => (Loc::Const(T::immediate(v, &machine.constants)), None),
+            (false, Operand::Reg(r)) => (c.locs[r as usize], Some(r)),
+        };
+        let folded = match (a_loc, b_loc) {
+            (Loc::Const(x), Loc::Const(y)) => Some(T::apply(ins.op, x, y)),
+            // Divisions whose result does not depend on the dividend.
+            (_, Loc::Const(y)) if ins.op == Op::Div && y.to_f64() == 0.0 => {
+                Some(T::apply(Op::Div, T::default(), y))
+            }
+            _ => None,
+        };
+        let b_const = match b_loc {
+            Loc::Const(v) => Some(v),
+            _ => None,
+        };
+        let dst = ins.dst;
+        if let Some(v) = folded {
+            c.kill(dst);
+            c.locs[dst as usize] = Loc::Const(v);
+            continue;
+        }
+        for g in 0..groups {
+            let a = c.operand(ins.src1, g);
+            let b = match b_reg {
+                Some(r) => c.operand(r, g),
+                None => Rm::Mem(c.constant(splat(b_const.unwrap_or_default().bits()))),
+            };
+            // Sources whose value dies here give their register up after the op.
+            let mut dying: [Option<Xmm>; 2] = [None; 2];
+            for (k, (r, rm)) in [(Some(ins.src1), a), (b_reg, b)].into_iter().enumerate() {
+                let Some(r) = r else { continue };
+                if c.locs[r as usize] != Loc::Dyn {
+                    continue;
+                }
+                let v = &mut c.vals[r as usize][g];
+                v.next_use = src_next[i][k];
+                if v.next_use == NEVER
+                    && let Rm::Reg(x) = rm
+                {
+                    dying[k] = Some(x);
+                }
+            }
+            let reg_of = |rm: Rm| match rm {
+                Rm::Reg(x) => Some(x),
+                Rm::Mem(_) => None,
+            };
+            let keep = [reg_of(a), reg_of(b)];
+            let d = match (dying, a) {
+                ([Some(x), _], _) => x,
+                // `d` may alias `b` only if `a` needs no load into it first.
+                ([None, Some(y)], Rm::Reg(_)) => y,
+                _ => c.alloc(&keep),
+            };
+            c.emit(ins.op, d, a, b, b_const);
+            for x in dying.into_iter().flatten() {
+                c.free(x);
+            }
+            // The destination's old value (this group's) is dead now: its reads came first.
+            if c.locs[dst as usize] == Loc::Dyn
+                && let Some(x) = c.vals[dst as usize][g].reg
+            {
+                c.free(Xmm(x));
+            }
+            c.free(d);
+            c.owner[d.0 as usize] = Some((dst, g as u8));
+            // `locs[dst]` changes only after all groups, which may still read the old value.
+            c.vals[dst as usize][g] = Val { reg: Some(d.0), spilled: false, next_use: def_next[i] };
+        }
+        c.locs[dst as usize] = Loc::Dyn;
+    }
+
+    // Epilogue of the body: outputs.
+    match entry {
+        Entry::Predict => {
+            for (o, &col) in outputs.iter().enumerate() {
+                for g in 0..groups {
+                    let v = c.operand((first_output + o) as u8, g);
+                    let x = c.in_reg(SCRATCH, v);
+                    c.a.store(Mem::indexed(col, OFF, (16 * g) as i32), x);
+                }
+            }
+        }
+        Entry::Fused(terms) => fused_epilogue(&mut c, first_output as u8, terms),
+    }
+    c.a.add_imm(OFF, (16 * groups) as i32);
+    c.a.cmp(OFF, N_BYTES);
+    c.a.jb_back(top);
+    c.a.bind(skip);
+    c.a.add_imm(asm::RSP, frame);
+    for &r in saved.iter().rev() {
+        c.a.pop(r);
+    }
+    c.a.ret();
+    let pool = std::mem::take(&mut c.pool);
+    Some(CodeBytes { bytes: c.a.finish(&pool), alignment: 16 })
+}
+
+/// Adds the reduction terms of output 0 against the target into the 16 f64 lanes, case `i`
+/// of this iteration into lane `(lane_base + i) % 16`, exactly as `codegen` does.
+fn fused_epilogue<T: JitValue>(c: &mut Compiler<'_, T>, out: u8, terms: Terms) {
+    use asm::*;
+    let groups = c.groups;
+    // Every group's output in memory first, so that all xmm registers are free below.
+    let mut f_mem = [Mem::Const(0); MAX_GROUPS];
+    for (g, slot) in f_mem.iter_mut().enumerate().take(groups) {
+        *slot = match c.operand(out, g) {
+            Rm::Mem(m) => m,
+            Rm::Reg(x) => {
+                let m = Mem::at(asm::RSP, (16 * (c.frame_slots - groups + g)) as i32);
+                c.a.store(m, x);
+                m
+            }
+        };
+    }
+    let widen = match T::KIND {
+        Kind::F32 => VCVTPS2PD,
+        Kind::I32 => VCVTDQ2PD,
+    };
+    let abs64 = c.constant([u32::MAX, 0x7FFF_FFFF, u32::MAX, 0x7FFF_FFFF]);
+    for (g, &fm) in f_mem.iter().enumerate().take(groups) {
+        // Lane address: sums + ((lane_base·8 + off·2 + 32g) & 127).
+        c.a.lea(TMP, Mem::Base { base: BASE8, index: Some(OFF), disp: 32 * g as i32 });
+        c.a.add(TMP, OFF);
+        c.a.and_imm(TMP, 127);
+        c.a.add(TMP, SUMS);
+        let y = Mem::indexed(TARGET, OFF, (16 * g) as i32);
+        for half in 0..2 {
+            let (f, yv) = (Xmm(0), Xmm(1));
+            // Constant pool entries are splats, so their upper half equals the lower one.
+            let fh = match fm {
+                Mem::Const(_) => fm,
+                m => m.offset(8 * half),
+            };
+            c.a.v2(widen, f, Rm::Mem(fh));
+            c.a.v2(widen, yv, Rm::Mem(y.offset(8 * half)));
+            let t: &[Xmm] = match terms {
+                Terms::AbsError => {
+                    c.a.v3(VSUBPD, Xmm(2), f, Rm::Reg(yv));
+                    c.a.v3(VANDPD, Xmm(2), Xmm(2), Rm::Mem(abs64));
+                    &[Xmm(2)]
+                }
+                Terms::SquaredError => {
+                    c.a.v3(VSUBPD, Xmm(2), f, Rm::Reg(yv));
+                    c.a.v3(VMULPD, Xmm(2), Xmm(2), Rm::Reg(Xmm(2)));
+                    &[Xmm(2)]
+                }
+                Terms::Moments => {
+                    c.a.v3(VMULPD, Xmm(2), f, Rm::Reg(f));
+                    c.a.v3(VMULPD, Xmm(3), f, Rm::Reg(yv));
+                    &[Xmm(0), Xmm(2), Xmm(3)]
+                }
+            };
+            for (term, &x) in t.iter().enumerate() {
+                let acc = Mem::at(TMP, (term * 128) as i32 + 16 * half);
+                c.a.v3(VADDPD, x, x, Rm::Mem(acc));
+                c.a.store(acc, x);
+            }
+        }
+    }
+}
