@@ -62,10 +62,7 @@ pub fn run<T: JitValue>(data: &[u8], kind: Kind, from_bits: fn(u32) -> T) {
     let n = data[3] as usize % 48;
     let mut m = machine(kind, calc, inputs, outputs);
     if direct_only {
-        m.ops.retain(|op| {
-            !matches!(op, Op::Div | Op::Sin | Op::Cos | Op::Exp | Op::Log)
-                || (kind == Kind::F32 && *op == Op::Div)
-        });
+        m.ops = evojit_jit::linear::direct::ops(kind).to_vec();
     }
     let rest = &data[4..];
     // Values: one 32-bit word per case per column (wrapping over the available bytes).

@@ -11,6 +11,7 @@ use std::sync::LazyLock;
 use evojit_engine::isa::{self, Instr, Op, Operand};
 use evojit_engine::machine::{Kind, MachineSpec};
 use evojit_engine::{Cases, Program};
+use evojit_jit::linear::direct;
 use evojit_jit::{JitEvaluator, JitSettings, diff};
 use proptest::prelude::*;
 
@@ -51,11 +52,6 @@ const FLOAT_OPS: [Op; 11] = [
     Op::Abs,
     Op::Aq,
 ];
-
-/// The operations of the direct x86-64 tier.
-const DIRECT_INT_OPS: [Op; 8] =
-    [Op::Add, Op::Sub, Op::Mul, Op::Shl, Op::Shr, Op::And, Op::Or, Op::Xor];
-const DIRECT_FLOAT_OPS: [Op; 7] = [Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sqrt, Op::Abs, Op::Aq];
 
 const INT_EDGE: [i32; 14] =
     [0, 1, -1, i32::MIN, i32::MAX, i32::MIN + 1, 2, 31, 32, 33, -31, -32, 0x7fff, 8191];
@@ -218,9 +214,9 @@ proptest! {
 /// operations only, and it runs on every x86-64 CI machine (AVX2).
 fn assert_direct<T: evojit_jit::JitValue>(m: &MachineSpec, p: &Program) {
     let code = p.effective(m).expect("valid");
-    assert!(evojit_jit::linear::direct::host_supported(), "the direct tier needs x86-64 + AVX2");
+    assert!(direct::host_supported(), "the direct tier needs x86-64 + AVX2");
     assert!(
-        evojit_jit::linear::direct::supports::<T>(&code, m, evojit_jit::Entry::Predict),
+        direct::supports::<T>(&code, m, evojit_jit::Entry::Predict),
         "program outside the direct tier: {code:?}"
     );
 }
@@ -230,27 +226,27 @@ proptest! {
 
     /// Long programs over many registers, so that the direct tier's allocator spills.
     #[test]
-    fn direct_tier_matches_interpreter_i32((m, p, cases) in scenario_with::<i32>(Kind::I32, Some(&DIRECT_INT_OPS), 1..=16, 0..=160, ints)) {
+    fn direct_tier_matches_interpreter_i32((m, p, cases) in scenario_with::<i32>(Kind::I32, Some(direct::ops(Kind::I32)), 1..=16, 0..=160, ints)) {
         assert_direct::<i32>(&m, &p);
         let r = diff::check(&JIT, &m, &p, &cases);
         prop_assert!(r.is_ok(), "{}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
     }
 
     #[test]
-    fn direct_tier_matches_interpreter_f32((m, p, cases) in scenario_with::<f32>(Kind::F32, Some(&DIRECT_FLOAT_OPS), 1..=16, 0..=160, floats)) {
+    fn direct_tier_matches_interpreter_f32((m, p, cases) in scenario_with::<f32>(Kind::F32, Some(direct::ops(Kind::F32)), 1..=16, 0..=160, floats)) {
         assert_direct::<f32>(&m, &p);
         let r = diff::check(&JIT, &m, &p, &cases);
         prop_assert!(r.is_ok(), "{}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
     }
 
     #[test]
-    fn direct_tier_groups_match_interpreter_f32(v in 1..4usize, (m, p, cases) in scenario_with::<f32>(Kind::F32, Some(&DIRECT_FLOAT_OPS), 1..=16, 0..=160, floats)) {
+    fn direct_tier_groups_match_interpreter_f32(v in 1..4usize, (m, p, cases) in scenario_with::<f32>(Kind::F32, Some(direct::ops(Kind::F32)), 1..=16, 0..=160, floats)) {
         let r = diff::check(&VARIANTS[v], &m, &p, &cases);
         prop_assert!(r.is_ok(), "variant {v}: {}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
     }
 
     #[test]
-    fn direct_tier_groups_match_interpreter_i32(v in 1..4usize, (m, p, cases) in scenario_with::<i32>(Kind::I32, Some(&DIRECT_INT_OPS), 1..=16, 0..=160, ints)) {
+    fn direct_tier_groups_match_interpreter_i32(v in 1..4usize, (m, p, cases) in scenario_with::<i32>(Kind::I32, Some(direct::ops(Kind::I32)), 1..=16, 0..=160, ints)) {
         let r = diff::check(&VARIANTS[v], &m, &p, &cases);
         prop_assert!(r.is_ok(), "variant {v}: {}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
     }

@@ -72,13 +72,14 @@ pub struct Args {
     pub fns: *const usize,
 }
 
-const A_INPUTS: i32 = 0;
-const A_OUTPUTS: i32 = 8;
-const A_TARGET: i32 = 16;
-const A_SUMS: i32 = 24;
-const A_N: i32 = 32;
-const A_LANE_BASE: i32 = 40;
-const A_FNS: i32 = 48;
+// Field offsets of `Args`, for the code that loads them.
+pub(super) const A_INPUTS: i32 = std::mem::offset_of!(Args, inputs) as i32;
+pub(super) const A_OUTPUTS: i32 = std::mem::offset_of!(Args, outputs) as i32;
+pub(super) const A_TARGET: i32 = std::mem::offset_of!(Args, target) as i32;
+pub(super) const A_SUMS: i32 = std::mem::offset_of!(Args, sums) as i32;
+pub(super) const A_N: i32 = std::mem::offset_of!(Args, n) as i32;
+pub(super) const A_LANE_BASE: i32 = std::mem::offset_of!(Args, lane_base) as i32;
+const A_FNS: i32 = std::mem::offset_of!(Args, fns) as i32;
 
 /// The engine's transcendental functions, in the order of [`Args::fns`].
 pub fn fn_table() -> [usize; 4] {
@@ -361,14 +362,7 @@ pub fn build<T: JitValue>(
 
     // Column pointers of the inputs the program reads, loaded once.
     let first_input = machine.first_input();
-    let mut used = vec![false; machine.inputs.len()];
-    for i in code {
-        for r in i.reads() {
-            if r as usize >= first_input {
-                used[r as usize - first_input] = true;
-            }
-        }
-    }
+    let used = super::analysis::used_inputs(code, machine);
     let inputs = b.ins().load(types::I64, flags(), args, A_INPUTS);
     let cols: Vec<V> = used
         .iter()
@@ -426,13 +420,13 @@ pub fn build<T: JitValue>(
             (false, Operand::Imm(v)) => Reg::Const(T::immediate(v, &machine.constants)),
             (false, Operand::Reg(r)) => regs[r as usize],
         };
-        let result = match (a_reg, b_reg) {
-            (Reg::Const(x), Reg::Const(y)) => Reg::Const(T::apply(i.op, x, y)),
-            // Divisions whose result does not depend on the dividend.
-            (_, Reg::Const(y)) if i.op == Op::Div && is_zero(y) => {
-                Reg::Const(T::apply(Op::Div, T::default(), y))
-            }
-            _ => {
+        let constant = |r: Reg<T>| match r {
+            Reg::Const(c) => Some(c),
+            _ => None,
+        };
+        let result = match super::analysis::fold(i.op, constant(a_reg), constant(b_reg)) {
+            Some(c) => Reg::Const(c),
+            None => {
                 let b_const = match b_reg {
                     Reg::Const(c) => Some(c),
                     _ => None,
@@ -515,8 +509,4 @@ pub fn build<T: JitValue>(
     b.seal_block(exit);
     b.ins().return_(&[]);
     b.finalize(frontend);
-}
-
-fn is_zero<T: Value>(y: T) -> bool {
-    y.to_f64() == 0.0
 }

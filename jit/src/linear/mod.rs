@@ -4,6 +4,7 @@
 //! one pass (the fast-compiling tier), [`evaluator`] compiles batches in parallel and
 //! implements [`evojit_engine::Evaluator`] for always-JIT and auto (break-even) evaluation.
 
+pub mod analysis;
 pub mod codegen;
 pub mod direct;
 pub mod evaluator;

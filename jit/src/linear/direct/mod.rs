@@ -29,7 +29,10 @@ use evojit_engine::fitness::Terms;
 use evojit_engine::isa::{Instr, Op, Operand};
 use evojit_engine::machine::{Kind, MachineSpec};
 
-use super::codegen::{Entry, JitValue, MAX_GROUPS};
+use super::analysis;
+use super::codegen::{
+    A_INPUTS, A_LANE_BASE, A_N, A_OUTPUTS, A_SUMS, A_TARGET, Entry, JitValue, MAX_GROUPS,
+};
 use crate::arena::CodeBytes;
 
 /// Whether the host can run direct-tier code (x86-64 with AVX2, System V calls).
@@ -44,36 +47,29 @@ pub fn host_supported() -> bool {
     }
 }
 
-/// Whether this tier compiles `code` (independent of the host).
-pub fn supports<T: JitValue>(code: &[Instr], machine: &MachineSpec, entry: Entry) -> bool {
-    let ops_ok = code.iter().all(|i| match T::KIND {
-        Kind::F32 => {
-            matches!(i.op, Op::Add | Op::Sub | Op::Mul | Op::Div | Op::Sqrt | Op::Abs | Op::Aq)
-        }
-        Kind::I32 => matches!(
-            i.op,
-            Op::Add | Op::Sub | Op::Mul | Op::And | Op::Or | Op::Xor | Op::Shl | Op::Shr
-        ),
-    });
-    ops_ok && columns_needed(code, machine, entry) <= COLUMN_REGS.len()
+/// The operations this tier compiles, per machine kind: the vector ones.
+pub fn ops(kind: Kind) -> &'static [Op] {
+    match kind {
+        Kind::F32 => &[Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sqrt, Op::Abs, Op::Aq],
+        Kind::I32 => &[Op::Add, Op::Sub, Op::Mul, Op::And, Op::Or, Op::Xor, Op::Shl, Op::Shr],
+    }
 }
 
-/// Input columns the code reads, plus output columns for `Predict`.
-fn columns_needed(code: &[Instr], machine: &MachineSpec, entry: Entry) -> usize {
-    let first = machine.first_input();
-    let mut used = 0u64;
-    for i in code {
-        for r in i.reads() {
-            if r as usize >= first {
-                used |= 1 << (r as usize - first);
-            }
-        }
-    }
+/// Whether this tier compiles `code` (independent of the host).
+pub fn supports<T: JitValue>(code: &[Instr], machine: &MachineSpec, entry: Entry) -> bool {
+    let ops = ops(T::KIND);
+    code.iter().all(|i| ops.contains(&i.op))
+        && columns_needed(&analysis::used_inputs(code, machine), machine, entry)
+            <= COLUMN_REGS.len()
+}
+
+/// Column registers needed: input columns read, plus output columns for `Predict`.
+fn columns_needed(used: &[bool], machine: &MachineSpec, entry: Entry) -> usize {
     let outputs = match entry {
         Entry::Predict => machine.outputs.len(),
         Entry::Fused(_) => 0,
     };
-    used.count_ones() as usize + outputs
+    used.iter().filter(|&&u| u).count() + outputs
 }
 
 // Fixed integer registers. rdi holds `&Args` on entry (System V).
@@ -95,14 +91,6 @@ const SCRATCH: Xmm = Xmm(15);
 const SCRATCH2: Xmm = Xmm(14);
 
 const NEVER: u32 = u32::MAX;
-
-// Offsets into `Args` (see `codegen::Args`).
-const A_INPUTS: i32 = 0;
-const A_OUTPUTS: i32 = 8;
-const A_TARGET: i32 = 16;
-const A_SUMS: i32 = 24;
-const A_N: i32 = 32;
-const A_LANE_BASE: i32 = 40;
 
 #[derive(Clone, Copy, PartialEq)]
 enum Loc<T> {
@@ -366,34 +354,31 @@ pub fn compile<T: JitValue>(
     groups: usize,
 ) -> Option<CodeBytes> {
     assert!((1..=MAX_GROUPS).contains(&groups));
-    if !supports::<T>(code, machine, entry) {
+    let ops = ops(T::KIND);
+    let used = analysis::used_inputs(code, machine);
+    if !code.iter().all(|i| ops.contains(&i.op))
+        || columns_needed(&used, machine, entry) > COLUMN_REGS.len()
+    {
         return None;
     }
     let first_input = machine.first_input();
     let first_output = machine.first_output();
     let registers = machine.register_count();
 
-    // Column registers: inputs in order of column, then outputs.
-    let mut columns: Vec<Option<Gpr>> = vec![None; machine.inputs.len()];
-    let mut next_col = 0;
-    for i in code {
-        for r in i.reads() {
-            let r = r as usize;
-            if r >= first_input && columns[r - first_input].is_none() {
-                columns[r - first_input] = Some(COLUMN_REGS[next_col]);
-                next_col += 1;
-            }
-        }
-    }
+    // Column registers: the inputs read, in column order, then the outputs.
+    let mut regs = COLUMN_REGS.iter().copied();
+    let columns: Vec<Option<Gpr>> =
+        used.iter().map(|&u| if u { regs.next() } else { None }).collect();
     let outputs: Vec<Gpr> = match entry {
-        Entry::Predict => (0..machine.outputs.len()).map(|o| COLUMN_REGS[next_col + o]).collect(),
+        Entry::Predict => regs.take(machine.outputs.len()).collect(),
         Entry::Fused(_) => Vec::new(),
     };
     let used_gprs: Vec<Gpr> = columns.iter().flatten().chain(&outputs).copied().collect();
     let saved: Vec<Gpr> = used_gprs.iter().copied().filter(|r| r.callee_saved()).collect();
 
+    // One spill slot per (register, group), plus one per group for the fused epilogue. No
+    // calls are made, so rsp needs no particular alignment.
     let frame_slots = registers * groups + groups;
-    // Keep rsp 16-byte aligned is not required (no calls); just reserve the slots.
     let frame = (16 * frame_slots) as i32;
 
     let mut c = Compiler::<T> {
@@ -456,18 +441,12 @@ pub fn compile<T: JitValue>(
             (false, Operand::Imm(v)) => (Loc::Const(T::immediate(v, &machine.constants)), None),
             (false, Operand::Reg(r)) => (c.locs[r as usize], Some(r)),
         };
-        let folded = match (a_loc, b_loc) {
-            (Loc::Const(x), Loc::Const(y)) => Some(T::apply(ins.op, x, y)),
-            // Divisions whose result does not depend on the dividend.
-            (_, Loc::Const(y)) if ins.op == Op::Div && y.to_f64() == 0.0 => {
-                Some(T::apply(Op::Div, T::default(), y))
-            }
+        let constant = |l: Loc<T>| match l {
+            Loc::Const(c) => Some(c),
             _ => None,
         };
-        let b_const = match b_loc {
-            Loc::Const(v) => Some(v),
-            _ => None,
-        };
+        let folded = analysis::fold(ins.op, constant(a_loc), constant(b_loc));
+        let b_const = constant(b_loc);
         let dst = ins.dst;
         if let Some(v) = folded {
             c.kill(dst);

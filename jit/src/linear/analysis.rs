@@ -1,0 +1,34 @@
+//! What both code generators ([`super::codegen`], [`super::direct`]) derive from effective code
+//! before emitting anything: which input columns it reads, and compile-time constant folding.
+//! One definition, so the two tiers cannot disagree on what is constant.
+
+use evojit_engine::isa::{Instr, Op};
+use evojit_engine::machine::{MachineSpec, Value};
+
+/// `used[k]`: the code reads input column `k`.
+pub fn used_inputs(code: &[Instr], machine: &MachineSpec) -> Vec<bool> {
+    let first = machine.first_input();
+    let mut used = vec![false; machine.inputs.len()];
+    for i in code {
+        for r in i.reads() {
+            if r as usize >= first {
+                used[r as usize - first] = true;
+            }
+        }
+    }
+    used
+}
+
+/// The result of `a op b` if it is known at compile time (`None` = not constant). Calculation
+/// registers start at zero, so much of a random genome folds. Folding uses the engine's own
+/// [`Value::apply`], so it is bit-exact by construction. Besides constant operands, a
+/// division by a constant zero is constant whatever the dividend (`x/0` is 1 on f32, 0 on i32).
+pub fn fold<T: Value>(op: Op, a: Option<T>, b: Option<T>) -> Option<T> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(T::apply(op, x, y)),
+        (_, Some(y)) if op == Op::Div && y.to_f64() == 0.0 => {
+            Some(T::apply(Op::Div, T::default(), y))
+        }
+        _ => None,
+    }
+}
