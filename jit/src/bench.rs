@@ -77,6 +77,8 @@ pub struct CompileCost {
     pub us_per_program_cranelift: f64,
     /// Cases at which compile + JIT run equals batched interpretation (default settings).
     pub break_even_cases: f64,
+    /// The same against the scalar interpreter.
+    pub break_even_cases_vs_scalar: f64,
 }
 
 /// Parallel scoring throughput, 1 thread vs `threads`.
@@ -257,7 +259,8 @@ fn run_machine<T: JitValue>(
         let base: Vec<CompiledProgram<T>> =
             jit.compile::<T>(&machine, &slices, entry).expect("compiles");
         let work_per_case = (len * codes.len()) as f64;
-        let mut per_case = (0.0, 0.0);
+        // Per-case seconds at the largest case count: (scalar, batched, JIT default settings).
+        let mut per_case = (0.0, 0.0, 0.0);
         for &n in &config.cases {
             let cases = take(n);
             // What the evaluators run at this case count.
@@ -282,7 +285,7 @@ fn run_machine<T: JitValue>(
                 let jb = one_thread(|| {
                     time_per_call(budget, || sink(base.iter().map(|p| p.sums(&cases))))
                 });
-                per_case = (b / n as f64, jb / n as f64);
+                per_case = (s / n as f64, b / n as f64, jb / n as f64);
             }
             report.throughput.push(Throughput {
                 machine: T::KIND,
@@ -298,7 +301,8 @@ fn run_machine<T: JitValue>(
         }
         // Per-case cost from the largest case count, per program.
         let progs = codes.len() as f64;
-        let gain = (per_case.0 - per_case.1) / progs;
+        let gain = (per_case.1 - per_case.2) / progs;
+        let gain_scalar = (per_case.0 - per_case.2) / progs;
         report.compile.push(CompileCost {
             machine: T::KIND,
             length: len,
@@ -306,6 +310,11 @@ fn run_machine<T: JitValue>(
             us_per_program_all_threads: cn * 1e6,
             us_per_program_cranelift: ccl * 1e6,
             break_even_cases: if gain > 0.0 { c1 / gain } else { f64::INFINITY },
+            break_even_cases_vs_scalar: if gain_scalar > 0.0 {
+                c1 / gain_scalar
+            } else {
+                f64::INFINITY
+            },
         });
     }
     // Thread scaling: a population of compiled programs at 256 instructions × 10k cases.
@@ -368,23 +377,24 @@ impl fmt::Display for BenchReport {
         }
         writeln!(
             f,
-            "\nCompile cost per program (batch of 32) and break-even vs batched interpreter"
+            "\nCompile cost per program (batch of 32) and break-even cases vs each interpreter"
         )?;
         writeln!(
             f,
-            "{:<4} {:>5} | {:>10} {:>12} {:>14} | {:>10}",
-            "mach", "len", "µs 1 thr", "µs all thr", "µs cranelift", "break-even"
+            "{:<4} {:>5} | {:>10} {:>12} {:>14} | {:>10} {:>10}",
+            "mach", "len", "µs 1 thr", "µs all thr", "µs cranelift", "batched", "scalar"
         )?;
         for c in &self.compile {
             writeln!(
                 f,
-                "{:<4} {:>5} | {:>10.1} {:>12.1} {:>14.1} | {:>10.0}",
+                "{:<4} {:>5} | {:>10.1} {:>12.1} {:>14.1} | {:>10.0} {:>10.0}",
                 c.machine.name(),
                 c.length,
                 c.us_per_program_1_thread,
                 c.us_per_program_all_threads,
                 c.us_per_program_cranelift,
-                c.break_even_cases
+                c.break_even_cases,
+                c.break_even_cases_vs_scalar
             )?;
         }
         writeln!(f, "\nThread scaling (scoring a compiled population)")?;

@@ -2,21 +2,31 @@
 //! before emitting anything: which input columns it reads, and compile-time constant folding.
 //! One definition, so the two tiers cannot disagree on what is constant.
 
-use evojit_engine::isa::{Instr, Op};
+use evojit_engine::isa::{Instr, Op, Operand};
 use evojit_engine::machine::{MachineSpec, Value};
 
 /// `used[k]`: the code reads input column `k`.
 pub fn used_inputs(code: &[Instr], machine: &MachineSpec) -> Vec<bool> {
     let first = machine.first_input();
-    let mut used = vec![false; machine.inputs.len()];
+    // A register bit set first: this runs for every program compiled, and a plain loop over
+    // `operands` is several times cheaper than the `reads()` iterator chain.
+    let mut read = 0u64;
     for i in code {
-        for r in i.reads() {
-            if r as usize >= first {
-                used[r as usize - first] = true;
-            }
+        for r in operands(i).into_iter().flatten() {
+            read |= 1 << r;
         }
     }
-    used
+    (0..machine.inputs.len()).map(|k| read >> (first + k) & 1 != 0).collect()
+}
+
+/// The registers an instruction reads, as (first, second): [`Instr::reads`] as an array.
+#[inline]
+pub fn operands(i: &Instr) -> [Option<u8>; 2] {
+    let b = match (i.op.is_unary(), i.src2) {
+        (false, Operand::Reg(r)) => Some(r),
+        _ => None,
+    };
+    [Some(i.src1), b]
 }
 
 /// The result of `a op b` if it is known at compile time (`None` = not constant). Calculation

@@ -68,8 +68,10 @@ impl Compiler {
         let bytes: Vec<(CodeBytes, usize)> = codes
             .par_iter()
             .map_init(
-                || (Context::new(), FunctionBuilderContext::new()),
-                |(ctx, fctx), code| {
+                // Cranelift contexts are only built by workers that meet a program the direct
+                // tier does not take.
+                || None,
+                |contexts: &mut Option<(Context, FunctionBuilderContext)>, code| {
                     if direct
                         && let Some(b) = super::direct::compile::<T>(
                             code,
@@ -80,6 +82,8 @@ impl Compiler {
                     {
                         return Ok((b, self.settings.direct_groups));
                     }
+                    let (ctx, fctx) = contexts
+                        .get_or_insert_with(|| (Context::new(), FunctionBuilderContext::new()));
                     ctx.clear();
                     codegen::build::<T>(
                         &mut ctx.func,

@@ -143,7 +143,7 @@ pub struct Asm {
 
 impl Asm {
     pub fn with_capacity(bytes: usize) -> Asm {
-        Asm { buf: Vec::with_capacity(bytes), fixups: Vec::new() }
+        Asm { buf: Vec::with_capacity(bytes), fixups: Vec::with_capacity(bytes / 16) }
     }
 
     /// The position of the next instruction.
@@ -165,6 +165,19 @@ impl Asm {
     /// A VEX-encoded 128-bit instruction: `reg` is ModRM.reg (destination or extension),
     /// `vvvv` the extra source (0 when unused), `imm` a trailing immediate byte.
     fn vex(&mut self, op: VOp, w: bool, reg: u8, vvvv: u8, rm: Rm, imm: Option<u8>) {
+        // Fast path for the most common form, register to register with the 2-byte prefix:
+        // four bytes in one store (this encoder's cost is a large part of compile time).
+        if let Rm::Reg(x) = rm
+            && x.0 < 8
+            && !w
+            && imm.is_none()
+            && matches!(op.map, Map::M0F)
+        {
+            let prefix = (((reg >> 3) ^ 1) << 7) | ((!vvvv & 0xF) << 3) | op.pp as u8;
+            let modrm = 0xC0 | ((reg & 7) << 3) | x.0;
+            self.buf.extend_from_slice(&[0xC5, prefix, op.opcode, modrm]);
+            return;
+        }
         let rm = match rm {
             Rm::Reg(x) => RmAny::Reg(x.0),
             Rm::Mem(m) => RmAny::Mem(m),
@@ -392,13 +405,16 @@ struct Enc {
 }
 
 impl Enc {
+    // `& 15` (x86 instructions are at most 15 bytes) lets the compiler drop the bounds checks.
     fn byte(&mut self, b: u8) {
-        self.b[self.n] = b;
+        self.b[self.n & 15] = b;
         self.n += 1;
     }
 
     fn i32(&mut self, v: i32) {
-        self.b[self.n..self.n + 4].copy_from_slice(&v.to_le_bytes());
+        for (k, byte) in v.to_le_bytes().into_iter().enumerate() {
+            self.b[(self.n + k) & 15] = byte;
+        }
         self.n += 4;
     }
 

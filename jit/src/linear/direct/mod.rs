@@ -118,6 +118,8 @@ struct Compiler<'a, T> {
     /// Owner (machine register, group) of each allocatable xmm.
     owner: [Option<(u8, u8)>; ALLOCATABLE as usize],
     pool: Vec<[u32; 4]>,
+    /// `(bits, pool index)` of the splat entries.
+    splats: Vec<(u32, u32)>,
     columns: &'a [Option<Gpr>],
     frame_slots: usize,
 }
@@ -127,6 +129,21 @@ fn splat(bits: u32) -> [u32; 4] {
 }
 
 impl<T: JitValue> Compiler<'_, T> {
+    /// The pool entry holding `bits` in every lane.
+    fn splat(&mut self, bits: u32) -> Mem {
+        // Splats are most pool lookups: search their 4-byte keys, not 16-byte entries.
+        let k = match self.splats.iter().find(|(b, _)| *b == bits) {
+            Some(&(_, k)) => k,
+            None => {
+                self.pool.push(splat(bits));
+                let k = (self.pool.len() - 1) as u32;
+                self.splats.push((bits, k));
+                k
+            }
+        };
+        Mem::Const(k)
+    }
+
     fn constant(&mut self, entry: [u32; 4]) -> Mem {
         let k = match self.pool.iter().position(|e| *e == entry) {
             Some(k) => k,
@@ -145,7 +162,7 @@ impl<T: JitValue> Compiler<'_, T> {
     /// Where the value of register `r` for group `g` can be read now.
     fn operand(&mut self, r: u8, g: usize) -> Rm {
         match self.locs[r as usize] {
-            Loc::Const(c) => Rm::Mem(self.constant(splat(c.bits()))),
+            Loc::Const(c) => Rm::Mem(self.splat(c.bits())),
             Loc::Input(k) => Rm::Mem(Mem::indexed(
                 self.columns[k].expect("column register of a read input"),
                 OFF,
@@ -166,13 +183,14 @@ impl<T: JitValue> Compiler<'_, T> {
 
     /// A free allocatable register not in `keep`, evicting the value read furthest ahead.
     fn alloc(&mut self, keep: &[Option<Xmm>; 2]) -> Xmm {
-        if let Some(x) = (0..ALLOCATABLE)
-            .find(|&x| self.owner[x as usize].is_none() && !keep.contains(&Some(Xmm(x))))
-        {
-            return Xmm(x);
+        let kept = keep.iter().flatten().fold(0u32, |m, x| m | 1 << x.0);
+        for x in 0..ALLOCATABLE {
+            if self.owner[x as usize].is_none() && kept & 1 << x == 0 {
+                return Xmm(x);
+            }
         }
         let victim = (0..ALLOCATABLE)
-            .filter(|&x| !keep.contains(&Some(Xmm(x))))
+            .filter(|&x| kept & 1 << x == 0)
             .max_by_key(|&x| {
                 let (r, g) = self.owner[x as usize].expect("all registers are taken");
                 self.vals[r as usize][g as usize].next_use
@@ -252,15 +270,15 @@ impl<T: JitValue> Compiler<'_, T> {
             (Kind::F32, Op::Div) => {
                 // d = (b == 0) ? 1 : a / b
                 let rb = self.in_reg(SCRATCH2, b);
-                let zero = self.constant(splat(0));
+                let zero = self.splat(0);
                 self.a.vcmpps(SCRATCH, rb, Rm::Mem(zero), 0);
                 let ra = self.in_reg(d, a);
                 self.a.v3(VDIVPS, d, ra, Rm::Reg(rb));
-                let one = self.constant(splat(1.0f32.to_bits()));
+                let one = self.splat(1.0f32.to_bits());
                 self.a.vblendvps(d, d, Rm::Mem(one), SCRATCH);
             }
             (Kind::F32, Op::Abs | Op::Sqrt) => {
-                let mask = self.constant(splat(0x7FFF_FFFF));
+                let mask = self.splat(0x7FFF_FFFF);
                 match a {
                     Rm::Reg(x) => self.a.v3(VANDPS, d, x, Rm::Mem(mask)),
                     Rm::Mem(m) => {
@@ -276,7 +294,7 @@ impl<T: JitValue> Compiler<'_, T> {
                 // d = a / sqrt(1 + b*b), in the interpreter's order.
                 let rb = self.in_reg(SCRATCH, b);
                 self.a.v3(VMULPS, SCRATCH, rb, Rm::Reg(rb));
-                let one = self.constant(splat(1.0f32.to_bits()));
+                let one = self.splat(1.0f32.to_bits());
                 self.a.v3(VADDPS, SCRATCH, SCRATCH, Rm::Mem(one));
                 self.a.v2(VSQRTPS, SCRATCH, Rm::Reg(SCRATCH));
                 let ra = self.in_reg(d, a);
@@ -289,7 +307,7 @@ impl<T: JitValue> Compiler<'_, T> {
                     let ext = if left { SHIFT_LEFT } else { SHIFT_RIGHT_LOGICAL };
                     self.a.vpshiftd_imm(ext, d, ra, (c.bits() & 31) as u8);
                 } else {
-                    let mask = self.constant(splat(31));
+                    let mask = self.splat(31);
                     match b {
                         Rm::Reg(x) => self.a.v3(VPAND, SCRATCH, x, Rm::Mem(mask)),
                         Rm::Mem(m) => {
@@ -313,7 +331,8 @@ fn next_uses(
     registers: usize,
     live_out: impl Iterator<Item = usize>,
 ) -> (Vec<u32>, Vec<[u32; 2]>) {
-    let mut last = vec![NEVER; registers];
+    debug_assert!(registers <= 32, "machines have at most 32 registers");
+    let mut last = [NEVER; 32];
     for r in live_out {
         last[r] = code.len() as u32;
     }
@@ -322,7 +341,7 @@ fn next_uses(
     for (i, ins) in code.iter().enumerate().rev() {
         def[i] = last[ins.dst as usize];
         last[ins.dst as usize] = NEVER;
-        let reads = operands(ins);
+        let reads = analysis::operands(ins);
         for (k, r) in reads.iter().enumerate() {
             if let Some(r) = r {
                 src[i][k] = last[*r as usize];
@@ -333,15 +352,6 @@ fn next_uses(
         }
     }
     (def, src)
-}
-
-/// The registers an instruction reads, as (first, second).
-fn operands(i: &Instr) -> [Option<u8>; 2] {
-    let b = match (i.op.is_unary(), i.src2) {
-        (false, Operand::Reg(r)) => Some(r),
-        _ => None,
-    };
-    [Some(i.src1), b]
 }
 
 /// Compiles `code` (the effective instructions of a program valid on `machine`) to a
@@ -382,7 +392,8 @@ pub fn compile<T: JitValue>(
     let frame = (16 * frame_slots) as i32;
 
     let mut c = Compiler::<T> {
-        a: Asm::with_capacity(64 + code.len() * groups * 12),
+        // Room for the usual case (≈ 6-12 bytes per instruction and group) without regrowth.
+        a: Asm::with_capacity(256 + code.len() * groups * 24),
         groups,
         locs: (0..registers)
             .map(|r| {
@@ -392,6 +403,7 @@ pub fn compile<T: JitValue>(
         vals: vec![[Val::default(); MAX_GROUPS]; registers],
         owner: [None; ALLOCATABLE as usize],
         pool: Vec::new(),
+        splats: Vec::new(),
         columns: &columns,
         frame_slots,
     };
@@ -457,7 +469,7 @@ pub fn compile<T: JitValue>(
             let a = c.operand(ins.src1, g);
             let b = match b_reg {
                 Some(r) => c.operand(r, g),
-                None => Rm::Mem(c.constant(splat(b_const.unwrap_or_default().bits()))),
+                None => Rm::Mem(c.splat(b_const.unwrap_or_default().bits())),
             };
             // Sources whose value dies here give their register up after the op.
             let mut dying: [Option<Xmm>; 2] = [None; 2];
