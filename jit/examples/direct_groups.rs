@@ -1,43 +1,80 @@
 //! Direct-tier throughput with 1-4 interleaved groups of 4 cases (256 instructions, fused
 //! scaled MSE, one thread): the measurement behind `JitSettings::wide` and
-//! `DEFAULT_WIDE_MIN_CASES`. `cargo run --release -p evojit-jit --example direct_groups`
-use evojit_engine::fitness::FitnessSpec;
-use evojit_engine::machine::Kind;
-use evojit_jit::bench::{Xoshiro256PlusPlus, bench_machine, effective_program, random_cases};
-use evojit_jit::{Entry, JitEvaluator, JitSettings};
-use rand::SeedableRng;
+//! `DEFAULT_WIDE_MIN_CASES`, on the bench's f32 set (`+ − × ÷`), on f32 without division, and
+//! on i32. It ends with the divider's ceiling: on f32 with ÷, a quarter of all instructions
+//! are divisions, so throughput cannot exceed 4× the lane-divisions per second measured here.
+//!
+//! `cargo run --release -p evojit-jit --example direct_groups`
+
 use std::time::Instant;
-fn run<T: evojit_jit::JitValue>(kind: Kind) {
-    let m = bench_machine(kind);
+
+use evojit_engine::Op;
+use evojit_engine::fitness::FitnessSpec;
+use evojit_engine::machine::{Kind, MachineSpec};
+use evojit_jit::bench::{Xoshiro256PlusPlus, bench_machine, effective_program, random_cases};
+use evojit_jit::{Entry, JitEvaluator, JitSettings, JitValue};
+use rand::SeedableRng;
+
+fn run<T: JitValue>(label: &str, m: &MachineSpec) {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
-    let codes: Vec<_> = (0..8).map(|_| effective_program(&m, 256, &mut rng)).collect();
+    let codes: Vec<_> = (0..8).map(|_| effective_program(m, 256, &mut rng)).collect();
     let slices: Vec<&[_]> = codes.iter().map(|c| c.as_slice()).collect();
     let entry = Entry::Fused(FitnessSpec::scaled_mse().terms());
     for n in [100usize, 1000, 10000] {
-        let cases = random_cases::<T>(&m, n, &mut rng);
-        let mut line = format!("{kind:?} n={n}:");
-        for g in [1, 2, 3, 4] {
-            let jit = JitEvaluator::with_settings(JitSettings {
-                direct_groups: g,
-                ..JitSettings::default()
-            })
-            .unwrap();
-            let p = jit.compile::<T>(&m, &slices, entry).unwrap();
+        let cases = random_cases::<T>(m, n, &mut rng);
+        let mut line = format!("{label:<14} {n:>6} cases, GPops/s:");
+        for g in 1..=4 {
+            let settings = JitSettings { direct_groups: g, ..JitSettings::default() };
+            let jit = JitEvaluator::with_settings(settings).expect("host ISA");
+            let programs = jit.compile::<T>(m, &slices, entry).expect("compiles");
             let t = Instant::now();
             let mut reps = 0;
             while t.elapsed().as_millis() < 300 {
-                for q in &p {
-                    std::hint::black_box(q.sums(&cases));
+                for p in &programs {
+                    std::hint::black_box(p.sums(&cases));
                 }
                 reps += 1;
             }
-            let gops = (256 * n * 8 * reps) as f64 / t.elapsed().as_secs_f64() / 1e9;
-            line += &format!("  G{g} {gops:.2}");
+            let gops = (256 * n * codes.len() * reps) as f64 / t.elapsed().as_secs_f64() / 1e9;
+            line += &format!("  {g} group(s) {gops:.2}");
         }
         println!("{line}");
     }
 }
+
+/// Lane-divisions per second of `vdivps` on 8 independent 4-lane chains.
+#[cfg(target_arch = "x86_64")]
+fn divider_ceiling() -> f64 {
+    use std::arch::x86_64::*;
+    let n = 10_000_000;
+    // SAFETY: SSE is part of x86-64.
+    let mut a = [unsafe { _mm_set1_ps(1.1) }; 8];
+    let b = unsafe { _mm_set1_ps(1.000_000_1) };
+    let t = Instant::now();
+    for _ in 0..n {
+        for x in &mut a {
+            // SAFETY: as above.
+            *x = unsafe { _mm_div_ps(*x, b) };
+        }
+    }
+    std::hint::black_box(a);
+    (n * 8 * 4) as f64 / t.elapsed().as_secs_f64()
+}
+
 fn main() {
-    run::<f32>(Kind::F32);
-    run::<i32>(Kind::I32);
+    let f32_set = bench_machine(Kind::F32);
+    let mut no_div = f32_set.clone();
+    no_div.ops.retain(|&op| op != Op::Div);
+    run::<f32>("f32 + − × ÷", &f32_set);
+    run::<f32>("f32 + − ×", &no_div);
+    run::<i32>("i32", &bench_machine(Kind::I32));
+    #[cfg(target_arch = "x86_64")]
+    {
+        let d = divider_ceiling();
+        println!(
+            "divider: {:.2} G lane-divisions/s, so f32 + − × ÷ is bound at {:.1} GPops/s",
+            d / 1e9,
+            4.0 * d / 1e9
+        );
+    }
 }
