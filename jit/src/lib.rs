@@ -28,9 +28,9 @@
 //! ## Measured (AMD EPYC 2 GHz, 2 cores shared; `evojit bench`)
 //!
 //! 256 instructions, fused scaled MSE, one thread: the direct tier compiles a program in
-//! ≈31 µs (Cranelift: ≈0.95 ms f32, 2.4 ms i32) and runs at ≈8.2 GPops/s on f32 `+ − × ÷`
+//! ≈28 µs (Cranelift: ≈0.95 ms f32, 2.4 ms i32) and runs at ≈8.2 GPops/s on f32 `+ − × ÷`
 //! and ≈17 on i32 at 10k cases (the batched interpreter: ≈1.3 and ≈1.0), so compiling pays
-//! from ≈125-360 cases on (see [`linear::evaluator::DIRECT_MODEL_F32`]).
+//! from ≈110-330 cases on (see [`linear::evaluator::DIRECT_MODEL_F32`]).
 
 use std::sync::Arc;
 

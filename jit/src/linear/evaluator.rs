@@ -572,15 +572,12 @@ impl<T: JitValue> Evaluator<T> for JitEvaluator {
 pub const DEFAULT_MODEL_F32: (u64, u64) = (5_000, 270_000);
 /// See [`DEFAULT_MODEL_F32`].
 pub const DEFAULT_MODEL_I32: (u64, u64) = (12_000, 200_000);
-/// The same model for programs the direct tier compiles (`evojit bench`, break-even against
-/// the batched interpreter at L = 16 / 64 / 256 / 1024; see the README's table).
-pub const DIRECT_MODEL_F32: (u64, u64) = (DIRECT_F32_MIN_CASES, DIRECT_F32_MIN_WORK);
+/// The same model for programs the direct tier compiles, fitted to `evojit bench`'s
+/// break-even against the batched interpreter (f32: 328 / 265 / 273 / 230 cases at
+/// L = 16 / 64 / 256 / 1024; i32: 233 / 163 / 133 / 111).
+pub const DIRECT_MODEL_F32: (u64, u64) = (230, 1_600);
 /// See [`DIRECT_MODEL_F32`].
-pub const DIRECT_MODEL_I32: (u64, u64) = (DIRECT_I32_MIN_CASES, DIRECT_I32_MIN_WORK);
-const DIRECT_F32_MIN_CASES: u64 = 330;
-const DIRECT_F32_MIN_WORK: u64 = 2_000;
-const DIRECT_I32_MIN_CASES: u64 = 150;
-const DIRECT_I32_MIN_WORK: u64 = 2_500;
+pub const DIRECT_MODEL_I32: (u64, u64) = (110, 2_000);
 
 /// Per program: compiles when `effective_len × (cases − min_cases) ≥ min_work` (model per
 /// machine kind and tier), interprets (batched) otherwise. The decision depends only on the

@@ -164,6 +164,7 @@ impl Asm {
 
     /// A VEX-encoded 128-bit instruction: `reg` is ModRM.reg (destination or extension),
     /// `vvvv` the extra source (0 when unused), `imm` a trailing immediate byte.
+    #[inline(always)]
     fn vex(&mut self, op: VOp, w: bool, reg: u8, vvvv: u8, rm: Rm, imm: Option<u8>) {
         // Fast path for the most common form, register to register with the 2-byte prefix:
         // four bytes in one store (this encoder's cost is a large part of compile time).
@@ -420,6 +421,7 @@ impl Enc {
 
     /// ModRM (+ SIB + displacement) for `reg` and `rm`; returns the position (in this
     /// instruction) of a pending constant-pool rel32, if any.
+    #[inline(always)]
     fn modrm(&mut self, reg: u8, rm: RmAny) -> Option<(usize, u32)> {
         let reg = (reg & 7) << 3;
         match rm {

@@ -130,6 +130,7 @@ fn splat(bits: u32) -> [u32; 4] {
 
 impl<T: JitValue> Compiler<'_, T> {
     /// The pool entry holding `bits` in every lane.
+    #[inline(always)]
     fn splat(&mut self, bits: u32) -> Mem {
         // Splats are most pool lookups: search their 4-byte keys, not 16-byte entries.
         let k = match self.splats.iter().find(|(b, _)| *b == bits) {
@@ -160,6 +161,7 @@ impl<T: JitValue> Compiler<'_, T> {
     }
 
     /// Where the value of register `r` for group `g` can be read now.
+    #[inline(always)]
     fn operand(&mut self, r: u8, g: usize) -> Rm {
         match self.locs[r as usize] {
             Loc::Const(c) => Rm::Mem(self.splat(c.bits())),
@@ -226,6 +228,7 @@ impl<T: JitValue> Compiler<'_, T> {
     }
 
     /// `a` in a register: itself, or loaded into `d`.
+    #[inline(always)]
     fn in_reg(&mut self, d: Xmm, a: Rm) -> Xmm {
         match a {
             Rm::Reg(x) => x,
