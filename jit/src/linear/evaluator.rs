@@ -111,8 +111,7 @@ impl Compiler {
                 },
             )
             .collect::<Result<_, _>>()?;
-        let (groups, bytes): (Vec<usize>, Vec<CodeBytes>) =
-            bytes.into_iter().map(|(b, g)| (g, b)).unzip();
+        let (bytes, groups): (Vec<CodeBytes>, Vec<usize>) = bytes.into_iter().unzip();
         let (batch, addrs) = arena::load_batch(&self.isa, &self.sig, &bytes)?;
         let batch = Arc::new(batch);
         Ok(addrs

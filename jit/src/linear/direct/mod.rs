@@ -386,8 +386,8 @@ pub fn compile<T: JitValue>(
         Entry::Predict => regs.take(machine.outputs.len()).collect(),
         Entry::Fused(_) => Vec::new(),
     };
-    let used_gprs: Vec<Gpr> = columns.iter().flatten().chain(&outputs).copied().collect();
-    let saved: Vec<Gpr> = used_gprs.iter().copied().filter(|r| r.callee_saved()).collect();
+    let saved: Vec<Gpr> =
+        columns.iter().flatten().chain(&outputs).copied().filter(|r| r.callee_saved()).collect();
 
     // One spill slot per (register, group), plus one per group for the fused epilogue. No
     // calls are made, so rsp needs no particular alignment.
