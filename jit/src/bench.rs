@@ -328,10 +328,15 @@ fn run_machine<T: JitValue>(
     let cases = take(n);
     let work = (len * n * pop.len()) as f64 / 1e9;
     let score = || sink(compiled.par_iter().map(|p| p.sums(&cases)).collect::<Vec<_>>());
-    let t1 = one_thread(|| time_per_call(budget * 4, score));
     let pool =
         rayon::ThreadPoolBuilder::new().num_threads(config.threads.max(1)).build().expect("pool");
-    let tn = pool.install(|| time_per_call(budget * 4, score));
+    // Best of three alternating rounds: on a shared 2-core machine a transient neighbour (or
+    // a pool's idle threads still spinning) can take a core for part of one round.
+    let (mut t1, mut tn) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..3 {
+        t1 = t1.min(one_thread(|| time_per_call(budget * 2, score)));
+        tn = tn.min(pool.install(|| time_per_call(budget * 2, score)));
+    }
     report.scaling.push(Scaling {
         machine: T::KIND,
         length: len,
