@@ -1,8 +1,9 @@
 //! Direct-tier throughput with 1-4 interleaved groups of 4 cases (256 instructions, fused
 //! scaled MSE, one thread): the measurement behind `JitSettings::wide` and
 //! `DEFAULT_WIDE_MIN_CASES`, on the bench's f32 set (`+ − × ÷`), on f32 without division, and
-//! on i32. It ends with the divider's ceiling: on f32 with ÷, a quarter of all instructions
-//! are divisions, so throughput cannot exceed 4× the lane-divisions per second measured here.
+//! on i32. It ends with the divider's ceiling (128- and 256-bit vectors): on f32 with ÷, a
+//! quarter of all instructions are divisions, so throughput cannot exceed 4× the
+//! lane-divisions per second measured here.
 //!
 //! `cargo run --release -p evojit-jit --example direct_groups`
 
@@ -42,23 +43,47 @@ fn run<T: JitValue>(label: &str, m: &MachineSpec) {
     }
 }
 
-/// Lane-divisions per second of `vdivps` on 8 independent 4-lane chains.
+/// Lane-divisions per second of `vdivps` on 8 independent chains of 4-lane (xmm) and 8-lane
+/// (ymm) vectors.
 #[cfg(target_arch = "x86_64")]
-fn divider_ceiling() -> f64 {
+fn divider_ceiling() -> (f64, f64) {
     use std::arch::x86_64::*;
-    let n = 10_000_000;
-    // SAFETY: SSE is part of x86-64.
-    let mut a = [unsafe { _mm_set1_ps(1.1) }; 8];
-    let b = unsafe { _mm_set1_ps(1.000_000_1) };
-    let t = Instant::now();
-    for _ in 0..n {
-        for x in &mut a {
-            // SAFETY: as above.
-            *x = unsafe { _mm_div_ps(*x, b) };
+    const N: usize = 10_000_000;
+    #[target_feature(enable = "avx")]
+    fn ymm() -> f64 {
+        let mut a = [_mm256_set1_ps(1.1); 8];
+        let b = _mm256_set1_ps(1.000_000_1);
+        let t = Instant::now();
+        for _ in 0..N {
+            for x in &mut a {
+                *x = _mm256_div_ps(*x, b);
+            }
         }
+        std::hint::black_box(a);
+        (N * 8 * 8) as f64 / t.elapsed().as_secs_f64()
     }
-    std::hint::black_box(a);
-    (n * 8 * 4) as f64 / t.elapsed().as_secs_f64()
+    #[target_feature(enable = "sse")]
+    fn xmm() -> f64 {
+        let mut a = [_mm_set1_ps(1.1); 8];
+        let b = _mm_set1_ps(1.000_000_1);
+        let t = Instant::now();
+        for _ in 0..N {
+            for x in &mut a {
+                *x = _mm_div_ps(*x, b);
+            }
+        }
+        std::hint::black_box(a);
+        (N * 8 * 4) as f64 / t.elapsed().as_secs_f64()
+    }
+    // SAFETY: SSE is part of x86-64.
+    let xmm = unsafe { xmm() };
+    let ymm = if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: AVX is present.
+        unsafe { ymm() }
+    } else {
+        f64::NAN
+    };
+    (xmm, ymm)
 }
 
 fn main() {
@@ -70,11 +95,13 @@ fn main() {
     run::<i32>("i32", &bench_machine(Kind::I32));
     #[cfg(target_arch = "x86_64")]
     {
-        let d = divider_ceiling();
+        let (xmm, ymm) = divider_ceiling();
         println!(
-            "divider: {:.2} G lane-divisions/s, so f32 + − × ÷ is bound at {:.1} GPops/s",
-            d / 1e9,
-            4.0 * d / 1e9
+            "divider: {:.2} G lane-divisions/s with 128-bit vectors, {:.2} with 256-bit, so \
+             f32 + − × ÷ is bound at {:.1} GPops/s",
+            xmm / 1e9,
+            ymm / 1e9,
+            4.0 * xmm.max(ymm) / 1e9
         );
     }
 }
