@@ -138,6 +138,15 @@ pub struct MemoryConfig {
     pub tournaments_per_period: u64,
     /// Members re-scored on the current buffer when choosing the best model.
     pub best_candidates: usize,
+    /// Periods of eq. (3) fitness averaged into an event's target: 1 is the paper's (the
+    /// fitness right after the action); h > 1 stores the mean over the h periods that follow
+    /// the action (the planner still re-plans every period), see `memory.rs`.
+    #[serde(default = "one")]
+    pub horizon: u32,
+}
+
+fn one() -> u32 {
+    1
 }
 
 /// `experiment = "khepera-direct"`: Experiment 1 (seed §7, Table 1).
@@ -240,7 +249,8 @@ impl MemoryConfig {
         range_f("memory.childhood_noise", self.childhood_noise, 0.0, 1.0)?;
         range_u("memory.childhood_hold", self.childhood_hold as u64, 1, 1000)?;
         range_u("memory.tournaments_per_period", self.tournaments_per_period, 1, 10_000_000)?;
-        range_u("memory.best_candidates", self.best_candidates as u64, 1, 10_000)
+        range_u("memory.best_candidates", self.best_candidates as u64, 1, 10_000)?;
+        range_u("memory.horizon", self.horizon as u64, 1, 100)
     }
 }
 

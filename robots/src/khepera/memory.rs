@@ -7,6 +7,9 @@
 //!   `childhood_hold` periods), wait one
 //!   300 ms control period, read the sensors again, compute eq. (3) and store the event. The
 //!   chosen action's `next_state` output is the next period's `state` input (eq. 5).
+//!   `[memory] horizon` = h > 1 (a departure; 1 is the paper's) stores instead the mean
+//!   fitness of the h periods from the action on, so the model predicts where an action
+//!   leads, not only its first 300 ms; the planner still re-plans every period.
 //! * Learning ([`LearnSide`], a second thread): steady-state GP regression of the fitness
 //!   over the buffer (SAE over its events), publishing its best model through an `ArcSwap`.
 //!
@@ -17,6 +20,7 @@
 //! thread count. `realtime` sleeps each period out on the wall clock while the learner
 //! runs batch after batch on the newest buffer snapshot.
 
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};
@@ -56,6 +60,17 @@ pub struct PlanState {
     /// Childhood noise: the random action being held and for how many more periods.
     pub noise_action: usize,
     pub noise_left: u32,
+    /// Events waiting for the rest of their `horizon` fitness values, oldest first.
+    #[serde(default)]
+    pub pending: VecDeque<Pending>,
+}
+
+/// An event whose target is still being accumulated (`[memory] horizon` > 1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Pending {
+    pub event: Event,
+    pub sum: i64,
+    pub count: u32,
 }
 
 /// The learning process's state: the population and its current best model.
@@ -90,8 +105,8 @@ pub fn machine() -> MachineSpec {
 }
 
 impl PlanSide {
-    /// One control period with `model`; returns the event to store.
-    fn period(&mut self, cfg: &MemoryExpConfig, model: &Program) -> Event {
+    /// One control period with `model`; returns the event completed by it, if any.
+    fn period(&mut self, cfg: &MemoryExpConfig, model: &Program) -> Option<Event> {
         let s = self.s.ir;
         let state = self.s.state;
         let rng = (cfg.memory.ties == Ties::Random).then_some(&mut self.s.rng);
@@ -118,8 +133,30 @@ impl PlanSide {
         if self.s.periods.is_multiple_of(cfg.run.record_every_periods as u64) {
             self.s.track.push(Sample::of(&self.world, self.id, m, after));
         }
-        Event { s, m: [m.0, m.1], fitness, state }
+        complete(
+            &mut self.s.pending,
+            cfg.memory.horizon,
+            Event { s, m: [m.0, m.1], fitness, state },
+        )
     }
+}
+
+/// Adds `new.fitness` to every pending event and queues `new`; returns the oldest event once
+/// it has `horizon` values, its target then being their mean (rounded down). With horizon 1
+/// this returns `new` unchanged: the paper's event.
+pub fn complete(pending: &mut VecDeque<Pending>, horizon: u32, new: Event) -> Option<Event> {
+    let f = new.fitness as i64;
+    for p in pending.iter_mut() {
+        p.sum += f;
+        p.count += 1;
+    }
+    pending.push_back(Pending { event: new, sum: f, count: 1 });
+    if pending.front().is_some_and(|p| p.count >= horizon) {
+        let p = pending.pop_front().expect("non-empty");
+        let mean = p.sum.div_euclid(p.count as i64);
+        return Some(Event { fitness: mean as i32, ..p.event });
+    }
+    None
 }
 
 impl LearnSide {
@@ -162,6 +199,7 @@ impl MemoryExperiment {
             logged_t: 0.0,
             noise_action: 0,
             noise_left: 0,
+            pending: VecDeque::new(),
         };
         let ls = LearnState { learner, best, best_error: f64::INFINITY };
         Ok(Self::assemble(cfg, world, id, s, ls))
@@ -217,8 +255,10 @@ impl MemoryExperiment {
                 let event = plan.period(cfg, &current);
                 // Handshake: the learner has finished this period's tournaments.
                 let _ = done_rx.recv();
-                plan.s.buffer.push(event);
-                shared.store(Arc::new(plan.s.buffer.clone()));
+                if let Some(event) = event {
+                    plan.s.buffer.push(event);
+                    shared.store(Arc::new(plan.s.buffer.clone()));
+                }
             }
             let _ = go_tx.send(false);
         });
@@ -252,8 +292,10 @@ impl MemoryExperiment {
                 if let Some(rest) = period.checked_sub(start.elapsed()) {
                     std::thread::sleep(rest);
                 }
-                plan.s.buffer.push(event);
-                shared.store(Arc::new(plan.s.buffer.clone()));
+                if let Some(event) = event {
+                    plan.s.buffer.push(event);
+                    shared.store(Arc::new(plan.s.buffer.clone()));
+                }
             }
             stop.store(true, Ordering::Relaxed);
         });
@@ -313,5 +355,33 @@ impl Experiment for MemoryExperiment {
 
     fn world(&self) -> &World {
         &self.plan.world
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ev(fitness: i32) -> Event {
+        Event { s: [fitness as u16; 8], m: [1, 2], fitness, state: 0 }
+    }
+
+    #[test]
+    fn horizon_one_is_the_papers_event() {
+        let mut q = VecDeque::new();
+        assert_eq!(complete(&mut q, 1, ev(-7)), Some(ev(-7)));
+        assert!(q.is_empty());
+    }
+
+    #[test]
+    fn horizon_averages_the_following_periods() {
+        let mut q = VecDeque::new();
+        assert_eq!(complete(&mut q, 3, ev(10)), None);
+        assert_eq!(complete(&mut q, 3, ev(20)), None);
+        // First event: mean of 10, 20, -1 = 29/3, rounded down; keeps its own inputs.
+        assert_eq!(complete(&mut q, 3, ev(-1)), Some(Event { fitness: 9, ..ev(10) }));
+        // Second: (20 - 1 - 30) / 3 = -11/3 → -4 (rounded down, not towards zero).
+        assert_eq!(complete(&mut q, 3, ev(-30)), Some(Event { fitness: -4, ..ev(20) }));
+        assert_eq!(q.len(), 2);
     }
 }
