@@ -63,6 +63,11 @@ pub struct PlanState {
     /// Events waiting for the rest of their `horizon` fitness values, oldest first.
     #[serde(default)]
     pub pending: VecDeque<Pending>,
+    /// Planned periods and their summed tie counts since the last log record.
+    #[serde(default)]
+    pub planned: u64,
+    #[serde(default)]
+    pub tied_sum: u64,
 }
 
 /// An event whose target is still being accumulated (`[memory] horizon` > 1).
@@ -111,6 +116,8 @@ impl PlanSide {
         let state = self.s.state;
         let rng = (cfg.memory.ties == Ties::Random).then_some(&mut self.s.rng);
         let choice = self.planner.choose(model, &s, state, rng);
+        self.s.planned += 1;
+        self.s.tied_sum += choice.tied as u64;
         let (m, next_state) =
             if self.s.buffer.in_childhood() && self.s.rng.random_bool(cfg.memory.childhood_noise) {
                 if self.s.noise_left == 0 {
@@ -200,6 +207,8 @@ impl MemoryExperiment {
             noise_action: 0,
             noise_left: 0,
             pending: VecDeque::new(),
+            planned: 0,
+            tied_sum: 0,
         };
         let ls = LearnState { learner, best, best_error: f64::INFINITY };
         Ok(Self::assemble(cfg, world, id, s, ls))
@@ -320,6 +329,9 @@ impl Experiment for MemoryExperiment {
         s.logged_collisions = collisions;
         s.logged_t = t;
         let (strategy, _) = strategy::classify(track::last(&s.track, 60.0));
+        // How much the model's choice depends on the action: 256 tied = it ignores m1, m2.
+        let tied_mean = s.tied_sum as f64 / s.planned.max(1) as f64;
+        (s.planned, s.tied_sum) = (0, 0);
         let st = self.learn.s.learner.stats();
         Ok(json!({
             "t_min": t / 60.0,
@@ -330,6 +342,7 @@ impl Experiment for MemoryExperiment {
             "collisions": collisions,
             "collisions_per_min": rate,
             "strategy": strategy.name(),
+            "tied_actions": tied_mean,
             "childhood": s.buffer.in_childhood(),
             "tournaments": self.learn.s.learner.tournaments,
             "evaluations": self.learn.s.learner.evaluations(),

@@ -36,6 +36,8 @@ pub struct Choice {
     pub m: (i8, i8),
     pub predicted: i32,
     pub next_state: i32,
+    /// Actions sharing the best prediction: 256 when the model ignores the motors.
+    pub tied: u16,
 }
 
 impl Planner {
@@ -64,9 +66,10 @@ impl Planner {
     ) -> Choice {
         let (pred, next) = self.predict_all(model, s, state);
         let acts = actions();
+        let top = pred.iter().copied().max().unwrap_or(0);
+        let tied = pred.iter().filter(|&&p| p == top).count() as u16;
         let best = match rng {
             Some(rng) => {
-                let top = pred.iter().copied().max().unwrap_or(0);
                 let tied: Vec<usize> = (0..acts.len()).filter(|&a| pred[a] == top).collect();
                 tied[rng.random_range(0..tied.len())]
             }
@@ -84,7 +87,7 @@ impl Planner {
                 best
             }
         };
-        Choice { action: best, m: acts[best], predicted: pred[best], next_state: next[best] }
+        Choice { action: best, m: acts[best], predicted: pred[best], next_state: next[best], tied }
     }
 
     /// The model's outputs for a given action (childhood's random actions still move the state).
