@@ -2,8 +2,10 @@
 //! uniformly random actions, one per 300 ms period, printed as CSV with the world model's
 //! columns (s0..s7, m1, m2 as model inputs 0..=15) and the eq. (3) fitness that followed.
 //! The output is `evojit regress --data` input (`--target fitness --machine i32`).
+//! With HORIZON h > 1 each random action is held for h periods and the target is the mean
+//! fitness over them, as `[memory] horizon` defines it for a held action.
 //!
-//! `cargo run --release -p evojit-robots --example khepera_events -- FILE.toml [EVENTS] [SEED]`
+//! `cargo run --release -p evojit-robots --example khepera_events -- FILE.toml [EVENTS] [SEED] [HORIZON]`
 
 use evojit_robots::khepera::{self, buffer::motor_input, config::ExperimentConfig};
 use evojit_sim::khepera as kh;
@@ -18,15 +20,21 @@ fn main() -> anyhow::Result<()> {
         ExperimentConfig::load(std::path::Path::new(file)).map_err(|e| anyhow::anyhow!("{e}"))?;
     let n: usize = args.get(2).map_or(Ok(1000), |s| s.parse())?;
     let seed: u64 = args.get(3).map_or(Ok(1), |s| s.parse())?;
+    let horizon: i64 = args.get(4).map_or(Ok(1), |s| s.parse())?;
+    anyhow::ensure!(horizon >= 1, "HORIZON must be at least 1");
     let (mut world, id) = khepera::new_world(cfg.arena(), cfg.robot(), seed)?;
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
     let mut s = world.read_ir(id);
     println!("s0,s1,s2,s3,s4,s5,s6,s7,m1,m2,fitness");
     for _ in 0..n {
         let (l, r) = kh::action_to_levels(rng.random_range(0..kh::NUM_ACTIONS)).expect("in range");
-        world.control_step(id, l, r, kh::CONTROL_PERIOD);
-        let after = world.read_ir(id);
-        let f = khepera::fitness(cfg.fitness(), l, r, &after);
+        let (mut after, mut sum) = (s, 0i64);
+        for _ in 0..horizon {
+            world.control_step(id, l, r, kh::CONTROL_PERIOD);
+            after = world.read_ir(id);
+            sum += khepera::fitness(cfg.fitness(), l, r, &after) as i64;
+        }
+        let f = sum.div_euclid(horizon);
         let cols: Vec<String> = s.iter().map(u16::to_string).collect();
         println!("{},{},{},{f}", cols.join(","), motor_input(l), motor_input(r));
         s = after;

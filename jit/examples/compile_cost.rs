@@ -1,0 +1,57 @@
+//! Where the direct tier's compile time goes: `direct::compile` alone (bytes, no code
+//! memory) against the evaluator's whole batch path (compile + load + free), per program,
+//! for 16-1024 effective instructions on both machines, one thread.
+//!
+//! `cargo run --release -p evojit-jit --example compile_cost`
+
+use std::time::Duration;
+
+use evojit_engine::fitness::FitnessSpec;
+use evojit_engine::machine::Kind;
+use evojit_jit::bench::{Xoshiro256PlusPlus, bench_machine, effective_program, time_per_call};
+use evojit_jit::linear::direct;
+use evojit_jit::{Entry, JitEvaluator, JitValue};
+use rand::SeedableRng;
+
+fn run<T: JitValue>(kind: Kind) {
+    let m = bench_machine(kind);
+    let entry = Entry::Fused(FitnessSpec::scaled_mse().terms());
+    let jit = JitEvaluator::new();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+    let budget = Duration::from_millis(400);
+    for len in [16usize, 64, 256, 1024] {
+        let codes: Vec<_> = (0..32).map(|_| effective_program(&m, len, &mut rng)).collect();
+        let slices: Vec<&[_]> = codes.iter().map(|c| c.as_slice()).collect();
+        let bytes = time_per_call(budget, || {
+            for c in &slices {
+                std::hint::black_box(direct::compile::<T>(c, &m, entry, 1));
+            }
+        }) / 32.0;
+        let whole = time_per_call(budget, || drop(jit.compile::<T>(&m, &slices, entry))) / 32.0;
+        println!(
+            "{kind:?} {len:>5} instr: direct::compile {:>7.2} us ({:>5.1} ns/instr), batch path {:>7.2} us",
+            bytes * 1e6,
+            bytes * 1e9 / len as f64,
+            whole * 1e6
+        );
+    }
+}
+
+fn main() {
+    // `-- profile`: only `direct::compile` at 256 f32 instructions for ~3 s (for perf).
+    if std::env::args().nth(1).as_deref() == Some("profile") {
+        let m = bench_machine(Kind::F32);
+        let entry = Entry::Fused(FitnessSpec::scaled_mse().terms());
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        let codes: Vec<_> = (0..32).map(|_| effective_program(&m, 256, &mut rng)).collect();
+        let t = time_per_call(Duration::from_secs(3), || {
+            for c in &codes {
+                std::hint::black_box(direct::compile::<f32>(c, &m, entry, 1));
+            }
+        });
+        println!("{:.2} us per program", t / 32.0 * 1e6);
+        return;
+    }
+    run::<f32>(Kind::F32);
+    run::<i32>(Kind::I32);
+}
