@@ -44,7 +44,8 @@ fn main() {
         let entry = Entry::Fused(FitnessSpec::scaled_mse().terms());
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
         let codes: Vec<_> = (0..32).map(|_| effective_program(&m, 256, &mut rng)).collect();
-        let t = time_per_call(Duration::from_secs(3), || {
+        let secs = std::env::var("SECS").ok().and_then(|s| s.parse().ok()).unwrap_or(3.0);
+        let t = time_per_call(Duration::from_secs_f64(secs), || {
             for c in &codes {
                 std::hint::black_box(direct::compile::<f32>(c, &m, entry, 1));
             }
