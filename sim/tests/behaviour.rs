@@ -523,3 +523,34 @@ fn robot_fits_into_a_corner_notch_and_gets_stuck_there() {
     world.control_step(id, -7, -7, 3.0);
     assert!(!world.in_contact(id));
 }
+
+/// Obstacle avoidance is physically possible in the seed arena at the default speed (the
+/// memory experiment's target behaviour is reachable): full speed ahead, and on the spot away
+/// from the nearer side once the six front sensors sum to 150, drives 2 simulated minutes per
+/// seed without a collision while mostly moving (`khepera_reactive` measures it on 10 seeds).
+#[test]
+fn reactive_avoider_never_collides_in_the_seed_arena() {
+    for seed in 1..=5 {
+        let mut world = World::new(&ArenaConfig::default(), seed).unwrap();
+        let id = world.add_robot_random(RobotSpec::khepera(), 0.02).unwrap();
+        let mut travelled = 0.0;
+        for _ in 0..400 {
+            let ir = world.read_ir(id);
+            let left: u32 = ir[0..3].iter().map(|&v| v as u32).sum();
+            let right: u32 = ir[3..6].iter().map(|&v| v as u32).sum();
+            let (l, r) = match (left + right < 150, left > right) {
+                (true, _) => (8, 8),
+                (false, true) => (8, -7),
+                (false, false) => (-7, 8),
+            };
+            let before = world.robot(id).pose();
+            world.control_step(id, l, r, khepera::CONTROL_PERIOD);
+            let after = world.robot(id).pose();
+            travelled += ((after.x - before.x).powi(2) + (after.y - before.y).powi(2)).sqrt();
+        }
+        let collisions = world.collisions(id);
+        assert_eq!(collisions, 0, "seed {seed}");
+        // Top speed is 64 mm/s: 2 minutes at full speed ahead would be 7.7 m.
+        assert!(travelled > 4.0, "seed {seed}: only {travelled:.2} m");
+    }
+}
