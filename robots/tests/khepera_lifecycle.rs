@@ -67,6 +67,8 @@ fn memory_run_writes_everything_and_plot_and_view_work() {
         {
             assert!(r.get(key).is_some(), "record lacks {key}: {line}");
         }
+        let tied = r["tied_actions"].as_f64().unwrap();
+        assert!((1.0..=256.0).contains(&tied), "tied_actions {tied}: {line}");
     }
     assert!(read(&res.join("trajectory.svg")).contains("<svg"));
     std::fs::remove_file(res.join("fitness.svg")).unwrap();

@@ -77,13 +77,16 @@ fn planner_searches_all_256_actions() {
     let c = planner().choose(&m1_times_m2(), &[0; 8], 0, None);
     assert_eq!(c.m, (8, 8), "15 × 15 is the largest product of motor inputs");
     assert_eq!(c.predicted, 225);
+    assert_eq!(c.tied, 1, "a single best action");
 }
 
 #[test]
 fn ties_are_broken_by_pleasure_or_at_random() {
     let constant = Program::new(Vec::new());
     let p = planner();
-    assert_eq!(p.choose(&constant, &[0; 8], 0, None).m, (8, 8), "pleasure tie-break");
+    let c = p.choose(&constant, &[0; 8], 0, None);
+    assert_eq!(c.m, (8, 8), "pleasure tie-break");
+    assert_eq!(c.tied, 256, "a constant model ties every action");
     let mut a = Xoshiro256PlusPlus::seed_from_u64(3);
     let mut b = Xoshiro256PlusPlus::seed_from_u64(3);
     let pa: Vec<_> =
