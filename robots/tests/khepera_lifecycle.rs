@@ -154,6 +154,13 @@ fn memory_resume_equals_uninterrupted() {
     resume_equals_straight("resume-memory", &small_memory("0.6"), "0.3");
 }
 
+/// With `horizon` > 1 the checkpoint also carries the events still collecting fitness.
+#[test]
+fn memory_resume_with_horizon_equals_uninterrupted() {
+    let text = with(&small_memory("0.6"), &[("horizon", "3")]);
+    resume_equals_straight("resume-memory-horizon", &text, "0.3");
+}
+
 #[test]
 fn direct_resume_equals_uninterrupted() {
     resume_equals_straight("resume-direct", &with(DIRECT, &[("duration_min", "2.5")]), "1.0");
