@@ -34,7 +34,14 @@ fn print_summary(s: &Summary) {
     println!("strategy (last minute): {}", s.strategy);
     match s.time_to_avoidance_min {
         Some(t) => println!("obstacle avoidance emerged at {t:.2} simulated minutes"),
-        None => println!("obstacle avoidance did not emerge (no collision-free minute at speed)"),
+        None => {
+            println!("obstacle avoidance did not emerge (no collision-free minute at speed)");
+            if s.experiment == super::config::MEMORY {
+                println!(
+                    "(why this reproduction falls short of the paper: docs/khepera-memory.md)"
+                );
+            }
+        }
     }
     println!(
         "collisions: {} in all, {:.1} per minute over the last minute",
