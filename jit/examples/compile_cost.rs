@@ -24,7 +24,7 @@ fn run<T: JitValue>(kind: Kind) {
         let slices: Vec<&[_]> = codes.iter().map(|c| c.as_slice()).collect();
         let bytes = time_per_call(budget, || {
             for c in &slices {
-                std::hint::black_box(direct::compile::<T>(c, &m, entry, 1));
+                std::hint::black_box(direct::compile::<T>(c, &m, entry, 1, true));
             }
         }) / 32.0;
         let whole = time_per_call(budget, || drop(jit.compile::<T>(&m, &slices, entry))) / 32.0;
@@ -47,8 +47,23 @@ fn main() {
         let secs = std::env::var("SECS").ok().and_then(|s| s.parse().ok()).unwrap_or(3.0);
         let t = time_per_call(Duration::from_secs_f64(secs), || {
             for c in &codes {
-                std::hint::black_box(direct::compile::<f32>(c, &m, entry, 1));
+                std::hint::black_box(direct::compile::<f32>(c, &m, entry, 1, true));
             }
+        });
+        println!("{:.2} us per program", t / 32.0 * 1e6);
+        return;
+    }
+    // `-- profile-batch`: the whole batch path at 256 f32 instructions for ~3 s.
+    if std::env::args().nth(1).as_deref() == Some("profile-batch") {
+        let m = bench_machine(Kind::F32);
+        let entry = Entry::Fused(FitnessSpec::scaled_mse().terms());
+        let jit = JitEvaluator::new();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        let codes: Vec<_> = (0..32).map(|_| effective_program(&m, 256, &mut rng)).collect();
+        let slices: Vec<&[_]> = codes.iter().map(|c| c.as_slice()).collect();
+        let secs = std::env::var("SECS").ok().and_then(|s| s.parse().ok()).unwrap_or(3.0);
+        let t = time_per_call(Duration::from_secs_f64(secs), || {
+            drop(jit.compile::<f32>(&m, &slices, entry))
         });
         println!("{:.2} us per program", t / 32.0 * 1e6);
         return;

@@ -1,7 +1,8 @@
-//! Direct-tier throughput with 1-4 interleaved groups of 4 cases (256 instructions, fused
-//! scaled MSE, one thread): the measurement behind `JitSettings::wide` and
-//! `DEFAULT_WIDE_MIN_CASES`, on the bench's f32 set (`+ − × ÷`), on f32 without division, and
-//! on i32. It ends with the divider's ceiling (128- and 256-bit vectors): on f32 with ÷, a
+//! Direct-tier throughput with 1-4 interleaved groups of xmm (4-case) or ymm (8-case) vectors
+//! (256 instructions, fused scaled MSE, one thread), and the compile time of each setting:
+//! the measurements behind `JitSettings::direct_wide`, `JitSettings::interleaved`,
+//! `DEFAULT_TWO_GROUPS_MIN_CASES` and `DEFAULT_FOUR_GROUPS_MIN_CASES`, on the bench's f32 set
+//! (`+ − × ÷`), on f32 without division, and on i32. It ends with the divider's ceiling (128- and 256-bit vectors): on f32 with ÷, a
 //! quarter of all instructions are divisions, so throughput cannot exceed 4× the
 //! lane-divisions per second measured here.
 //!
@@ -12,20 +13,42 @@ use std::time::Instant;
 use evojit_engine::Op;
 use evojit_engine::fitness::FitnessSpec;
 use evojit_engine::machine::{Kind, MachineSpec};
-use evojit_jit::bench::{Xoshiro256PlusPlus, bench_machine, effective_program, random_cases};
+use evojit_jit::bench::{
+    Xoshiro256PlusPlus, bench_machine, effective_program, random_cases, time_per_call,
+};
 use evojit_jit::{Entry, JitEvaluator, JitSettings, JitValue};
 use rand::SeedableRng;
 
 fn run<T: JitValue>(label: &str, m: &MachineSpec) {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
-    let codes: Vec<_> = (0..8).map(|_| effective_program(m, 256, &mut rng)).collect();
+    let codes: Vec<_> = (0..32).map(|_| effective_program(m, 256, &mut rng)).collect();
     let slices: Vec<&[_]> = codes.iter().map(|c| c.as_slice()).collect();
     let entry = Entry::Fused(FitnessSpec::scaled_mse().terms());
-    for n in [100usize, 1000, 10000] {
-        let cases = random_cases::<T>(m, n, &mut rng);
-        let mut line = format!("{label:<14} {n:>6} cases, GPops/s:");
+    for wide in [false, true] {
+        let width = if wide { "ymm" } else { "xmm" };
+        let mut line = format!("{label:<14} {width} compile µs/program: ");
         for g in 1..=4 {
-            let settings = JitSettings { direct_groups: g, ..JitSettings::default() };
+            let settings =
+                JitSettings { direct_groups: g, direct_wide: wide, ..JitSettings::default() };
+            let jit = JitEvaluator::with_settings(settings).expect("host ISA");
+            // On one thread, as `evojit bench` measures compile cost.
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
+            let t = pool.install(|| {
+                time_per_call(std::time::Duration::from_millis(300), || {
+                    drop(jit.compile::<T>(m, &slices, entry))
+                })
+            });
+            line += &format!("  {g} group(s) {:>5.1}", t / codes.len() as f64 * 1e6);
+        }
+        println!("{line}");
+    }
+    for (n, wide) in [100usize, 1000, 10000].into_iter().flat_map(|n| [(n, false), (n, true)]) {
+        let cases = random_cases::<T>(m, n, &mut rng);
+        let width = if wide { "ymm" } else { "xmm" };
+        let mut line = format!("{label:<14} {width} {n:>6} cases, GPops/s:");
+        for g in 1..=4 {
+            let settings =
+                JitSettings { direct_groups: g, direct_wide: wide, ..JitSettings::default() };
             let jit = JitEvaluator::with_settings(settings).expect("host ISA");
             let programs = jit.compile::<T>(m, &slices, entry).expect("compiles");
             let t = Instant::now();

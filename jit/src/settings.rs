@@ -29,9 +29,13 @@ pub struct JitSettings {
     /// Compile with the direct x86-64 tier (`linear::direct`) whenever it supports the program
     /// and the host, and with Cranelift otherwise.
     pub direct: bool,
-    /// Interleaved groups of 4 cases in direct-tier code (1-4). One group compiles fastest
-    /// (small case counts); more hide latency (see [`JitSettings::wide`]).
+    /// Interleaved groups of vectors in direct-tier code (1-4). One group compiles fastest
+    /// (small case counts); more hide latency (see [`JitSettings::interleaved`]).
     pub direct_groups: usize,
+    /// 256-bit (ymm, 8 cases per vector) rather than 128-bit (xmm, 4 cases) vectors in
+    /// direct-tier code: the same code size and compile time for twice the cases per
+    /// instruction (`cargo run --release -p evojit-jit --example direct_groups`).
+    pub direct_wide: bool,
 }
 
 impl Default for JitSettings {
@@ -45,6 +49,7 @@ impl Default for JitSettings {
             rematerialize_constants: false,
             direct: true,
             direct_groups: 1,
+            direct_wide: true,
         }
     }
 }
@@ -66,11 +71,13 @@ impl JitSettings {
         JitSettings { single_pass: false, groups: 4, direct_groups: 4, ..JitSettings::default() }
     }
 
-    /// The setting for medium case counts: direct-tier code with 4 interleaved groups, ≈2.8×
-    /// (f32) / 1.8× (i32) faster than 1 group at 256 instructions, for ≈2.7× the compile time
+    /// The settings for larger case counts: direct-tier code with `groups` interleaved
+    /// groups of vectors. At 256 instructions on ymm, 2 groups run f32 `+ − × ÷` ≈1.7× and
+    /// 4 groups ≈3× as fast as 1, for ≈1.6× and ≈4.8× the compile time (4 groups end with a
+    /// one-group remainder loop); i32 gains ≈1.25× from 2 groups and nothing more from 4
     /// (`cargo run --release -p evojit-jit --example direct_groups`).
-    pub fn wide() -> JitSettings {
-        JitSettings { direct_groups: 4, ..JitSettings::default() }
+    pub fn interleaved(groups: usize) -> JitSettings {
+        JitSettings { direct_groups: groups, ..JitSettings::default() }
     }
 
     /// The host ISA with these settings (native CPU features: SSE4.1 is needed for `pmulld`).

@@ -78,9 +78,11 @@ impl Compiler {
                             machine,
                             entry,
                             self.settings.direct_groups,
+                            self.settings.direct_wide,
                         )
                     {
-                        return Ok((b, self.settings.direct_groups));
+                        let s = &self.settings;
+                        return Ok((b, super::direct::block(s.direct_groups, s.direct_wide)));
                     }
                     let (ctx, fctx) = contexts
                         .get_or_insert_with(|| (Context::new(), FunctionBuilderContext::new()));
@@ -106,22 +108,22 @@ impl Compiler {
                             bytes: compiled.code_buffer().to_vec(),
                             alignment: compiled.buffer.alignment as u64,
                         },
-                        self.settings.groups,
+                        WIDTH * self.settings.groups,
                     ))
                 },
             )
             .collect::<Result<_, _>>()?;
-        let (bytes, groups): (Vec<CodeBytes>, Vec<usize>) = bytes.into_iter().unzip();
+        let (bytes, blocks): (Vec<CodeBytes>, Vec<usize>) = bytes.into_iter().unzip();
         let (batch, addrs) = arena::load_batch(&self.isa, &self.sig, &bytes)?;
         let batch = Arc::new(batch);
         Ok(addrs
             .into_iter()
             .zip(codes)
-            .zip(groups)
-            .map(|((addr, code), groups)| CompiledProgram {
+            .zip(blocks)
+            .map(|((addr, code), block)| CompiledProgram {
                 addr,
                 _batch: batch.clone(),
-                groups,
+                block,
                 n_inputs: machine.inputs.len(),
                 n_outputs: machine.outputs.len(),
                 entry,
@@ -136,7 +138,8 @@ impl Compiler {
 pub struct CompiledProgram<T> {
     addr: usize,
     _batch: Arc<CodeBatch>,
-    groups: usize,
+    /// Cases per call granularity (see `direct::block`); at most 16, the reduction lanes.
+    block: usize,
     n_inputs: usize,
     n_outputs: usize,
     entry: Entry,
@@ -155,7 +158,7 @@ impl<T: JitValue> CompiledProgram<T> {
     }
 
     fn block(&self) -> usize {
-        WIDTH * self.groups
+        self.block
     }
 
     /// # Safety
@@ -198,6 +201,7 @@ impl<T: JitValue> CompiledProgram<T> {
         assert_eq!(cases.target.len(), cases.len(), "fitness needs a target column");
         let n = cases.len();
         let main = n - n % self.block();
+        debug_assert!(self.block() <= LANES, "the padded tail needs a lane per case");
         let fns = codegen::fn_table();
         let mut buf = [0.0f64; 3 * LANES];
         if main > 0 {
@@ -322,10 +326,32 @@ impl Counters {
 /// ≈170k cases at 256 instructions).
 pub const DEFAULT_TUNED_MIN_CASES: usize = 200_000;
 
-/// Case count from which [`JitEvaluator::new`] compiles with [`JitSettings::wide`]: 4 groups
-/// of direct-tier code repay their extra ≈55 µs of compile time (256 instructions) from
-/// ≈1000 cases on (f32; `--example direct_groups` and `direct_timing`).
-pub const DEFAULT_WIDE_MIN_CASES: usize = 1_000;
+/// Case counts from which [`JitEvaluator::new`] compiles with 2 interleaved groups
+/// ([`JitSettings::interleaved`]), per machine: where the faster code repays the longer
+/// compilation, measured at 256 instructions on ymm (f32 `+ − × ÷`: 32 → 18.5 ns per case
+/// for 11 µs more compile time, ≈800 cases; i32: 8.4 → 6.7 ns for 15 µs, ≈9000 cases;
+/// `cargo run --release -p evojit-jit --example direct_groups`).
+pub const DEFAULT_TWO_GROUPS_MIN_CASES: (usize, usize) = (800, 9_000);
+
+/// The same for 4 groups: f32 18.5 → 10.7 ns per case for 57 µs more, ≈7500 cases; i32
+/// code runs no faster with 4 groups than with 2, so never.
+pub const DEFAULT_FOUR_GROUPS_MIN_CASES: (usize, usize) = (7_500, usize::MAX);
+
+/// Minimum case counts of one compiler setting, per machine kind.
+#[derive(Clone, Copy)]
+struct MinCases {
+    f32: usize,
+    i32: usize,
+}
+
+impl MinCases {
+    fn of(self, kind: Kind) -> usize {
+        match kind {
+            Kind::F32 => self.f32,
+            Kind::I32 => self.i32,
+        }
+    }
+}
 
 /// The two code generators.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -341,8 +367,9 @@ pub enum Tier {
 /// Identical effective programs within one `score` batch are compiled and run once.
 pub struct JitEvaluator {
     compiler: Compiler,
-    /// Compilers for larger case counts: `(min_cases, compiler)`, ascending.
-    by_cases: Vec<(usize, Compiler)>,
+    /// Compilers for larger case counts: `(min_cases, compiler)`; the last one whose minimum
+    /// the case count reaches is used.
+    by_cases: Vec<(MinCases, Compiler)>,
     counters: Counters,
 }
 
@@ -352,9 +379,12 @@ impl JitEvaluator {
     pub fn new() -> JitEvaluator {
         let mut jit = JitEvaluator::with_settings(JitSettings::default())
             .expect("cranelift supports the host");
+        let tuned = DEFAULT_TUNED_MIN_CASES;
+        let (two, four) = (DEFAULT_TWO_GROUPS_MIN_CASES, DEFAULT_FOUR_GROUPS_MIN_CASES);
         for (min, settings) in [
-            (DEFAULT_WIDE_MIN_CASES, JitSettings::wide()),
-            (DEFAULT_TUNED_MIN_CASES, JitSettings::tuned()),
+            (MinCases { f32: two.0, i32: two.1 }, JitSettings::interleaved(2)),
+            (MinCases { f32: four.0, i32: four.1 }, JitSettings::interleaved(4)),
+            (MinCases { f32: tuned, i32: tuned }, JitSettings::tuned()),
         ] {
             if let Ok(c) = Compiler::new(settings) {
                 jit.by_cases.push((min, c));
@@ -411,7 +441,7 @@ impl JitEvaluator {
             .by_cases
             .iter()
             .rev()
-            .find(|(min, _)| cases >= *min)
+            .find(|(min, _)| cases >= min.of(T::KIND))
             .map_or(&self.compiler, |(_, c)| c);
         self.compile_with(compiler, machine, codes, entry)
     }

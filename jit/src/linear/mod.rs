@@ -11,7 +11,7 @@ pub mod evaluator;
 
 pub use codegen::{Entry, JitValue};
 pub use evaluator::{
-    AutoEvaluator, CompiledProgram, Compiler, DEFAULT_MODEL_F32, DEFAULT_MODEL_I32,
-    DEFAULT_TUNED_MIN_CASES, DEFAULT_WIDE_MIN_CASES, DIRECT_MODEL_F32, DIRECT_MODEL_I32, JitError,
-    JitEvaluator, Tier,
+    AutoEvaluator, CompiledProgram, Compiler, DEFAULT_FOUR_GROUPS_MIN_CASES, DEFAULT_MODEL_F32,
+    DEFAULT_MODEL_I32, DEFAULT_TUNED_MIN_CASES, DEFAULT_TWO_GROUPS_MIN_CASES, DIRECT_MODEL_F32,
+    DIRECT_MODEL_I32, JitError, JitEvaluator, Tier,
 };

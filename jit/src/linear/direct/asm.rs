@@ -1,5 +1,5 @@
-//! A minimal x86-64 assembler for the direct tier: VEX-encoded 128-bit AVX/AVX2 operations on
-//! xmm registers, the handful of 64-bit integer instructions a counted loop needs, and a
+//! A minimal x86-64 assembler for the direct tier: VEX-encoded AVX/AVX2 operations on xmm
+//! (128-bit) or ymm (256-bit, [`Asm::set_wide`]) registers, the handful of 64-bit integer instructions a counted loop needs, and a
 //! RIP-relative constant pool placed after the code.
 //!
 //! Only the forms the direct compiler emits are implemented, so every encoding here is
@@ -34,7 +34,7 @@ impl Gpr {
     }
 }
 
-/// An xmm register, 0..16.
+/// A vector register, 0..16: xmm, or ymm while the assembler is wide.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Xmm(pub u8);
 
@@ -43,7 +43,7 @@ pub struct Xmm(pub u8);
 pub enum Mem {
     /// `[base + index + disp]` (scale 1).
     Base { base: Gpr, index: Option<Gpr>, disp: i32 },
-    /// Entry `k` of the constant pool (16 bytes each), addressed RIP-relative.
+    /// Entry `k` of the constant pool ([`Asm::pool_entry_bytes`] each), addressed RIP-relative.
     Const(u32),
 }
 
@@ -131,6 +131,20 @@ pub const VCVTDQ2PD: VOp = vop(Pp::F3, Map::M0F, 0xE6);
 pub const SHIFT_RIGHT_LOGICAL: u8 = 2;
 pub const SHIFT_LEFT: u8 = 6;
 
+/// Condition codes (the low nibble of `Jcc rel32`'s second opcode byte).
+#[derive(Clone, Copy)]
+pub enum Cc {
+    /// Unsigned below.
+    B = 0x2,
+    /// Unsigned above or equal.
+    Ae = 0x3,
+    Z = 0x4,
+    /// Unsigned below or equal.
+    Be = 0x6,
+    /// Unsigned above.
+    A = 0x7,
+}
+
 /// A forward jump whose target is bound later.
 pub struct Label(usize);
 
@@ -139,11 +153,33 @@ pub struct Asm {
     buf: Vec<u8>,
     /// (position of a rel32 to the constant pool, end of its instruction, pool entry).
     fixups: Vec<(usize, usize, u32)>,
+    /// VEX.L of the vector instructions emitted now: 1 for 256-bit.
+    l: u8,
+    /// Constant pool entries are 32 bytes (ymm-sized) rather than 16.
+    wide_pool: bool,
 }
 
 impl Asm {
-    pub fn with_capacity(bytes: usize) -> Asm {
-        Asm { buf: Vec::with_capacity(bytes), fixups: Vec::with_capacity(bytes / 16) }
+    /// A buffer for 128-bit code, or for 256-bit code with 32-byte pool entries if `wide`.
+    pub fn with_capacity(bytes: usize, wide: bool) -> Asm {
+        Asm {
+            buf: Vec::with_capacity(bytes),
+            fixups: Vec::with_capacity(bytes / 16),
+            l: wide as u8,
+            wide_pool: wide,
+        }
+    }
+
+    /// Emit 256-bit (ymm) vector instructions from here on, or 128-bit ones. Only a buffer
+    /// created wide may switch to 256 bits (its pool entries cover a ymm operand).
+    pub fn set_wide(&mut self, wide: bool) {
+        assert!(!wide || self.wide_pool, "256-bit code needs 32-byte pool entries");
+        self.l = wide as u8;
+    }
+
+    /// Bytes per constant pool entry.
+    pub fn pool_entry_bytes(&self) -> usize {
+        if self.wide_pool { 32 } else { 16 }
     }
 
     /// The position of the next instruction.
@@ -162,7 +198,7 @@ impl Asm {
         self.buf.truncate(at + e.n);
     }
 
-    /// A VEX-encoded 128-bit instruction: `reg` is ModRM.reg (destination or extension),
+    /// A VEX-encoded instruction (128- or 256-bit per `self.l`): `reg` is ModRM.reg (destination or extension),
     /// `vvvv` the extra source (0 when unused), `imm` a trailing immediate byte.
     #[inline(always)]
     fn vex(&mut self, op: VOp, w: bool, reg: u8, vvvv: u8, rm: Rm, imm: Option<u8>) {
@@ -174,7 +210,8 @@ impl Asm {
             && imm.is_none()
             && matches!(op.map, Map::M0F)
         {
-            let prefix = (((reg >> 3) ^ 1) << 7) | ((!vvvv & 0xF) << 3) | op.pp as u8;
+            let prefix =
+                (((reg >> 3) ^ 1) << 7) | ((!vvvv & 0xF) << 3) | (self.l << 2) | op.pp as u8;
             let modrm = 0xC0 | ((reg & 7) << 3) | x.0;
             self.buf.extend_from_slice(&[0xC5, prefix, op.opcode, modrm]);
             return;
@@ -191,7 +228,7 @@ impl Asm {
             RmAny::Mem(Mem::Const(_)) => (0, 0),
         };
         let r = reg >> 3;
-        let tail = ((!vvvv & 0xF) << 3) | op.pp as u8;
+        let tail = ((!vvvv & 0xF) << 3) | (self.l << 2) | op.pp as u8;
         let mut e = Enc::default();
         if x == 0 && b == 0 && !w && matches!(op.map, Map::M0F) {
             e.byte(0xC5);
@@ -246,6 +283,12 @@ impl Asm {
     /// Variable per-lane shifts (AVX2; W0 is part of the encoding).
     pub fn vpshiftvd(&mut self, op: VOp, dst: Xmm, a: Xmm, b: Rm) {
         self.vex(op, false, dst.0, a.0, b, None);
+    }
+
+    /// `vzeroupper`: clears the ymm upper halves, so that SSE code after a return from
+    /// 256-bit code pays no state-transition penalty.
+    pub fn vzeroupper(&mut self) {
+        self.buf.extend_from_slice(&[0xC5, 0xF8, 0x77]);
     }
 
     /// `vpshufd dst, src, imm`.
@@ -319,6 +362,11 @@ impl Asm {
         self.gpr_insn(&[0x01], src.0, RmAny::Reg(dst.0), None);
     }
 
+    /// `mov dst, src`.
+    pub fn mov(&mut self, dst: Gpr, src: Gpr) {
+        self.gpr_insn(&[0x89], src.0, RmAny::Reg(dst.0), None);
+    }
+
     /// `cmp a, b` (flags of `a − b`).
     pub fn cmp(&mut self, a: Gpr, b: Gpr) {
         self.gpr_insn(&[0x39], b.0, RmAny::Reg(a.0), None);
@@ -358,7 +406,12 @@ impl Asm {
 
     /// `jz` to a label bound later.
     pub fn jz_forward(&mut self) -> Label {
-        self.buf.extend_from_slice(&[0x0F, 0x84]);
+        self.jcc_forward(Cc::Z)
+    }
+
+    /// A conditional jump to a label bound later.
+    pub fn jcc_forward(&mut self, cc: Cc) -> Label {
+        self.buf.extend_from_slice(&[0x0F, 0x80 | cc as u8]);
         let at = self.pos();
         self.buf.extend_from_slice(&[0; 4]);
         Label(at)
@@ -372,25 +425,32 @@ impl Asm {
 
     /// `jb target` (unsigned below) to an earlier position.
     pub fn jb_back(&mut self, target: usize) {
-        self.buf.extend_from_slice(&[0x0F, 0x82]);
+        self.jcc_back(Cc::B, target)
+    }
+
+    /// A conditional jump to an earlier position.
+    pub fn jcc_back(&mut self, cc: Cc, target: usize) {
+        self.buf.extend_from_slice(&[0x0F, 0x80 | cc as u8]);
         let rel = target as i64 - (self.pos() as i64 + 4);
         self.buf.extend_from_slice(&(rel as i32).to_le_bytes());
     }
 
-    /// Appends the constant pool (16-byte aligned, after the code) and resolves references.
-    pub fn finish(mut self, pool: &[[u32; 4]]) -> Vec<u8> {
-        while !self.buf.len().is_multiple_of(16) {
+    /// Appends the constant pool (aligned to its entry size, after the code) and resolves
+    /// references. Each entry is 8 words; a 16-byte pool keeps the first 4 of each.
+    pub fn finish(mut self, pool: &[[u32; 8]]) -> Vec<u8> {
+        let entry_bytes = self.pool_entry_bytes();
+        while !self.buf.len().is_multiple_of(entry_bytes) {
             // int3 padding: never executed.
             self.buf.push(0xCC);
         }
         let base = self.buf.len();
         for entry in pool {
-            for w in entry {
+            for w in &entry[..entry_bytes / 4] {
                 self.buf.extend_from_slice(&w.to_le_bytes());
             }
         }
         for &(at, end, k) in &self.fixups {
-            let rel = (base + 16 * k as usize) as i64 - end as i64;
+            let rel = (base + entry_bytes * k as usize) as i64 - end as i64;
             self.buf[at..at + 4].copy_from_slice(&(rel as i32).to_le_bytes());
         }
         self.buf
@@ -484,46 +544,46 @@ mod tests {
     // Expected bytes from the Intel SDM / GNU as.
     #[test]
     fn encodings() {
-        let mut a = Asm::with_capacity(64);
+        let mut a = Asm::with_capacity(64, false);
         a.v3(VADDPS, Xmm(0), Xmm(1), Rm::Reg(Xmm(2)));
         assert_eq!(a.buf, [0xC5, 0xF0, 0x58, 0xC2]);
-        let mut a = Asm::with_capacity(64);
+        let mut a = Asm::with_capacity(64, false);
         a.v3(VMULPS, Xmm(9), Xmm(10), Rm::Reg(Xmm(11)));
         // vmulps xmm9, xmm10, xmm11 = c4 41 28 59 cb
         assert_eq!(a.buf, [0xC4, 0x41, 0x28, 0x59, 0xCB]);
-        let mut a = Asm::with_capacity(64);
+        let mut a = Asm::with_capacity(64, false);
         a.load(Xmm(3), Mem::indexed(R12, RDX, 16));
         // vmovups xmm3, [r12+rdx+16] = c4 c1 78 10 5c 14 10
         assert_eq!(a.buf, [0xC4, 0xC1, 0x78, 0x10, 0x5C, 0x14, 0x10]);
-        let mut a = Asm::with_capacity(64);
+        let mut a = Asm::with_capacity(64, false);
         a.store(Mem::at(RSP, 0x120), Xmm(4));
         // vmovups [rsp+0x120], xmm4 = c5 f8 11 a4 24 20 01 00 00
         assert_eq!(a.buf, [0xC5, 0xF8, 0x11, 0xA4, 0x24, 0x20, 0x01, 0x00, 0x00]);
-        let mut a = Asm::with_capacity(64);
+        let mut a = Asm::with_capacity(64, false);
         a.vpshiftvd(VPSLLVD, Xmm(1), Xmm(2), Rm::Reg(Xmm(3)));
         // vpsllvd xmm1, xmm2, xmm3 = c4 e2 69 47 cb
         assert_eq!(a.buf, [0xC4, 0xE2, 0x69, 0x47, 0xCB]);
-        let mut a = Asm::with_capacity(64);
+        let mut a = Asm::with_capacity(64, false);
         a.vblendvps(Xmm(1), Xmm(2), Rm::Reg(Xmm(3)), Xmm(4));
         // vblendvps xmm1, xmm2, xmm3, xmm4 = c4 e3 69 4a cb 40
         assert_eq!(a.buf, [0xC4, 0xE3, 0x69, 0x4A, 0xCB, 0x40]);
-        let mut a = Asm::with_capacity(64);
+        let mut a = Asm::with_capacity(64, false);
         a.vpshiftd_imm(SHIFT_LEFT, Xmm(1), Xmm(2), 5);
         // vpslld xmm1, xmm2, 5 = c5 f1 72 f2 05
         assert_eq!(a.buf, [0xC5, 0xF1, 0x72, 0xF2, 0x05]);
-        let mut a = Asm::with_capacity(64);
+        let mut a = Asm::with_capacity(64, false);
         a.mov_load(R13, Mem::at(RDI, 8));
         // mov r13, [rdi+8] = 4c 8b 6f 08
         assert_eq!(a.buf, [0x4C, 0x8B, 0x6F, 0x08]);
-        let mut a = Asm::with_capacity(64);
+        let mut a = Asm::with_capacity(64, false);
         a.mov_load(RAX, Mem::at(RBP, 0));
         // mov rax, [rbp+0] = 48 8b 45 00
         assert_eq!(a.buf, [0x48, 0x8B, 0x45, 0x00]);
-        let mut a = Asm::with_capacity(64);
+        let mut a = Asm::with_capacity(64, false);
         a.cmp(RDX, RSI);
         // cmp rdx, rsi = 48 39 f2
         assert_eq!(a.buf, [0x48, 0x39, 0xF2]);
-        let mut a = Asm::with_capacity(64);
+        let mut a = Asm::with_capacity(64, false);
         a.lea(R11, Mem::indexed(R10, RDX, 32));
         a.zero(RDX);
         a.push(R12);
@@ -532,10 +592,48 @@ mod tests {
     }
 
     #[test]
-    fn constant_pool_is_rip_relative() {
-        let mut a = Asm::with_capacity(64);
+    fn wide_encodings() {
+        let mut a = Asm::with_capacity(64, true);
+        a.v3(VADDPS, Xmm(0), Xmm(1), Rm::Reg(Xmm(2)));
+        // vaddps ymm0, ymm1, ymm2 = c5 f4 58 c2
+        assert_eq!(a.buf, [0xC5, 0xF4, 0x58, 0xC2]);
+        let mut a = Asm::with_capacity(64, true);
+        a.v3(VMULPS, Xmm(9), Xmm(10), Rm::Reg(Xmm(11)));
+        // vmulps ymm9, ymm10, ymm11 = c4 41 2c 59 cb
+        assert_eq!(a.buf, [0xC4, 0x41, 0x2C, 0x59, 0xCB]);
+        let mut a = Asm::with_capacity(64, true);
+        a.vpshiftvd(VPSLLVD, Xmm(1), Xmm(2), Rm::Reg(Xmm(3)));
+        // vpsllvd ymm1, ymm2, ymm3 = c4 e2 6d 47 cb
+        assert_eq!(a.buf, [0xC4, 0xE2, 0x6D, 0x47, 0xCB]);
+        let mut a = Asm::with_capacity(64, true);
+        a.load(Xmm(3), Mem::indexed(R12, RDX, 32));
+        // vmovups ymm3, [r12+rdx+32] = c4 c1 7c 10 5c 14 20
+        assert_eq!(a.buf, [0xC4, 0xC1, 0x7C, 0x10, 0x5C, 0x14, 0x20]);
+        let mut a = Asm::with_capacity(64, true);
+        a.set_wide(false);
+        a.v2(VCVTPS2PD, Xmm(0), Rm::Reg(Xmm(1)));
+        a.vzeroupper();
+        a.mov(RDI, RSI);
+        // vcvtps2pd xmm0, xmm1 = c5 f8 5a c1 ; vzeroupper = c5 f8 77 ; mov rdi, rsi = 48 89 f7
+        assert_eq!(a.buf, [0xC5, 0xF8, 0x5A, 0xC1, 0xC5, 0xF8, 0x77, 0x48, 0x89, 0xF7]);
+    }
+
+    #[test]
+    fn wide_constant_pool_has_32_byte_entries() {
+        let mut a = Asm::with_capacity(64, true);
         a.vcmpps(Xmm(0), Xmm(1), Rm::Mem(Mem::Const(1)), 0);
-        let code = a.finish(&[[0; 4], [7; 4]]);
+        let code = a.finish(&[[0; 8], [7; 8]]);
+        let rel = i32::from_le_bytes(code[4..8].try_into().unwrap());
+        assert_eq!(9 + rel as usize, 64);
+        assert_eq!(code.len(), 96);
+        assert!(code[64..96].chunks(4).all(|w| w == 7u32.to_le_bytes()));
+    }
+
+    #[test]
+    fn constant_pool_is_rip_relative() {
+        let mut a = Asm::with_capacity(64, false);
+        a.vcmpps(Xmm(0), Xmm(1), Rm::Mem(Mem::Const(1)), 0);
+        let code = a.finish(&[[0; 8], [7; 8]]);
         // c5 f0 c2 05 <rel32> 00: the rel32 counts from the end of the instruction (after
         // the predicate byte) to entry 1 at offset 16 + 16.
         assert_eq!(&code[..4], &[0xC5, 0xF0, 0xC2, 0x05]);

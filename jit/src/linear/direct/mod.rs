@@ -3,11 +3,18 @@
 //! Cranelift spends ≈0.6 µs per IR instruction, so a 256-instruction program costs ≈1 ms to
 //! compile and only pays from thousands of cases on. A linear GP program is straight-line
 //! code over a tiny register file, which needs none of an optimising compiler's machinery:
-//! this tier walks the effective code once, allocates xmm registers with Belady's
+//! this tier walks the effective code once, allocates vector registers with Belady's
 //! furthest-next-use rule (optimal for straight-line code), and emits VEX instructions
 //! directly. It produces the same function as [`super::codegen`] (same [`Args`] block, same
-//! loop of `groups` × 4 cases, same fused reduction order), so it plugs into the same code
-//! memory and the same evaluators; the differential tests run both tiers.
+//! fused reduction order), so it plugs into the same code memory and the same evaluators;
+//! the differential tests run both tiers.
+//!
+//! Cranelift's x86 backend stops at 128-bit vectors; this tier is not bound by that. Its
+//! vectors are xmm (4 cases) or, by default, ymm (8 cases): the same instruction count for
+//! twice the cases, which doubles throughput wherever latency binds (one or two groups).
+//! Wide code with more than two groups ends with a one-group loop, so that it takes any
+//! multiple of 8 cases ([`block`]) and the caller's padded tail stays within the 16
+//! reduction lanes.
 //!
 //! It covers the vector operations (`+ − × ÷ √ |x| aq` on f32, `+ − × ∧ ∨ ⊕ << >>` on i32),
 //! which are the default function sets of both machines. Programs with transcendental calls
@@ -72,6 +79,18 @@ fn columns_needed(used: &[bool], machine: &MachineSpec, entry: Entry) -> usize {
     used.iter().filter(|&&u| u).count() + outputs
 }
 
+/// Cases per call granularity of code compiled with `groups` groups, `wide` or not: the
+/// caller runs the function on a multiple of this and pads the rest, which must fit the 16
+/// reduction lanes (one lane per padded case).
+pub fn block(groups: usize, wide: bool) -> usize {
+    if remainder_loop(groups, wide) { 8 } else { 4 * groups * (1 + wide as usize) }
+}
+
+/// Wide code with more than two groups (blocks of 24 or 32 cases) ends with a one-group loop.
+fn remainder_loop(groups: usize, wide: bool) -> bool {
+    wide && groups > 2
+}
+
 // Fixed integer registers. rdi holds `&Args` on entry (System V).
 const ARGS: Gpr = asm::RDI;
 const N_BYTES: Gpr = asm::RSI;
@@ -113,19 +132,21 @@ struct Val {
 struct Compiler<'a, T> {
     a: Asm,
     groups: usize,
+    /// Bytes per vector: 16 (xmm) or 32 (ymm).
+    vbytes: usize,
     locs: Vec<Loc<T>>,
     vals: Vec<[Val; MAX_GROUPS]>,
     /// Owner (machine register, group) of each allocatable xmm.
     owner: [Option<(u8, u8)>; ALLOCATABLE as usize],
-    pool: Vec<[u32; 4]>,
+    pool: Vec<[u32; 8]>,
     /// `(bits, pool index)` of the splat entries.
     splats: Vec<(u32, u32)>,
     columns: &'a [Option<Gpr>],
     frame_slots: usize,
 }
 
-fn splat(bits: u32) -> [u32; 4] {
-    [bits; 4]
+fn splat(bits: u32) -> [u32; 8] {
+    [bits; 8]
 }
 
 impl<T: JitValue> Compiler<'_, T> {
@@ -145,7 +166,9 @@ impl<T: JitValue> Compiler<'_, T> {
         Mem::Const(k)
     }
 
+    /// A pool entry holding `entry` (repeated in both halves of a 32-byte entry).
     fn constant(&mut self, entry: [u32; 4]) -> Mem {
+        let entry = [entry, entry].concat().try_into().expect("8 words");
         let k = match self.pool.iter().position(|e| *e == entry) {
             Some(k) => k,
             None => {
@@ -157,7 +180,7 @@ impl<T: JitValue> Compiler<'_, T> {
     }
 
     fn slot(&self, r: u8, g: usize) -> Mem {
-        Mem::at(asm::RSP, (16 * (r as usize * self.groups + g)) as i32)
+        Mem::at(asm::RSP, (self.vbytes * (r as usize * self.groups + g)) as i32)
     }
 
     /// Where the value of register `r` for group `g` can be read now.
@@ -168,7 +191,7 @@ impl<T: JitValue> Compiler<'_, T> {
             Loc::Input(k) => Rm::Mem(Mem::indexed(
                 self.columns[k].expect("column register of a read input"),
                 OFF,
-                (16 * g) as i32,
+                (self.vbytes * g) as i32,
             )),
             Loc::Dyn => {
                 let v = self.vals[r as usize][g];
@@ -359,12 +382,15 @@ fn next_uses(
 
 /// Compiles `code` (the effective instructions of a program valid on `machine`) to a
 /// relocation-free function with the [`super::codegen::Args`] signature, or `None` if this
-/// tier does not support it (see [`supports`]).
+/// tier does not support it (see [`supports`]). `groups` independent vectors of cases are
+/// interleaved per iteration; `wide` selects ymm vectors (8 cases) over xmm (4). The
+/// function takes a multiple of [`block`]`(groups, wide)` cases.
 pub fn compile<T: JitValue>(
     code: &[Instr],
     machine: &MachineSpec,
     entry: Entry,
     groups: usize,
+    wide: bool,
 ) -> Option<CodeBytes> {
     assert!((1..=MAX_GROUPS).contains(&groups));
     let ops = ops(T::KIND);
@@ -374,9 +400,9 @@ pub fn compile<T: JitValue>(
     {
         return None;
     }
-    let first_input = machine.first_input();
     let first_output = machine.first_output();
     let registers = machine.register_count();
+    let vbytes = if wide { 32 } else { 16 };
 
     // Column registers: the inputs read, in column order, then the outputs.
     let mut regs = COLUMN_REGS.iter().copied();
@@ -392,17 +418,15 @@ pub fn compile<T: JitValue>(
     // One spill slot per (register, group), plus one per group for the fused epilogue. No
     // calls are made, so rsp needs no particular alignment.
     let frame_slots = registers * groups + groups;
-    let frame = (16 * frame_slots) as i32;
+    let frame = (vbytes * frame_slots) as i32;
+    let loops = if remainder_loop(groups, wide) { 2 } else { 1 };
 
     let mut c = Compiler::<T> {
         // Room for the usual case (≈ 6-12 bytes per instruction and group) without regrowth.
-        a: Asm::with_capacity(256 + code.len() * groups * 24),
+        a: Asm::with_capacity(256 + code.len() * (groups + loops - 1) * 24, wide),
         groups,
-        locs: (0..registers)
-            .map(|r| {
-                if r < first_input { Loc::Const(T::default()) } else { Loc::Input(r - first_input) }
-            })
-            .collect(),
+        vbytes,
+        locs: Vec::with_capacity(registers),
         vals: vec![[Val::default(); MAX_GROUPS]; registers],
         owner: [None; ALLOCATABLE as usize],
         pool: Vec::new(),
@@ -438,144 +462,210 @@ pub fn compile<T: JitValue>(
             c.a.shl_imm(BASE8, 3);
         }
     }
-    c.a.test(N_BYTES);
-    let skip = c.a.jz_forward();
-    c.a.zero(OFF);
-    let top = c.a.pos();
 
-    // Body: instruction-major, so the groups' independent chains interleave.
     let live_out: Vec<usize> = match entry {
         Entry::Predict => (0..machine.outputs.len()).map(|o| first_output + o).collect(),
         Entry::Fused(_) => vec![first_output],
     };
     let (def_next, src_next) = next_uses(code, registers, live_out.iter().copied());
-    for (i, ins) in code.iter().enumerate() {
-        let a_loc = c.locs[ins.src1 as usize];
-        let (b_loc, b_reg) = match (ins.op.is_unary(), ins.src2) {
-            (true, _) => (Loc::Const(T::default()), None),
-            (false, Operand::Imm(v)) => (Loc::Const(T::immediate(v, &machine.constants)), None),
-            (false, Operand::Reg(r)) => (c.locs[r as usize], Some(r)),
-        };
-        let constant = |l: Loc<T>| match l {
-            Loc::Const(c) => Some(c),
-            _ => None,
-        };
-        let folded = analysis::fold(ins.op, constant(a_loc), constant(b_loc));
-        let b_const = constant(b_loc);
-        let dst = ins.dst;
-        if let Some(v) = folded {
-            c.kill(dst);
-            c.locs[dst as usize] = Loc::Const(v);
-            continue;
-        }
-        for g in 0..groups {
-            let a = c.operand(ins.src1, g);
-            let b = match b_reg {
-                Some(r) => c.operand(r, g),
-                None => Rm::Mem(c.splat(b_const.unwrap_or_default().bits())),
-            };
-            // Sources whose value dies here give their register up after the op.
-            let mut dying: [Option<Xmm>; 2] = [None; 2];
-            for (k, (r, rm)) in [(Some(ins.src1), a), (b_reg, b)].into_iter().enumerate() {
-                let Some(r) = r else { continue };
-                if c.locs[r as usize] != Loc::Dyn {
-                    continue;
-                }
-                let v = &mut c.vals[r as usize][g];
-                v.next_use = src_next[i][k];
-                if v.next_use == NEVER
-                    && let Rm::Reg(x) = rm
-                {
-                    dying[k] = Some(x);
-                }
-            }
-            let reg_of = |rm: Rm| match rm {
-                Rm::Reg(x) => Some(x),
-                Rm::Mem(_) => None,
-            };
-            let keep = [reg_of(a), reg_of(b)];
-            let d = match (dying, a) {
-                ([Some(x), _], _) => x,
-                // `d` may alias `b` only if `a` needs no load into it first.
-                ([None, Some(y)], Rm::Reg(_)) => y,
-                _ => c.alloc(&keep),
-            };
-            c.emit(ins.op, d, a, b, b_const);
-            for x in dying.into_iter().flatten() {
-                c.free(x);
-            }
-            // The destination's old value (this group's) is dead now: its reads came first.
-            if c.locs[dst as usize] == Loc::Dyn
-                && let Some(x) = c.vals[dst as usize][g].reg
-            {
-                c.free(Xmm(x));
-            }
-            c.free(d);
-            c.owner[d.0 as usize] = Some((dst, g as u8));
-            // `locs[dst]` changes only after all groups, which may still read the old value.
-            c.vals[dst as usize][g] = Val { reg: Some(d.0), spilled: false, next_use: def_next[i] };
-        }
-        c.locs[dst as usize] = Loc::Dyn;
+    let links = (&def_next[..], &src_next[..]);
+    if loops == 1 {
+        // while off < n: `groups` vectors of cases.
+        c.a.test(N_BYTES);
+        let skip = c.a.jz_forward();
+        c.a.zero(OFF);
+        let top = c.a.pos();
+        c.iteration(code, machine, entry, links, &outputs);
+        c.a.add_imm(OFF, (vbytes * groups) as i32);
+        c.a.cmp(OFF, N_BYTES);
+        c.a.jb_back(top);
+        c.a.bind(skip);
+    } else {
+        // while off + groups vectors <= n: `groups` vectors; then while off < n: one.
+        let step = (vbytes * groups) as i32;
+        c.a.zero(OFF);
+        c.a.lea(TMP, Mem::at(OFF, step));
+        c.a.cmp(TMP, N_BYTES);
+        let skip_main = c.a.jcc_forward(asm::Cc::A);
+        let top = c.a.pos();
+        c.iteration(code, machine, entry, links, &outputs);
+        c.a.add_imm(OFF, step);
+        c.a.lea(TMP, Mem::at(OFF, step));
+        c.a.cmp(TMP, N_BYTES);
+        c.a.jcc_back(asm::Cc::Be, top);
+        c.a.bind(skip_main);
+        c.a.cmp(OFF, N_BYTES);
+        let done = c.a.jcc_forward(asm::Cc::Ae);
+        c.groups = 1;
+        let top = c.a.pos();
+        c.iteration(code, machine, entry, links, &outputs);
+        c.a.add_imm(OFF, vbytes as i32);
+        c.a.cmp(OFF, N_BYTES);
+        c.a.jb_back(top);
+        c.a.bind(done);
     }
-
-    // Epilogue of the body: outputs.
-    match entry {
-        Entry::Predict => {
-            for (o, &col) in outputs.iter().enumerate() {
-                for g in 0..groups {
-                    let v = c.operand((first_output + o) as u8, g);
-                    let x = c.in_reg(SCRATCH, v);
-                    c.a.store(Mem::indexed(col, OFF, (16 * g) as i32), x);
-                }
-            }
-        }
-        Entry::Fused(terms) => fused_epilogue(&mut c, first_output as u8, terms),
-    }
-    c.a.add_imm(OFF, (16 * groups) as i32);
-    c.a.cmp(OFF, N_BYTES);
-    c.a.jb_back(top);
-    c.a.bind(skip);
     c.a.add_imm(asm::RSP, frame);
     for &r in saved.iter().rev() {
         c.a.pop(r);
     }
+    if wide {
+        c.a.vzeroupper();
+    }
     c.a.ret();
     let pool = std::mem::take(&mut c.pool);
-    Some(CodeBytes { bytes: c.a.finish(&pool), alignment: 16 })
+    Some(CodeBytes { bytes: c.a.finish(&pool), alignment: vbytes as u64 })
+}
+
+impl<T: JitValue> Compiler<'_, T> {
+    /// One loop iteration over `self.groups` vectors of cases at `OFF`: the body, then the
+    /// outputs (stored, or reduced against the target). Register state starts afresh.
+    fn iteration(
+        &mut self,
+        code: &[Instr],
+        machine: &MachineSpec,
+        entry: Entry,
+        (def_next, src_next): (&[u32], &[[u32; 2]]),
+        outputs: &[Gpr],
+    ) {
+        let c = self;
+        let groups = c.groups;
+        let first_input = machine.first_input();
+        let first_output = machine.first_output();
+        c.locs.clear();
+        c.locs.extend((0..machine.register_count()).map(|r| {
+            if r < first_input { Loc::Const(T::default()) } else { Loc::Input(r - first_input) }
+        }));
+        c.vals.iter_mut().for_each(|v| *v = [Val::default(); MAX_GROUPS]);
+        c.owner = [None; ALLOCATABLE as usize];
+
+        // Body: instruction-major, so the groups' independent chains interleave.
+        for (i, ins) in code.iter().enumerate() {
+            let a_loc = c.locs[ins.src1 as usize];
+            let (b_loc, b_reg) = match (ins.op.is_unary(), ins.src2) {
+                (true, _) => (Loc::Const(T::default()), None),
+                (false, Operand::Imm(v)) => (Loc::Const(T::immediate(v, &machine.constants)), None),
+                (false, Operand::Reg(r)) => (c.locs[r as usize], Some(r)),
+            };
+            let constant = |l: Loc<T>| match l {
+                Loc::Const(c) => Some(c),
+                _ => None,
+            };
+            let folded = analysis::fold(ins.op, constant(a_loc), constant(b_loc));
+            let b_const = constant(b_loc);
+            let dst = ins.dst;
+            if let Some(v) = folded {
+                c.kill(dst);
+                c.locs[dst as usize] = Loc::Const(v);
+                continue;
+            }
+            for g in 0..groups {
+                let a = c.operand(ins.src1, g);
+                let b = match b_reg {
+                    Some(r) => c.operand(r, g),
+                    None => Rm::Mem(c.splat(b_const.unwrap_or_default().bits())),
+                };
+                // Sources whose value dies here give their register up after the op.
+                let mut dying: [Option<Xmm>; 2] = [None; 2];
+                for (k, (r, rm)) in [(Some(ins.src1), a), (b_reg, b)].into_iter().enumerate() {
+                    let Some(r) = r else { continue };
+                    if c.locs[r as usize] != Loc::Dyn {
+                        continue;
+                    }
+                    let v = &mut c.vals[r as usize][g];
+                    v.next_use = src_next[i][k];
+                    if v.next_use == NEVER
+                        && let Rm::Reg(x) = rm
+                    {
+                        dying[k] = Some(x);
+                    }
+                }
+                let reg_of = |rm: Rm| match rm {
+                    Rm::Reg(x) => Some(x),
+                    Rm::Mem(_) => None,
+                };
+                let keep = [reg_of(a), reg_of(b)];
+                let d = match (dying, a) {
+                    ([Some(x), _], _) => x,
+                    // `d` may alias `b` only if `a` needs no load into it first.
+                    ([None, Some(y)], Rm::Reg(_)) => y,
+                    _ => c.alloc(&keep),
+                };
+                c.emit(ins.op, d, a, b, b_const);
+                for x in dying.into_iter().flatten() {
+                    c.free(x);
+                }
+                // The destination's old value (this group's) is dead now: its reads came first.
+                if c.locs[dst as usize] == Loc::Dyn
+                    && let Some(x) = c.vals[dst as usize][g].reg
+                {
+                    c.free(Xmm(x));
+                }
+                c.free(d);
+                c.owner[d.0 as usize] = Some((dst, g as u8));
+                // `locs[dst]` changes only after all groups, which may still read the old value.
+                c.vals[dst as usize][g] =
+                    Val { reg: Some(d.0), spilled: false, next_use: def_next[i] };
+            }
+            c.locs[dst as usize] = Loc::Dyn;
+        }
+
+        // Outputs.
+        match entry {
+            Entry::Predict => {
+                for (o, &col) in outputs.iter().enumerate() {
+                    for g in 0..groups {
+                        let v = c.operand((first_output + o) as u8, g);
+                        let x = c.in_reg(SCRATCH, v);
+                        c.a.store(Mem::indexed(col, OFF, (c.vbytes * g) as i32), x);
+                    }
+                }
+            }
+            Entry::Fused(terms) => fused_epilogue(c, first_output as u8, terms),
+        }
+    }
 }
 
 /// Adds the reduction terms of output 0 against the target into the 16 f64 lanes, case `i`
-/// of this iteration into lane `(lane_base + i) % 16`, exactly as `codegen` does.
+/// of this iteration into lane `(lane_base + i) % 16`, exactly as `codegen` does. The
+/// arithmetic is 128-bit (2 f64 lanes) in wide code too, over each 4-case quarter of memory.
 fn fused_epilogue<T: JitValue>(c: &mut Compiler<'_, T>, out: u8, terms: Terms) {
     use asm::*;
     let groups = c.groups;
-    // Every group's output in memory first, so that all xmm registers are free below.
+    // Every group's output in memory first, so that all vector registers are free below.
     let mut f_mem = [Mem::Const(0); MAX_GROUPS];
     for (g, slot) in f_mem.iter_mut().enumerate().take(groups) {
         *slot = match c.operand(out, g) {
             Rm::Mem(m) => m,
             Rm::Reg(x) => {
-                let m = Mem::at(asm::RSP, (16 * (c.frame_slots - groups + g)) as i32);
+                let m = Mem::at(asm::RSP, (c.vbytes * (c.frame_slots - groups + g)) as i32);
                 c.a.store(m, x);
                 m
             }
         };
     }
+    let wide = c.vbytes == 32;
+    c.a.set_wide(false);
     let widen = match T::KIND {
         Kind::F32 => VCVTPS2PD,
         Kind::I32 => VCVTDQ2PD,
     };
     let abs64 = c.constant([u32::MAX, 0x7FFF_FFFF, u32::MAX, 0x7FFF_FFFF]);
-    for (g, &fm) in f_mem.iter().enumerate().take(groups) {
-        // Lane address: sums + ((lane_base·8 + off·2 + 32g) & 127).
-        c.a.lea(TMP, Mem::Base { base: BASE8, index: Some(OFF), disp: 32 * g as i32 });
+    let quarters_per_group = c.vbytes / 16;
+    for q in 0..groups * quarters_per_group {
+        // Quarter `q` holds cases 4q..4q+4 of this iteration.
+        let fm = match f_mem[q / quarters_per_group] {
+            // Constant pool entries are splats: every quarter reads the same bytes.
+            m @ Mem::Const(_) => m,
+            m => m.offset((16 * (q % quarters_per_group)) as i32),
+        };
+        // Lane address: sums + ((lane_base·8 + off·2 + 32q) & 127).
+        c.a.lea(TMP, Mem::Base { base: BASE8, index: Some(OFF), disp: 32 * q as i32 });
         c.a.add(TMP, OFF);
         c.a.and_imm(TMP, 127);
         c.a.add(TMP, SUMS);
-        let y = Mem::indexed(TARGET, OFF, (16 * g) as i32);
+        let y = Mem::indexed(TARGET, OFF, (16 * q) as i32);
         for half in 0..2 {
             let (f, yv) = (Xmm(0), Xmm(1));
-            // Constant pool entries are splats, so their upper half equals the lower one.
             let fh = match fm {
                 Mem::Const(_) => fm,
                 m => m.offset(8 * half),
@@ -606,4 +696,5 @@ fn fused_epilogue<T: JitValue>(c: &mut Compiler<'_, T>, out: u8, terms: Terms) {
             }
         }
     }
+    c.a.set_wide(wide);
 }
