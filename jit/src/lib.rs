@@ -15,9 +15,10 @@
 //!
 //! * Only effective instructions are compiled; registers that do not depend on an input are
 //!   constant-folded with the engine's own `Value::apply` (bit-exact by construction).
-//! * One function per program loops over all cases, `groups` × 4 cases per iteration in
-//!   i32x4 / f32x4 lanes; the remainder runs through the same code on a zero-padded block
-//!   (so there is one loop body to compile, and the tail is still JIT code).
+//! * One function per program loops over all cases, `groups` vectors of cases per iteration:
+//!   i32x4 / f32x4 in Cranelift code, 8-lane ymm in the direct tier (Cranelift's x86 backend
+//!   has no 256-bit vectors; the direct tier is our own encoder). The remainder runs through
+//!   the same code on a zero-padded block (so the tail is still JIT code).
 //! * Two entries: predict (writes every output column) and fused fitness (adds |f−y|, (f−y)²
 //!   or f, f², f·y in f64 into the 16 interleaved lanes of the engine's reduction order;
 //!   `fitness::finish` then gives scores bit-identical to the interpreter's).
@@ -25,12 +26,12 @@
 //!   pointer table in the argument block), laid out in one blob in one `JITModule` per
 //!   batch, freed when its last program is dropped.
 //!
-//! ## Measured (AMD EPYC 2 GHz, 2 cores shared; `evojit bench`)
+//! ## Measured (AMD EPYC with AVX-512, 2 cores shared; `evojit bench`)
 //!
 //! 256 instructions, fused scaled MSE, one thread: the direct tier compiles a program in
-//! ≈28 µs (Cranelift: ≈0.95 ms f32, 2.4 ms i32) and runs at ≈8.2 GPops/s on f32 `+ − × ÷`
-//! and ≈17 on i32 at 10k cases (the batched interpreter: ≈1.3 and ≈1.0), so compiling pays
-//! from ≈110-330 cases on (see [`linear::evaluator::DIRECT_MODEL_F32`]).
+//! ≈18-27 µs (Cranelift: ≈0.6-0.8 ms f32, 1.3-1.9 ms i32) and runs at ≈24 GPops/s on f32
+//! `+ − × ÷` and ≈38-43 on i32 at 10k cases (the batched interpreter: ≈1.9 and ≈1.9), so
+//! compiling pays from ≈100-500 cases on (see [`linear::evaluator::DIRECT_MODEL_F32`]).
 
 use std::sync::Arc;
 

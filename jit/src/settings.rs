@@ -18,8 +18,8 @@ pub struct JitSettings {
     pub single_pass: bool,
     /// Run the IR verifier (on in debug builds, so tests catch malformed IR).
     pub verifier: bool,
-    /// Independent groups of 4 cases interleaved per loop iteration (1, 2 or 4): hides the
-    /// latency of dependent vector instructions.
+    /// Independent groups of 4 cases interleaved per loop iteration in Cranelift code (1-4):
+    /// hides the latency of dependent vector instructions.
     pub groups: usize,
     /// Load an input vector from memory at every use instead of keeping it in a register for
     /// the whole iteration: trades (cheap, L1-resident) loads for register pressure.
