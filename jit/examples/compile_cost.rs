@@ -27,7 +27,11 @@ fn run<T: JitValue>(kind: Kind) {
                 std::hint::black_box(direct::compile::<T>(c, &m, entry, 1, true));
             }
         }) / 32.0;
-        let whole = time_per_call(budget, || drop(jit.compile::<T>(&m, &slices, entry))) / 32.0;
+        // On one thread (as `evojit bench` measures), without the hand-off to a pool thread.
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
+        let whole = pool
+            .install(|| time_per_call(budget, || drop(jit.compile::<T>(&m, &slices, entry))))
+            / 32.0;
         println!(
             "{kind:?} {len:>5} instr: direct::compile {:>7.2} us ({:>5.1} ns/instr), batch path {:>7.2} us",
             bytes * 1e6,
@@ -53,17 +57,21 @@ fn main() {
         println!("{:.2} us per program", t / 32.0 * 1e6);
         return;
     }
-    // `-- profile-batch`: the whole batch path at 256 f32 instructions for ~3 s.
+    // `-- profile-batch`: the whole batch path at LEN (256) f32 instructions for ~3 s.
     if std::env::args().nth(1).as_deref() == Some("profile-batch") {
         let m = bench_machine(Kind::F32);
         let entry = Entry::Fused(FitnessSpec::scaled_mse().terms());
         let jit = JitEvaluator::new();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
-        let codes: Vec<_> = (0..32).map(|_| effective_program(&m, 256, &mut rng)).collect();
+        let len = std::env::var("LEN").ok().and_then(|s| s.parse().ok()).unwrap_or(256);
+        let codes: Vec<_> = (0..32).map(|_| effective_program(&m, len, &mut rng)).collect();
         let slices: Vec<&[_]> = codes.iter().map(|c| c.as_slice()).collect();
         let secs = std::env::var("SECS").ok().and_then(|s| s.parse().ok()).unwrap_or(3.0);
-        let t = time_per_call(Duration::from_secs_f64(secs), || {
-            drop(jit.compile::<f32>(&m, &slices, entry))
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
+        let t = pool.install(|| {
+            time_per_call(Duration::from_secs_f64(secs), || {
+                drop(jit.compile::<f32>(&m, &slices, entry))
+            })
         });
         println!("{:.2} us per program", t / 32.0 * 1e6);
         return;

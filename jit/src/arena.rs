@@ -3,16 +3,18 @@
 //! A `JITModule` that is simply dropped leaks its executable memory (by design in Cranelift,
 //! since function pointers may outlive it). GP compiles a new batch every generation, so we
 //! reference-count each batch: every compiled function holds an `Arc<CodeBatch>`, and when
-//! the last one goes the module's memory is returned with `free_memory`. Backends for other
+//! the last one goes the module's memory is returned with `free_memory` (on x86-64 into the
+//! pool of [`crate::recycle`], so that the next batch reuses its pages). Backends for other
 //! program representations (tree GP, CTRNN) use the same arena.
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use cranelift_codegen::ir::Signature;
-use cranelift_jit::{ArenaMemoryProvider, JITBuilder, JITModule};
+use cranelift_jit::{ArenaMemoryProvider, JITBuilder, JITMemoryProvider, JITModule};
 use cranelift_module::{Module, ModuleError};
 
+use crate::recycle::RecyclingProvider;
 use crate::settings::Isa;
 
 static LIVE_BATCHES: AtomicUsize = AtomicUsize::new(0);
@@ -61,8 +63,23 @@ pub fn load_batch(
     sig: &Signature,
     code: &[CodeBytes],
 ) -> Result<(CodeBatch, Vec<usize>), ModuleError> {
+    thread_local! {
+        // Reused from batch to batch: a fresh blob of a few hundred KiB is fresh pages (and page
+        // faults) every time, since the allocator returns large blocks to the system.
+        static BLOB: std::cell::RefCell<Vec<u8>> = const { std::cell::RefCell::new(Vec::new()) };
+    }
+    BLOB.with_borrow_mut(|blob| load_blob(isa, sig, code, blob))
+}
+
+fn load_blob(
+    isa: &Isa,
+    sig: &Signature,
+    code: &[CodeBytes],
+    blob: &mut Vec<u8>,
+) -> Result<(CodeBatch, Vec<usize>), ModuleError> {
     let align = code.iter().map(|c| c.alignment.max(1)).max().unwrap_or(16) as usize;
-    let mut blob = Vec::with_capacity(code.iter().map(|c| c.bytes.len() + align).sum());
+    blob.clear();
+    blob.reserve(code.iter().map(|c| c.bytes.len() + align).sum());
     let mut offsets = Vec::with_capacity(code.len());
     for c in code {
         let a = c.alignment.max(1) as usize;
@@ -76,15 +93,20 @@ pub fn load_batch(
     }
     let mut builder = JITBuilder::with_isa(isa.clone(), cranelift_module::default_libcall_names());
     let reserve = blob.len().next_multiple_of(4096) + 4096;
-    let provider = ArenaMemoryProvider::new_with_size(reserve).map_err(|e| {
+    let error = |e: &dyn std::fmt::Display| {
         ModuleError::Backend(anyhow::anyhow!("reserving {reserve} bytes of code memory: {e}"))
-    })?;
-    builder.memory_provider(Box::new(provider));
+    };
+    let provider: Box<dyn JITMemoryProvider + Send> = if cfg!(target_arch = "x86_64") {
+        Box::new(RecyclingProvider::new(reserve).map_err(|e| error(&e))?)
+    } else {
+        Box::new(ArenaMemoryProvider::new_with_size(reserve).map_err(|e| error(&e))?)
+    };
+    builder.memory_provider(provider);
     let mut module = JITModule::new(builder);
     LIVE_BATCHES.fetch_add(1, Ordering::Relaxed);
     let result = (|| {
         let id = module.declare_anonymous_function(sig)?;
-        module.define_function_bytes(id, align as u64, &blob, &[])?;
+        module.define_function_bytes(id, align as u64, blob, &[])?;
         module.finalize_definitions()?;
         Ok(module.get_finalized_function(id) as usize)
     })();

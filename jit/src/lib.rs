@@ -5,7 +5,8 @@
 //!   Two code generators produce the same function: [`linear::direct`] (one pass, x86-64
 //!   AVX2, the vector operations) and [`linear::codegen`] (Cranelift IR, every operation).
 //! * [`arena`]: code memory shared by all backends (one module per batch, freed when the
-//!   last function compiled into it is dropped).
+//!   last function compiled into it is dropped); [`recycle`]: the pool of code mappings
+//!   that freed batches hand on to new ones.
 //! * [`settings`]: code-generation settings and the host ISA.
 //! * [`bench`](mod@bench): throughput / compile-time / break-even measurements for `evojit bench`.
 //!
@@ -41,6 +42,7 @@ pub mod arena;
 pub mod bench;
 pub mod diff;
 pub mod linear;
+pub mod recycle;
 pub mod settings;
 
 pub use linear::{AutoEvaluator, CompiledProgram, Compiler, Entry, JitEvaluator, JitValue};

@@ -1,10 +1,11 @@
 //! Code memory stays bounded: compiling and dropping 10 000 batches must not grow RSS
-//! (a dropped `JITModule` leaks; the arena frees each batch when its last program dies).
+//! (a dropped `JITModule` leaks; the arena frees each batch when its last program dies, into
+//! a bounded pool of mappings that the next batches reuse).
 //! This is a memory-bound check, not a timing test.
 
 use evojit_engine::isa::{Instr, Op, Operand};
 use evojit_engine::machine::MachineSpec;
-use evojit_jit::{Entry, JitEvaluator, arena};
+use evojit_jit::{Entry, JitEvaluator, arena, recycle};
 
 fn rss_bytes() -> usize {
     let statm = std::fs::read_to_string("/proc/self/statm").expect("linux /proc");
@@ -38,6 +39,10 @@ fn rss_flat_over_10k_batches() {
     }
     let end = rss_bytes();
     assert!(arena::live_batches() <= live0, "batches leaked");
+    // Each batch reuses the mapping the previous one gave back (x86-64), so the pool of free
+    // code mappings stays tiny instead of filling up to its bound.
+    #[cfg(target_arch = "x86_64")]
+    assert!(recycle::pooled_mappings() <= 4, "{} pooled", recycle::pooled_mappings());
     assert!(
         end <= baseline + 16 * 1024 * 1024,
         "RSS grew from {baseline} to {end} bytes over 9000 batches"
