@@ -41,20 +41,33 @@ fn run<T: JitValue>(kind: Kind) {
     }
 }
 
+/// `-- profile`: only `direct::compile` at 256 instructions (f32, or i32 with `KIND=i32`)
+/// for SECS (3) seconds, or exactly ROUNDS rounds untimed (for cachegrind's exact counts).
+fn profile<T: JitValue>(kind: Kind) {
+    let m = bench_machine(kind);
+    let entry = Entry::Fused(FitnessSpec::scaled_mse().terms());
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+    let codes: Vec<_> = (0..32).map(|_| effective_program(&m, 256, &mut rng)).collect();
+    let round = || {
+        for c in &codes {
+            std::hint::black_box(direct::compile::<T>(c, &m, entry, 1, true));
+        }
+    };
+    if let Some(n) = std::env::var("ROUNDS").ok().and_then(|s| s.parse::<usize>().ok()) {
+        (0..n).for_each(|_| round());
+        return;
+    }
+    let secs = std::env::var("SECS").ok().and_then(|s| s.parse().ok()).unwrap_or(3.0);
+    let t = time_per_call(Duration::from_secs_f64(secs), round);
+    println!("{:.2} us per program", t / 32.0 * 1e6);
+}
+
 fn main() {
-    // `-- profile`: only `direct::compile` at 256 f32 instructions for ~3 s (for perf).
     if std::env::args().nth(1).as_deref() == Some("profile") {
-        let m = bench_machine(Kind::F32);
-        let entry = Entry::Fused(FitnessSpec::scaled_mse().terms());
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
-        let codes: Vec<_> = (0..32).map(|_| effective_program(&m, 256, &mut rng)).collect();
-        let secs = std::env::var("SECS").ok().and_then(|s| s.parse().ok()).unwrap_or(3.0);
-        let t = time_per_call(Duration::from_secs_f64(secs), || {
-            for c in &codes {
-                std::hint::black_box(direct::compile::<f32>(c, &m, entry, 1, true));
-            }
-        });
-        println!("{:.2} us per program", t / 32.0 * 1e6);
+        match std::env::var("KIND").as_deref() {
+            Ok("i32") => profile::<i32>(Kind::I32),
+            _ => profile::<f32>(Kind::F32),
+        }
         return;
     }
     // `-- profile-batch`: the whole batch path at LEN (256) f32 instructions for ~3 s.

@@ -202,20 +202,96 @@ impl Asm {
     /// `vvvv` the extra source (0 when unused), `imm` a trailing immediate byte.
     #[inline(always)]
     fn vex(&mut self, op: VOp, w: bool, reg: u8, vvvv: u8, rm: Rm, imm: Option<u8>) {
-        // Fast path for the most common form, register to register with the 2-byte prefix:
-        // four bytes in one store (this encoder's cost is a large part of compile time).
-        if let Rm::Reg(x) = rm
-            && x.0 < 8
-            && !w
-            && imm.is_none()
-            && matches!(op.map, Map::M0F)
-        {
-            let prefix =
-                (((reg >> 3) ^ 1) << 7) | ((!vvvv & 0xF) << 3) | (self.l << 2) | op.pp as u8;
-            let modrm = 0xC0 | ((reg & 7) << 3) | x.0;
-            self.buf.extend_from_slice(&[0xC5, prefix, op.opcode, modrm]);
-            return;
+        // Fast paths for the forms nearly all instructions take (register or constant-pool
+        // operand, no immediate): fixed-size appends, no per-byte bookkeeping. This encoder is
+        // a large part of compile time.
+        if !w {
+            let r = ((reg >> 3) ^ 1) << 7;
+            let tail = ((!vvvv & 0xF) << 3) | (self.l << 2) | op.pp as u8;
+            let two_byte = matches!(op.map, Map::M0F);
+            // The instruction's bytes little-endian in one integer, appended in one store.
+            let (imm_n, imm) = imm.map_or((0, 0u64), |i| (1, i as u64));
+            match rm {
+                Rm::Reg(x) => {
+                    let modrm = (0xC0 | ((reg & 7) << 3) | (x.0 & 7)) as u64;
+                    let (bytes, n) = if two_byte && x.0 < 8 {
+                        let v = 0xC5 | ((r | tail) as u64) << 8 | (op.opcode as u64) << 16;
+                        (v | modrm << 24 | imm << 32, 4 + imm_n)
+                    } else {
+                        let p1 = r | 1 << 6 | ((x.0 >> 3) ^ 1) << 5 | op.map as u8;
+                        let v = 0xC4 | (p1 as u64) << 8 | (tail as u64) << 16;
+                        (v | (op.opcode as u64) << 24 | modrm << 32 | imm << 40, 5 + imm_n)
+                    };
+                    let at = self.buf.len();
+                    self.buf.extend_from_slice(&bytes.to_le_bytes());
+                    self.buf.truncate(at + n);
+                    return;
+                }
+                Rm::Mem(Mem::Const(k)) => {
+                    // RIP-relative: ModRM 00 reg 101 and a rel32, fixed up in `finish`, that
+                    // counts from the end of the instruction (after any immediate).
+                    let modrm = (((reg & 7) << 3) | 0b101) as u64;
+                    let (head, hn) = if two_byte {
+                        (
+                            0xC5 | ((r | tail) as u64) << 8
+                                | (op.opcode as u64) << 16
+                                | modrm << 24,
+                            4,
+                        )
+                    } else {
+                        let p1 = r | 0b11 << 5 | op.map as u8;
+                        let v = 0xC4 | (p1 as u64) << 8 | (tail as u64) << 16;
+                        (v | (op.opcode as u64) << 24 | modrm << 32, 5)
+                    };
+                    let at = self.buf.len();
+                    self.buf.extend_from_slice(&head.to_le_bytes());
+                    let rel_at = at + hn;
+                    self.buf.truncate(rel_at);
+                    // The rel32's four zero bytes, then the immediate.
+                    self.buf.extend_from_slice(&(imm << 32).to_le_bytes());
+                    self.buf.truncate(rel_at + 4 + imm_n);
+                    self.fixups.push((rel_at, rel_at + 4 + imm_n, k));
+                    return;
+                }
+                Rm::Mem(Mem::Base { base, index, disp }) if (-128..=127).contains(&disp) => {
+                    // [base (+ index) + disp8]: input columns and spill slots.
+                    let (bb, xb) = (base.0 >> 3, index.map_or(0, |i| i.0 >> 3));
+                    let low = base.0 & 7;
+                    let mode = if disp == 0 && low != 5 { 0 } else { 1 };
+                    let sib = index.is_some() || low == 4;
+                    let mut e = [0u8; 16];
+                    let mut n = if two_byte && bb == 0 && xb == 0 {
+                        e[..2].copy_from_slice(&[0xC5, r | tail]);
+                        2
+                    } else {
+                        let p1 = r | (xb ^ 1) << 6 | (bb ^ 1) << 5 | op.map as u8;
+                        e[..3].copy_from_slice(&[0xC4, p1, tail]);
+                        3
+                    };
+                    e[n] = op.opcode;
+                    e[n + 1] = mode << 6 | (reg & 7) << 3 | if sib { 0b100 } else { low };
+                    n += 2;
+                    if sib {
+                        e[n] = index.map_or(0b100, |i| i.0 & 7) << 3 | low;
+                        n += 1;
+                    }
+                    e[n] = disp as i8 as u8;
+                    n += mode as usize;
+                    e[n] = imm as u8;
+                    n += imm_n;
+                    let at = self.buf.len();
+                    self.buf.extend_from_slice(&e);
+                    self.buf.truncate(at + n);
+                    return;
+                }
+                Rm::Mem(Mem::Base { .. }) => {}
+            }
         }
+        self.vex_general(op, w, reg, vvvv, rm, imm);
+    }
+
+    /// Every VEX form, byte by byte: the reference the fast paths above are tested against.
+    fn vex_general(&mut self, op: VOp, w: bool, reg: u8, vvvv: u8, rm: Rm, imm: Option<u8>) {
         let rm = match rm {
             Rm::Reg(x) => RmAny::Reg(x.0),
             Rm::Mem(m) => RmAny::Mem(m),
@@ -616,6 +692,41 @@ mod tests {
         a.mov(RDI, RSI);
         // vcvtps2pd xmm0, xmm1 = c5 f8 5a c1 ; vzeroupper = c5 f8 77 ; mov rdi, rsi = 48 89 f7
         assert_eq!(a.buf, [0xC5, 0xF8, 0x5A, 0xC1, 0xC5, 0xF8, 0x77, 0x48, 0x89, 0xF7]);
+    }
+
+    #[test]
+    fn fast_paths_encode_like_the_general_encoder() {
+        let ops = [VADDPS, VPMULLD, VBLENDVPS, VCMPPS, VMOVUPS_STORE, VCVTDQ2PD];
+        let mut rms: Vec<Rm> = (0..16).map(|x| Rm::Reg(Xmm(x))).collect();
+        rms.extend([Rm::Mem(Mem::Const(0)), Rm::Mem(Mem::Const(3))]);
+        for base in [RAX, RBX, RSP, RBP, R12, R13, R15] {
+            for disp in [0, 8, -8, 127, -128] {
+                rms.push(Rm::Mem(Mem::at(base, disp)));
+                rms.push(Rm::Mem(Mem::indexed(base, RDX, disp)));
+                rms.push(Rm::Mem(Mem::indexed(base, R11, disp)));
+            }
+        }
+        let mut forms = 0;
+        for wide in [false, true] {
+            for op in ops {
+                for reg in [0, 5, 8, 15] {
+                    for vvvv in [0, 7, 9, 15] {
+                        for &rm in &rms {
+                            for imm in [None, Some(0x40)] {
+                                let mut fast = Asm::with_capacity(64, wide);
+                                let mut slow = Asm::with_capacity(64, wide);
+                                fast.vex(op, false, reg, vvvv, rm, imm);
+                                slow.vex_general(op, false, reg, vvvv, rm, imm);
+                                assert_eq!(fast.buf, slow.buf, "{reg} {vvvv} {rm:?} {imm:?}");
+                                assert_eq!(fast.fixups, slow.fixups, "{rm:?} {imm:?}");
+                                forms += 1;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(forms > 10_000);
     }
 
     #[test]

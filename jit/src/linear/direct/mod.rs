@@ -111,14 +111,104 @@ const SCRATCH2: Xmm = Xmm(14);
 
 const NEVER: u32 = u32::MAX;
 
-#[derive(Clone, Copy, PartialEq)]
+/// Register fields are 5 bits: arrays of this size index without bounds checks (`& 31`).
+const REGS: usize = 32;
+/// [`Dec::b`] when the second operand is not a register (an immediate, or a unary op's).
+const NO_REG: u8 = REGS as u8;
+
+#[derive(Clone, Copy)]
 enum Loc<T> {
     Const(T),
     /// The untouched input column `k`.
-    Input(usize),
+    Input(u8),
     /// Computed: per group in an xmm register and/or its spill slot.
     Dyn,
 }
+
+impl<T> Loc<T> {
+    #[inline(always)]
+    fn is_dyn(&self) -> bool {
+        matches!(self, Loc::Dyn)
+    }
+}
+
+/// An instruction decoded once for the passes below: the operand-kind matches are
+/// data-dependent branches (mispredicted about half the time on random programs), so each
+/// is taken once per instruction rather than once per pass.
+#[derive(Clone, Copy)]
+struct Dec<T> {
+    op: Op,
+    dst: u8,
+    a: u8,
+    /// The second source register, or [`NO_REG`].
+    b: u8,
+    /// The second operand's value when it is not a register (0 for unary ops).
+    b_const: T,
+}
+
+/// The instructions decoded, and the bit set of registers they read.
+fn decode<T: JitValue>(code: &[Instr], machine: &MachineSpec) -> (Vec<Dec<T>>, u64) {
+    let mut read = 0u64;
+    let dec = code
+        .iter()
+        .map(|i| {
+            // Selects, not a three-way branch on random data.
+            let (is_reg, field) = match i.src2 {
+                Operand::Reg(r) => (true, r as u16),
+                Operand::Imm(v) => (false, v),
+            };
+            let none = is_reg | i.op.is_unary();
+            let b = if is_reg && !i.op.is_unary() { field as u8 } else { NO_REG };
+            // Constant 0 exists on every machine (the f32 table is never empty).
+            let imm = T::immediate(if none { 0 } else { field }, &machine.constants);
+            let b_const = if none { T::default() } else { imm };
+            read |= 1 << i.src1 | 1 << b;
+            Dec { op: i.op, dst: i.dst, a: i.src1, b, b_const }
+        })
+        .collect();
+    (dec, read & u32::MAX as u64)
+}
+
+/// Whether `op` commutes (a memory first operand can be swapped to second place).
+fn commutes(kind: Kind, op: Op) -> bool {
+    let mask = match kind {
+        Kind::F32 => 1 << Op::Add as u32 | 1 << Op::Mul as u32,
+        Kind::I32 => {
+            1 << Op::Add as u32
+                | 1 << Op::Mul as u32
+                | 1 << Op::And as u32
+                | 1 << Op::Or as u32
+                | 1 << Op::Xor as u32
+        }
+    };
+    mask >> op as u32 & 1 != 0
+}
+
+/// The one VEX instruction of each operation that needs no more (`Div` only by a constant),
+/// by `Op` discriminant: a table load where a `match` would be a mispredicted indirect jump.
+const fn simple_ops(kind: Kind) -> [Option<asm::VOp>; Op::ALL.len()] {
+    use asm::*;
+    let mut t = [None; Op::ALL.len()];
+    match kind {
+        Kind::F32 => {
+            t[Op::Add as usize] = Some(VADDPS);
+            t[Op::Sub as usize] = Some(VSUBPS);
+            t[Op::Mul as usize] = Some(VMULPS);
+            t[Op::Div as usize] = Some(VDIVPS);
+        }
+        Kind::I32 => {
+            t[Op::Add as usize] = Some(VPADDD);
+            t[Op::Sub as usize] = Some(VPSUBD);
+            t[Op::Mul as usize] = Some(VPMULLD);
+            t[Op::And as usize] = Some(VPAND);
+            t[Op::Or as usize] = Some(VPOR);
+            t[Op::Xor as usize] = Some(VPXOR);
+        }
+    }
+    t
+}
+const SIMPLE_F32: [Option<asm::VOp>; Op::ALL.len()] = simple_ops(Kind::F32);
+const SIMPLE_I32: [Option<asm::VOp>; Op::ALL.len()] = simple_ops(Kind::I32);
 
 #[derive(Clone, Copy, Default)]
 struct Val {
@@ -134,10 +224,12 @@ struct Compiler<'a, T> {
     groups: usize,
     /// Bytes per vector: 16 (xmm) or 32 (ymm).
     vbytes: usize,
-    locs: Vec<Loc<T>>,
-    vals: Vec<[Val; MAX_GROUPS]>,
+    locs: [Loc<T>; REGS],
+    vals: [[Val; MAX_GROUPS]; REGS],
     /// Owner (machine register, group) of each allocatable xmm.
-    owner: [Option<(u8, u8)>; ALLOCATABLE as usize],
+    owner: [Option<(u8, u8)>; 16],
+    /// Bit `x` set: allocatable xmm `x` has an owner.
+    taken: u16,
     pool: Vec<[u32; 8]>,
     /// `(bits, pool index)` of the splat entries.
     splats: Vec<(u32, u32)>,
@@ -183,18 +275,28 @@ impl<T: JitValue> Compiler<'_, T> {
         Mem::at(asm::RSP, (self.vbytes * (r as usize * self.groups + g)) as i32)
     }
 
+    #[inline(always)]
+    fn loc(&self, r: u8) -> Loc<T> {
+        self.locs[r as usize & (REGS - 1)]
+    }
+
+    #[inline(always)]
+    fn val(&mut self, r: u8, g: usize) -> &mut Val {
+        &mut self.vals[r as usize & (REGS - 1)][g & (MAX_GROUPS - 1)]
+    }
+
     /// Where the value of register `r` for group `g` can be read now.
     #[inline(always)]
     fn operand(&mut self, r: u8, g: usize) -> Rm {
-        match self.locs[r as usize] {
+        match self.loc(r) {
             Loc::Const(c) => Rm::Mem(self.splat(c.bits())),
             Loc::Input(k) => Rm::Mem(Mem::indexed(
-                self.columns[k].expect("column register of a read input"),
+                self.columns[k as usize].expect("column register of a read input"),
                 OFF,
                 (self.vbytes * g) as i32,
             )),
             Loc::Dyn => {
-                let v = self.vals[r as usize][g];
+                let v = *self.val(r, g);
                 match v.reg {
                     Some(x) => Rm::Reg(Xmm(x)),
                     None => {
@@ -208,11 +310,10 @@ impl<T: JitValue> Compiler<'_, T> {
 
     /// A free allocatable register not in `keep`, evicting the value read furthest ahead.
     fn alloc(&mut self, keep: &[Option<Xmm>; 2]) -> Xmm {
-        let kept = keep.iter().flatten().fold(0u32, |m, x| m | 1 << x.0);
-        for x in 0..ALLOCATABLE {
-            if self.owner[x as usize].is_none() && kept & 1 << x == 0 {
-                return Xmm(x);
-            }
+        let kept = keep.iter().flatten().fold(0u16, |m, x| m | 1 << x.0);
+        let free = !(self.taken | kept) & ((1 << ALLOCATABLE) - 1);
+        if free != 0 {
+            return Xmm(free.trailing_zeros() as u8);
         }
         let victim = (0..ALLOCATABLE)
             .filter(|&x| kept & 1 << x == 0)
@@ -222,6 +323,7 @@ impl<T: JitValue> Compiler<'_, T> {
             })
             .expect("at most two registers are kept");
         let (r, g) = self.owner[victim as usize].take().expect("taken");
+        self.taken &= !(1 << victim);
         let v = &mut self.vals[r as usize][g as usize];
         v.reg = None;
         if !v.spilled {
@@ -234,20 +336,29 @@ impl<T: JitValue> Compiler<'_, T> {
 
     /// Forgets every group's value of machine register `r`.
     fn kill(&mut self, r: u8) {
-        if self.locs[r as usize] == Loc::Dyn {
+        if self.loc(r).is_dyn() {
             for g in 0..self.groups {
-                if let Some(x) = self.vals[r as usize][g].reg {
+                if let Some(x) = self.val(r, g).reg {
                     self.free(Xmm(x));
                 }
-                self.vals[r as usize][g] = Val::default();
+                *self.val(r, g) = Val::default();
             }
         }
     }
 
+    #[inline(always)]
     fn free(&mut self, x: Xmm) {
-        if let Some((r, g)) = self.owner[x.0 as usize].take() {
-            self.vals[r as usize][g as usize].reg = None;
+        if let Some((r, g)) = self.owner[x.0 as usize & 15].take() {
+            self.taken &= !(1 << x.0);
+            self.val(r, g as usize).reg = None;
         }
+    }
+
+    /// Gives allocatable `x` to group `g` of machine register `r`.
+    #[inline(always)]
+    fn own(&mut self, x: Xmm, r: u8, g: usize) {
+        self.owner[x.0 as usize & 15] = Some((r, g as u8));
+        self.taken |= 1 << x.0;
     }
 
     /// `a` in a register: itself, or loaded into `d`.
@@ -265,27 +376,15 @@ impl<T: JitValue> Compiler<'_, T> {
     /// Emits `d = op(a, b)` for one group. `b_const` is the second operand if constant.
     fn emit(&mut self, op: Op, d: Xmm, a: Rm, b: Rm, b_const: Option<T>) {
         use asm::*;
-        let commutes = matches!(
-            (T::KIND, op),
-            (_, Op::Add | Op::Mul) | (Kind::I32, Op::And | Op::Or | Op::Xor)
-        );
-        let simple = match (T::KIND, op) {
-            (Kind::F32, Op::Add) => Some(VADDPS),
-            (Kind::F32, Op::Sub) => Some(VSUBPS),
-            (Kind::F32, Op::Mul) => Some(VMULPS),
-            (Kind::F32, Op::Div) if b_const.is_some() => Some(VDIVPS),
-            (Kind::I32, Op::Add) => Some(VPADDD),
-            (Kind::I32, Op::Sub) => Some(VPSUBD),
-            (Kind::I32, Op::Mul) => Some(VPMULLD),
-            (Kind::I32, Op::And) => Some(VPAND),
-            (Kind::I32, Op::Or) => Some(VPOR),
-            (Kind::I32, Op::Xor) => Some(VPXOR),
-            _ => None,
+        let table = match T::KIND {
+            Kind::F32 => &SIMPLE_F32,
+            Kind::I32 => &SIMPLE_I32,
         };
+        let simple = table[op as usize].filter(|_| op != Op::Div || b_const.is_some());
         if let Some(vop) = simple {
             // A memory first operand would need a load; a commutative op takes it second.
             let (a, b) = match (a, b) {
-                (Rm::Mem(_), Rm::Reg(_)) if commutes => (b, a),
+                (Rm::Mem(_), Rm::Reg(_)) if commutes(T::KIND, op) => (b, a),
                 _ => (a, b),
             };
             let ra = self.in_reg(d, a);
@@ -351,33 +450,25 @@ impl<T: JitValue> Compiler<'_, T> {
 }
 
 /// Next-use links of straight-line code: for instruction `i`, the next read of the value it
-/// defines, and of each value it reads (`NEVER` when dead). Outputs are read at `code.len()`.
-fn next_uses(
-    code: &[Instr],
-    registers: usize,
-    live_out: impl Iterator<Item = usize>,
-) -> (Vec<u32>, Vec<[u32; 2]>) {
-    debug_assert!(registers <= 32, "machines have at most 32 registers");
-    let mut last = [NEVER; 32];
+/// defines, and of each value it reads (`NEVER` when dead; undefined for a `NO_REG` operand).
+/// Outputs are read at `code.len()`.
+fn next_uses<T>(code: &[Dec<T>], live_out: impl Iterator<Item = usize>) -> Vec<[u32; 3]> {
+    // Slot `NO_REG` absorbs the reads of non-register operands without a branch.
+    let mut last = [NEVER; REGS + 1];
     for r in live_out {
         last[r] = code.len() as u32;
     }
-    let mut def = vec![NEVER; code.len()];
-    let mut src = vec![[NEVER; 2]; code.len()];
-    for (i, ins) in code.iter().enumerate().rev() {
-        def[i] = last[ins.dst as usize];
-        last[ins.dst as usize] = NEVER;
-        let reads = analysis::operands(ins);
-        for (k, r) in reads.iter().enumerate() {
-            if let Some(r) = r {
-                src[i][k] = last[*r as usize];
-            }
-        }
-        for r in reads.into_iter().flatten() {
-            last[r as usize] = i as u32;
-        }
+    let mut links = vec![[NEVER; 3]; code.len()];
+    for (i, (ins, link)) in code.iter().zip(links.iter_mut()).enumerate().rev() {
+        let (d, a, b) = (ins.dst as usize & 31, ins.a as usize & 31, (ins.b as usize).min(REGS));
+        link[0] = last[d];
+        last[d] = NEVER;
+        link[1] = last[a];
+        link[2] = last[b];
+        last[a] = i as u32;
+        last[b] = i as u32;
     }
-    (def, src)
+    links
 }
 
 /// Compiles `code` (the effective instructions of a program valid on `machine`) to a
@@ -394,14 +485,19 @@ pub fn compile<T: JitValue>(
 ) -> Option<CodeBytes> {
     assert!((1..=MAX_GROUPS).contains(&groups));
     let ops = ops(T::KIND);
-    let used = analysis::used_inputs(code, machine);
-    if !code.iter().all(|i| ops.contains(&i.op))
-        || columns_needed(&used, machine, entry) > COLUMN_REGS.len()
-    {
+    if !code.iter().all(|i| ops.contains(&i.op)) {
+        return None;
+    }
+    let (dec, read) = decode::<T>(code, machine);
+    let first_input = machine.first_input();
+    let used: Vec<bool> =
+        (0..machine.inputs.len()).map(|k| read >> (first_input + k) & 1 != 0).collect();
+    if columns_needed(&used, machine, entry) > COLUMN_REGS.len() {
         return None;
     }
     let first_output = machine.first_output();
     let registers = machine.register_count();
+    debug_assert!(registers <= REGS, "machines have at most 32 registers");
     let vbytes = if wide { 32 } else { 16 };
 
     // Column registers: the inputs read, in column order, then the outputs.
@@ -426,9 +522,10 @@ pub fn compile<T: JitValue>(
         a: Asm::with_capacity(256 + code.len() * (groups + loops - 1) * 24, wide),
         groups,
         vbytes,
-        locs: Vec::with_capacity(registers),
-        vals: vec![[Val::default(); MAX_GROUPS]; registers],
-        owner: [None; ALLOCATABLE as usize],
+        locs: [Loc::Dyn; REGS],
+        vals: [[Val::default(); MAX_GROUPS]; REGS],
+        owner: [None; 16],
+        taken: 0,
         pool: Vec::new(),
         splats: Vec::new(),
         columns: &columns,
@@ -467,15 +564,15 @@ pub fn compile<T: JitValue>(
         Entry::Predict => (0..machine.outputs.len()).map(|o| first_output + o).collect(),
         Entry::Fused(_) => vec![first_output],
     };
-    let (def_next, src_next) = next_uses(code, registers, live_out.iter().copied());
-    let links = (&def_next[..], &src_next[..]);
+    let links = next_uses(&dec, live_out.iter().copied());
+    let code = (&dec[..], &links[..]);
     if loops == 1 {
         // while off < n: `groups` vectors of cases.
         c.a.test(N_BYTES);
         let skip = c.a.jz_forward();
         c.a.zero(OFF);
         let top = c.a.pos();
-        c.iteration(code, machine, entry, links, &outputs);
+        c.iteration(code, machine, entry, &outputs);
         c.a.add_imm(OFF, (vbytes * groups) as i32);
         c.a.cmp(OFF, N_BYTES);
         c.a.jb_back(top);
@@ -488,7 +585,7 @@ pub fn compile<T: JitValue>(
         c.a.cmp(TMP, N_BYTES);
         let skip_main = c.a.jcc_forward(asm::Cc::A);
         let top = c.a.pos();
-        c.iteration(code, machine, entry, links, &outputs);
+        c.iteration(code, machine, entry, &outputs);
         c.a.add_imm(OFF, step);
         c.a.lea(TMP, Mem::at(OFF, step));
         c.a.cmp(TMP, N_BYTES);
@@ -498,7 +595,7 @@ pub fn compile<T: JitValue>(
         let done = c.a.jcc_forward(asm::Cc::Ae);
         c.groups = 1;
         let top = c.a.pos();
-        c.iteration(code, machine, entry, links, &outputs);
+        c.iteration(code, machine, entry, &outputs);
         c.a.add_imm(OFF, vbytes as i32);
         c.a.cmp(OFF, N_BYTES);
         c.a.jb_back(top);
@@ -521,62 +618,68 @@ impl<T: JitValue> Compiler<'_, T> {
     /// outputs (stored, or reduced against the target). Register state starts afresh.
     fn iteration(
         &mut self,
-        code: &[Instr],
+        (code, links): (&[Dec<T>], &[[u32; 3]]),
         machine: &MachineSpec,
         entry: Entry,
-        (def_next, src_next): (&[u32], &[[u32; 2]]),
         outputs: &[Gpr],
     ) {
         let c = self;
         let groups = c.groups;
         let first_input = machine.first_input();
         let first_output = machine.first_output();
-        c.locs.clear();
-        c.locs.extend((0..machine.register_count()).map(|r| {
-            if r < first_input { Loc::Const(T::default()) } else { Loc::Input(r - first_input) }
-        }));
+        for (r, loc) in c.locs.iter_mut().enumerate().take(machine.register_count()) {
+            *loc = if r < first_input {
+                Loc::Const(T::default())
+            } else {
+                Loc::Input((r - first_input) as u8)
+            };
+        }
         c.vals.iter_mut().for_each(|v| *v = [Val::default(); MAX_GROUPS]);
-        c.owner = [None; ALLOCATABLE as usize];
+        c.owner = [None; 16];
+        c.taken = 0;
 
         // Body: instruction-major, so the groups' independent chains interleave.
-        for (i, ins) in code.iter().enumerate() {
-            let a_loc = c.locs[ins.src1 as usize];
-            let (b_loc, b_reg) = match (ins.op.is_unary(), ins.src2) {
-                (true, _) => (Loc::Const(T::default()), None),
-                (false, Operand::Imm(v)) => (Loc::Const(T::immediate(v, &machine.constants)), None),
-                (false, Operand::Reg(r)) => (c.locs[r as usize], Some(r)),
+        for (ins, link) in code.iter().zip(links) {
+            let a_loc = c.loc(ins.a);
+            let b_reg = (ins.b != NO_REG).then_some(ins.b);
+            let b_loc = match b_reg {
+                Some(r) => c.loc(r),
+                None => Loc::Const(ins.b_const),
             };
             let constant = |l: Loc<T>| match l {
                 Loc::Const(c) => Some(c),
                 _ => None,
             };
-            let folded = analysis::fold(ins.op, constant(a_loc), constant(b_loc));
             let b_const = constant(b_loc);
             let dst = ins.dst;
-            if let Some(v) = folded {
+            if let Some(v) = analysis::fold(ins.op, constant(a_loc), b_const) {
                 c.kill(dst);
-                c.locs[dst as usize] = Loc::Const(v);
+                c.locs[dst as usize & (REGS - 1)] = Loc::Const(v);
                 continue;
             }
+            let (a_dyn, b_dyn) = (a_loc.is_dyn(), b_loc.is_dyn());
             for g in 0..groups {
-                let a = c.operand(ins.src1, g);
+                let a = c.operand(ins.a, g);
                 let b = match b_reg {
                     Some(r) => c.operand(r, g),
-                    None => Rm::Mem(c.splat(b_const.unwrap_or_default().bits())),
+                    None => Rm::Mem(c.splat(ins.b_const.bits())),
                 };
                 // Sources whose value dies here give their register up after the op.
                 let mut dying: [Option<Xmm>; 2] = [None; 2];
-                for (k, (r, rm)) in [(Some(ins.src1), a), (b_reg, b)].into_iter().enumerate() {
-                    let Some(r) = r else { continue };
-                    if c.locs[r as usize] != Loc::Dyn {
-                        continue;
-                    }
-                    let v = &mut c.vals[r as usize][g];
-                    v.next_use = src_next[i][k];
-                    if v.next_use == NEVER
-                        && let Rm::Reg(x) = rm
+                if a_dyn {
+                    c.val(ins.a, g).next_use = link[1];
+                    if link[1] == NEVER
+                        && let Rm::Reg(x) = a
                     {
-                        dying[k] = Some(x);
+                        dying[0] = Some(x);
+                    }
+                }
+                if b_dyn && let Some(r) = b_reg {
+                    c.val(r, g).next_use = link[2];
+                    if link[2] == NEVER
+                        && let Rm::Reg(x) = b
+                    {
+                        dying[1] = Some(x);
                     }
                 }
                 let reg_of = |rm: Rm| match rm {
@@ -591,22 +694,24 @@ impl<T: JitValue> Compiler<'_, T> {
                     _ => c.alloc(&keep),
                 };
                 c.emit(ins.op, d, a, b, b_const);
-                for x in dying.into_iter().flatten() {
+                if let Some(x) = dying[0] {
+                    c.free(x);
+                }
+                if let Some(x) = dying[1] {
                     c.free(x);
                 }
                 // The destination's old value (this group's) is dead now: its reads came first.
-                if c.locs[dst as usize] == Loc::Dyn
-                    && let Some(x) = c.vals[dst as usize][g].reg
+                if c.loc(dst).is_dyn()
+                    && let Some(x) = c.val(dst, g).reg
                 {
                     c.free(Xmm(x));
                 }
                 c.free(d);
-                c.owner[d.0 as usize] = Some((dst, g as u8));
+                c.own(d, dst, g);
                 // `locs[dst]` changes only after all groups, which may still read the old value.
-                c.vals[dst as usize][g] =
-                    Val { reg: Some(d.0), spilled: false, next_use: def_next[i] };
+                *c.val(dst, g) = Val { reg: Some(d.0), spilled: false, next_use: link[0] };
             }
-            c.locs[dst as usize] = Loc::Dyn;
+            c.locs[dst as usize & (REGS - 1)] = Loc::Dyn;
         }
 
         // Outputs.
