@@ -253,11 +253,17 @@ impl Asm {
                     self.fixups.push((rel_at, rel_at + 4 + imm_n, k));
                     return;
                 }
-                Rm::Mem(Mem::Base { base, index, disp }) if (-128..=127).contains(&disp) => {
-                    // [base (+ index) + disp8]: input columns and spill slots.
+                Rm::Mem(Mem::Base { base, index, disp }) => {
+                    // [base (+ index) + disp]: input columns, spill slots, the epilogue's sums.
                     let (bb, xb) = (base.0 >> 3, index.map_or(0, |i| i.0 >> 3));
                     let low = base.0 & 7;
-                    let mode = if disp == 0 && low != 5 { 0 } else { 1 };
+                    let mode = if disp == 0 && low != 5 {
+                        0
+                    } else if (-128..=127).contains(&disp) {
+                        1
+                    } else {
+                        2
+                    };
                     let sib = index.is_some() || low == 4;
                     let mut e = [0u8; 16];
                     let mut n = if two_byte && bb == 0 && xb == 0 {
@@ -275,8 +281,9 @@ impl Asm {
                         e[n] = index.map_or(0b100, |i| i.0 & 7) << 3 | low;
                         n += 1;
                     }
-                    e[n] = disp as i8 as u8;
-                    n += mode as usize;
+                    // disp8 or disp32 (little-endian, so its low byte is the disp8).
+                    e[n..n + 4].copy_from_slice(&disp.to_le_bytes());
+                    n += [0, 1, 4][mode as usize];
                     e[n] = imm as u8;
                     n += imm_n;
                     let at = self.buf.len();
@@ -284,7 +291,6 @@ impl Asm {
                     self.buf.truncate(at + n);
                     return;
                 }
-                Rm::Mem(Mem::Base { .. }) => {}
             }
         }
         self.vex_general(op, w, reg, vvvv, rm, imm);
@@ -700,7 +706,7 @@ mod tests {
         let mut rms: Vec<Rm> = (0..16).map(|x| Rm::Reg(Xmm(x))).collect();
         rms.extend([Rm::Mem(Mem::Const(0)), Rm::Mem(Mem::Const(3))]);
         for base in [RAX, RBX, RSP, RBP, R12, R13, R15] {
-            for disp in [0, 8, -8, 127, -128] {
+            for disp in [0, 8, -8, 127, -128, 128, -129, 0x1234, -0x1234] {
                 rms.push(Rm::Mem(Mem::at(base, disp)));
                 rms.push(Rm::Mem(Mem::indexed(base, RDX, disp)));
                 rms.push(Rm::Mem(Mem::indexed(base, R11, disp)));

@@ -484,15 +484,18 @@ pub fn compile<T: JitValue>(
     wide: bool,
 ) -> Option<CodeBytes> {
     assert!((1..=MAX_GROUPS).contains(&groups));
-    let ops = ops(T::KIND);
-    if !code.iter().all(|i| ops.contains(&i.op)) {
+    let ops = ops(T::KIND).iter().fold(0u32, |m, &op| m | 1 << op as u32);
+    if code.iter().any(|i| ops >> i.op as u32 & 1 == 0) {
         return None;
     }
     let (dec, read) = decode::<T>(code, machine);
     let first_input = machine.first_input();
-    let used: Vec<bool> =
-        (0..machine.inputs.len()).map(|k| read >> (first_input + k) & 1 != 0).collect();
-    if columns_needed(&used, machine, entry) > COLUMN_REGS.len() {
+    let mut used = [false; REGS];
+    let used = &mut used[..machine.inputs.len()];
+    for (k, u) in used.iter_mut().enumerate() {
+        *u = read >> (first_input + k) & 1 != 0;
+    }
+    if columns_needed(used, machine, entry) > COLUMN_REGS.len() {
         return None;
     }
     let first_output = machine.first_output();
@@ -502,8 +505,11 @@ pub fn compile<T: JitValue>(
 
     // Column registers: the inputs read, in column order, then the outputs.
     let mut regs = COLUMN_REGS.iter().copied();
-    let columns: Vec<Option<Gpr>> =
-        used.iter().map(|&u| if u { regs.next() } else { None }).collect();
+    let mut columns = [None; REGS];
+    for (col, &u) in columns.iter_mut().zip(used.iter()) {
+        *col = if u { regs.next() } else { None };
+    }
+    let columns = &columns[..used.len()];
     let outputs: Vec<Gpr> = match entry {
         Entry::Predict => regs.take(machine.outputs.len()).collect(),
         Entry::Fused(_) => Vec::new(),
@@ -528,7 +534,7 @@ pub fn compile<T: JitValue>(
         taken: 0,
         pool: Vec::new(),
         splats: Vec::new(),
-        columns: &columns,
+        columns,
         frame_slots,
     };
 
@@ -627,14 +633,15 @@ impl<T: JitValue> Compiler<'_, T> {
         let groups = c.groups;
         let first_input = machine.first_input();
         let first_output = machine.first_output();
-        for (r, loc) in c.locs.iter_mut().enumerate().take(machine.register_count()) {
+        for (r, loc) in c.locs[..machine.register_count()].iter_mut().enumerate() {
             *loc = if r < first_input {
                 Loc::Const(T::default())
             } else {
                 Loc::Input((r - first_input) as u8)
             };
         }
-        c.vals.iter_mut().for_each(|v| *v = [Val::default(); MAX_GROUPS]);
+        let registers = machine.register_count();
+        c.vals[..registers].iter_mut().for_each(|v| *v = [Val::default(); MAX_GROUPS]);
         c.owner = [None; 16];
         c.taken = 0;
 
