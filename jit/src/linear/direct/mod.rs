@@ -133,8 +133,8 @@ impl<T> Loc<T> {
 }
 
 /// An instruction decoded once for the passes below: the operand-kind matches are
-/// data-dependent branches (mispredicted about half the time on random programs), so each
-/// is taken once per instruction rather than once per pass.
+/// data-dependent branches (often mispredicted on random programs), so each is taken once
+/// per instruction rather than once per pass.
 #[derive(Clone, Copy)]
 struct Dec<T> {
     op: Op,
