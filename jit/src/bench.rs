@@ -79,6 +79,12 @@ pub struct CompileCost {
     pub break_even_cases: f64,
     /// The same against the scalar interpreter.
     pub break_even_cases_vs_scalar: f64,
+    /// The smallest case count at which compiling and running (one compile per evaluation)
+    /// was measured faster than the batched interpreter, found by bisection over
+    /// `1..=max cases` (`None` if not even at the largest). `break_even_cases` models the
+    /// interpreter by its per-case cost at the largest count; this measures both at `n`,
+    /// per-call costs included.
+    pub crossing_cases: Option<usize>,
 }
 
 /// Parallel scoring throughput, 1 thread vs `threads`.
@@ -186,6 +192,28 @@ pub fn time_per_call(budget: Duration, mut f: impl FnMut()) -> f64 {
         calls += 1;
     }
     start.elapsed().as_secs_f64() / calls as f64
+}
+
+/// The smallest `n` in `1..=max` with `wins(n)`, by bisection on a log scale to within 5 %,
+/// assuming `wins` is monotone (`None` if `wins(max)` is false).
+pub fn crossing(max: usize, mut wins: impl FnMut(usize) -> bool) -> Option<usize> {
+    if max == 0 || !wins(max) {
+        return None;
+    }
+    if wins(1) {
+        return Some(1);
+    }
+    // wins(lo) is false, wins(hi) true.
+    let (mut lo, mut hi) = (1usize, max);
+    while hi - lo > 1 && (hi - lo) * 20 > lo {
+        let mid = (((lo * hi) as f64).sqrt() as usize).clamp(lo + 1, hi - 1);
+        if wins(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Some(hi)
 }
 
 fn one_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {
@@ -299,6 +327,25 @@ fn run_machine<T: JitValue>(
                 speedup_vs_batched: b / j,
             });
         }
+        // The measured crossing: bisection on n, both sides timed at n, alternately, best of 2.
+        let jit_wins = |n: usize| {
+            let cases = take(n);
+            let compiled: Vec<CompiledProgram<T>> =
+                jit.compile_for_cases::<T>(&machine, &slices, entry, n).expect("compiles");
+            let (mut b, mut j) = (f64::INFINITY, f64::INFINITY);
+            for _ in 0..2 {
+                b = b.min(one_thread(|| {
+                    time_per_call(budget, || {
+                        sink(prepared.iter().map(|p| p.sums_batched(&cases, &spec)))
+                    })
+                }));
+                j = j.min(one_thread(|| {
+                    time_per_call(budget, || sink(compiled.iter().map(|p| p.sums(&cases))))
+                }));
+            }
+            j + c1 * codes.len() as f64 <= b
+        };
+        let crossing = crossing(max_cases, jit_wins);
         // Per-case cost from the largest case count, per program.
         let progs = codes.len() as f64;
         let gain = (per_case.1 - per_case.2) / progs;
@@ -315,6 +362,7 @@ fn run_machine<T: JitValue>(
             } else {
                 f64::INFINITY
             },
+            crossing_cases: crossing,
         });
     }
     // Thread scaling: a population of compiled programs at 256 instructions × 10k cases.
@@ -382,24 +430,35 @@ impl fmt::Display for BenchReport {
         }
         writeln!(
             f,
-            "\nCompile cost per program (batch of 32) and break-even cases vs each interpreter"
+            "\nCompile cost per program (batch of 32) and break-even cases: modelled from per-case \
+             costs at the largest count (vs each interpreter), and measured (the smallest count \
+             at which compile + JIT beat the batched interpreter, by bisection)"
         )?;
         writeln!(
             f,
-            "{:<4} {:>5} | {:>10} {:>12} {:>14} | {:>10} {:>10}",
-            "mach", "len", "µs 1 thr", "µs all thr", "µs cranelift", "batched", "scalar"
+            "{:<4} {:>5} | {:>10} {:>12} {:>14} | {:>10} {:>10} | {:>10}",
+            "mach",
+            "len",
+            "µs 1 thr",
+            "µs all thr",
+            "µs cranelift",
+            "batched",
+            "scalar",
+            "measured"
         )?;
         for c in &self.compile {
+            let measured = c.crossing_cases.map_or("never".to_string(), |n| n.to_string());
             writeln!(
                 f,
-                "{:<4} {:>5} | {:>10.1} {:>12.1} {:>14.1} | {:>10.0} {:>10.0}",
+                "{:<4} {:>5} | {:>10.1} {:>12.1} {:>14.1} | {:>10.0} {:>10.0} | {:>10}",
                 c.machine.name(),
                 c.length,
                 c.us_per_program_1_thread,
                 c.us_per_program_all_threads,
                 c.us_per_program_cranelift,
                 c.break_even_cases,
-                c.break_even_cases_vs_scalar
+                c.break_even_cases_vs_scalar,
+                measured
             )?;
         }
         writeln!(f, "\nThread scaling (scoring a compiled population)")?;
@@ -417,5 +476,27 @@ impl fmt::Display for BenchReport {
             )?;
         }
         write!(f, "\n(total {:.1} s)", self.seconds)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::crossing;
+
+    #[test]
+    fn crossing_finds_a_monotone_threshold_within_five_percent() {
+        for t in [2usize, 3, 17, 100, 137, 999, 4096, 9999] {
+            let mut calls = 0;
+            let n = crossing(10_000, |n| {
+                calls += 1;
+                n >= t
+            })
+            .expect("wins at the largest count");
+            assert!(n >= t && n <= t + t / 20 + 1, "threshold {t}: found {n}");
+            assert!(calls <= 20, "threshold {t}: {calls} probes");
+        }
+        assert_eq!(crossing(10_000, |_| true), Some(1));
+        assert_eq!(crossing(10_000, |n| n > 10_000), None);
+        assert_eq!(crossing(0, |_| true), None);
     }
 }

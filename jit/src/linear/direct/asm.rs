@@ -265,29 +265,31 @@ impl Asm {
                         2
                     };
                     let sib = index.is_some() || low == 4;
-                    let mut e = [0u8; 16];
-                    let mut n = if two_byte && bb == 0 && xb == 0 {
-                        e[..2].copy_from_slice(&[0xC5, r | tail]);
-                        2
+                    // Built in registers, not in a stack array: a 16-byte reload of bytes
+                    // just stored one by one stalls on store forwarding.
+                    let (mut v, mut n) = if two_byte && bb == 0 && xb == 0 {
+                        (0xC5 | ((r | tail) as u64) << 8, 2)
                     } else {
                         let p1 = r | (xb ^ 1) << 6 | (bb ^ 1) << 5 | op.map as u8;
-                        e[..3].copy_from_slice(&[0xC4, p1, tail]);
-                        3
+                        (0xC4 | (p1 as u64) << 8 | (tail as u64) << 16, 3)
                     };
-                    e[n] = op.opcode;
-                    e[n + 1] = mode << 6 | (reg & 7) << 3 | if sib { 0b100 } else { low };
+                    let modrm = mode << 6 | (reg & 7) << 3 | if sib { 0b100 } else { low };
+                    v |= (op.opcode as u64) << (8 * n) | (modrm as u64) << (8 * n + 8);
                     n += 2;
                     if sib {
-                        e[n] = index.map_or(0b100, |i| i.0 & 7) << 3 | low;
+                        let sib = index.map_or(0b100, |i| i.0 & 7) << 3 | low;
+                        v |= (sib as u64) << (8 * n);
                         n += 1;
                     }
-                    // disp8 or disp32 (little-endian, so its low byte is the disp8).
-                    e[n..n + 4].copy_from_slice(&disp.to_le_bytes());
-                    n += [0, 1, 4][mode as usize];
-                    e[n] = imm as u8;
-                    n += imm_n;
+                    // disp8 or disp32, then the immediate, in a second word.
+                    let dn = [0, 1, 4][mode as usize];
+                    let disp = disp as u32 as u64 & ((1u64 << (8 * dn)) - 1);
+                    let rest = disp | imm << (8 * dn);
                     let at = self.buf.len();
-                    self.buf.extend_from_slice(&e);
+                    self.buf.extend_from_slice(&v.to_le_bytes());
+                    self.buf.truncate(at + n);
+                    self.buf.extend_from_slice(&rest.to_le_bytes());
+                    let n = n + dn + imm_n;
                     self.buf.truncate(at + n);
                     return;
                 }
