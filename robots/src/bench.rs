@@ -43,7 +43,7 @@ pub fn run(args: &BenchArgs) -> CliResult<()> {
         config.threads = t as usize;
     }
     if !args.json {
-        eprintln!("evojit bench: measuring (about {} s) ...", if args.quick { 5 } else { 30 });
+        eprintln!("evojit bench: measuring (about {} s) ...", if args.quick { 3 } else { 15 });
     }
     let report = bench::run(&config);
     use std::io::Write as _;
