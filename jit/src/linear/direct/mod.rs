@@ -738,8 +738,11 @@ impl<T: JitValue> Compiler<'_, T> {
 }
 
 /// Adds the reduction terms of output 0 against the target into the 16 f64 lanes, case `i`
-/// of this iteration into lane `(lane_base + i) % 16`, exactly as `codegen` does. The
-/// arithmetic is 128-bit (2 f64 lanes) in wide code too, over each 4-case quarter of memory.
+/// of this iteration into lane `(lane_base + i) % 16`, exactly as `codegen` does (each lane
+/// receives its terms in case order, so the sums are the same bit for bit). It works on
+/// each 4-case quarter of memory: in wide code with one 256-bit f64 instruction per quarter
+/// (wide code takes multiples of 8 cases, so `lane_base` is a multiple of 8 and a quarter's
+/// 4 lanes never wrap around the 16), in xmm code with two 128-bit ones.
 fn fused_epilogue<T: JitValue>(c: &mut Compiler<'_, T>, out: u8, terms: Terms) {
     use asm::*;
     let groups = c.groups;
@@ -756,7 +759,7 @@ fn fused_epilogue<T: JitValue>(c: &mut Compiler<'_, T>, out: u8, terms: Terms) {
         };
     }
     let wide = c.vbytes == 32;
-    c.a.set_wide(false);
+    let halves = if wide { 1 } else { 2 };
     let widen = match T::KIND {
         Kind::F32 => VCVTPS2PD,
         Kind::I32 => VCVTDQ2PD,
@@ -776,7 +779,7 @@ fn fused_epilogue<T: JitValue>(c: &mut Compiler<'_, T>, out: u8, terms: Terms) {
         c.a.and_imm(TMP, 127);
         c.a.add(TMP, SUMS);
         let y = Mem::indexed(TARGET, OFF, (16 * q) as i32);
-        for half in 0..2 {
+        for half in 0..halves {
             let (f, yv) = (Xmm(0), Xmm(1));
             let fh = match fm {
                 Mem::Const(_) => fm,
@@ -808,5 +811,4 @@ fn fused_epilogue<T: JitValue>(c: &mut Compiler<'_, T>, out: u8, terms: Terms) {
             }
         }
     }
-    c.a.set_wide(wide);
 }
