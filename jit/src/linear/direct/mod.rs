@@ -144,6 +144,8 @@ struct Dec<T> {
     b: u8,
     /// The second operand's value when it is not a register (0 for unary ops).
     b_const: T,
+    /// Next reads of the value defined, and of the values read ([`next_uses`]).
+    link: [u32; 3],
 }
 
 /// The instructions decoded, and the bit set of registers they read.
@@ -163,7 +165,7 @@ fn decode<T: JitValue>(code: &[Instr], machine: &MachineSpec) -> (Vec<Dec<T>>, u
             let imm = T::immediate(if none { 0 } else { field }, &machine.constants);
             let b_const = if none { T::default() } else { imm };
             read |= 1 << i.src1 | 1 << b;
-            Dec { op: i.op, dst: i.dst, a: i.src1, b, b_const }
+            Dec { op: i.op, dst: i.dst, a: i.src1, b, b_const, link: [NEVER; 3] }
         })
         .collect();
     (dec, read & u32::MAX as u64)
@@ -449,26 +451,24 @@ impl<T: JitValue> Compiler<'_, T> {
     }
 }
 
-/// Next-use links of straight-line code: for instruction `i`, the next read of the value it
-/// defines, and of each value it reads (`NEVER` when dead; undefined for a `NO_REG` operand).
-/// Outputs are read at `code.len()`.
-fn next_uses<T>(code: &[Dec<T>], live_out: impl Iterator<Item = usize>) -> Vec<[u32; 3]> {
+/// Sets the next-use links of straight-line code: for instruction `i`, the next read of the
+/// value it defines, and of each value it reads (`NEVER` when dead; undefined for a `NO_REG`
+/// operand). Outputs are read at `code.len()`.
+fn next_uses<T>(code: &mut [Dec<T>], live_out: impl Iterator<Item = usize>) {
     // Slot `NO_REG` absorbs the reads of non-register operands without a branch.
     let mut last = [NEVER; REGS + 1];
     for r in live_out {
         last[r] = code.len() as u32;
     }
-    let mut links = vec![[NEVER; 3]; code.len()];
-    for (i, (ins, link)) in code.iter().zip(links.iter_mut()).enumerate().rev() {
+    for (i, ins) in code.iter_mut().enumerate().rev() {
         let (d, a, b) = (ins.dst as usize & 31, ins.a as usize & 31, (ins.b as usize).min(REGS));
-        link[0] = last[d];
+        ins.link[0] = last[d];
         last[d] = NEVER;
-        link[1] = last[a];
-        link[2] = last[b];
+        ins.link[1] = last[a];
+        ins.link[2] = last[b];
         last[a] = i as u32;
         last[b] = i as u32;
     }
-    links
 }
 
 /// Compiles `code` (the effective instructions of a program valid on `machine`) to a
@@ -488,7 +488,7 @@ pub fn compile<T: JitValue>(
     if code.iter().any(|i| ops >> i.op as u32 & 1 == 0) {
         return None;
     }
-    let (dec, read) = decode::<T>(code, machine);
+    let (mut dec, read) = decode::<T>(code, machine);
     let first_input = machine.first_input();
     let mut used = [false; REGS];
     let used = &mut used[..machine.inputs.len()];
@@ -514,8 +514,15 @@ pub fn compile<T: JitValue>(
         Entry::Predict => regs.take(machine.outputs.len()).collect(),
         Entry::Fused(_) => Vec::new(),
     };
-    let saved: Vec<Gpr> =
-        columns.iter().flatten().chain(&outputs).copied().filter(|r| r.callee_saved()).collect();
+    let mut saved = [asm::RAX; COLUMN_REGS.len()];
+    let mut n_saved = 0;
+    for &r in columns.iter().flatten().chain(&outputs) {
+        if r.callee_saved() {
+            saved[n_saved] = r;
+            n_saved += 1;
+        }
+    }
+    let saved = &saved[..n_saved];
 
     // One spill slot per (register, group), plus one per group for the fused epilogue. No
     // calls are made, so rsp needs no particular alignment.
@@ -539,7 +546,7 @@ pub fn compile<T: JitValue>(
     };
 
     // Prologue.
-    for &r in &saved {
+    for &r in saved {
         c.a.push(r);
     }
     c.a.sub_imm(asm::RSP, frame);
@@ -566,12 +573,12 @@ pub fn compile<T: JitValue>(
         }
     }
 
-    let live_out: Vec<usize> = match entry {
-        Entry::Predict => (0..machine.outputs.len()).map(|o| first_output + o).collect(),
-        Entry::Fused(_) => vec![first_output],
+    let live_out = match entry {
+        Entry::Predict => first_output..first_output + machine.outputs.len(),
+        Entry::Fused(_) => first_output..first_output + 1,
     };
-    let links = next_uses(&dec, live_out.iter().copied());
-    let code = (&dec[..], &links[..]);
+    next_uses(&mut dec, live_out);
+    let code = &dec[..];
     if loops == 1 {
         // while off < n: `groups` vectors of cases.
         c.a.test(N_BYTES);
@@ -622,13 +629,7 @@ pub fn compile<T: JitValue>(
 impl<T: JitValue> Compiler<'_, T> {
     /// One loop iteration over `self.groups` vectors of cases at `OFF`: the body, then the
     /// outputs (stored, or reduced against the target). Register state starts afresh.
-    fn iteration(
-        &mut self,
-        (code, links): (&[Dec<T>], &[[u32; 3]]),
-        machine: &MachineSpec,
-        entry: Entry,
-        outputs: &[Gpr],
-    ) {
+    fn iteration(&mut self, code: &[Dec<T>], machine: &MachineSpec, entry: Entry, outputs: &[Gpr]) {
         let c = self;
         let groups = c.groups;
         let first_input = machine.first_input();
@@ -646,7 +647,8 @@ impl<T: JitValue> Compiler<'_, T> {
         c.taken = 0;
 
         // Body: instruction-major, so the groups' independent chains interleave.
-        for (ins, link) in code.iter().zip(links) {
+        for ins in code {
+            let link = &ins.link;
             let a_loc = c.loc(ins.a);
             let b_reg = (ins.b != NO_REG).then_some(ins.b);
             let b_loc = match b_reg {
