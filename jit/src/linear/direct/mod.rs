@@ -233,7 +233,10 @@ struct Compiler<'a, T> {
     /// Bit `x` set: allocatable xmm `x` has an owner.
     taken: u16,
     pool: Vec<[u32; 8]>,
-    /// `(bits, pool index)` of the splat entries.
+    /// Open-addressed table of the splat entries: `(bits, pool index + 1)`, 0 when empty.
+    /// Sized for at most half full (a program has fewer splats than instructions, plus a
+    /// few fixed constants), because the integer machine's immediates are mostly distinct
+    /// and a linear search over them grew quadratically.
     splats: Vec<(u32, u32)>,
     columns: &'a [Option<Gpr>],
     frame_slots: usize,
@@ -247,17 +250,37 @@ impl<T: JitValue> Compiler<'_, T> {
     /// The pool entry holding `bits` in every lane.
     #[inline(always)]
     fn splat(&mut self, bits: u32) -> Mem {
-        // Splats are most pool lookups: search their 4-byte keys, not 16-byte entries.
-        let k = match self.splats.iter().find(|(b, _)| *b == bits) {
-            Some(&(_, k)) => k,
-            None => {
-                self.pool.push(splat(bits));
-                let k = (self.pool.len() - 1) as u32;
-                self.splats.push((bits, k));
-                k
+        let mask = self.splats.len() - 1;
+        let mut h = (bits.wrapping_mul(0x9E37_79B1) >> 16) as usize & mask;
+        loop {
+            match self.splats[h] {
+                (b, k) if k != 0 && b == bits => return Mem::Const(k - 1),
+                (_, 0) => break,
+                _ => h = (h + 1) & mask,
             }
-        };
-        Mem::Const(k)
+        }
+        self.pool.push(splat(bits));
+        let k = self.pool.len() as u32;
+        self.splats[h] = (bits, k);
+        // Keep the table at most half full (it is sized for that; this is the safety net).
+        if 2 * self.pool.len() > self.splats.len() {
+            self.grow_splats();
+        }
+        Mem::Const(k - 1)
+    }
+
+    #[cold]
+    fn grow_splats(&mut self) {
+        let size = 2 * self.splats.len();
+        let old = std::mem::replace(&mut self.splats, vec![(0, 0); size]);
+        let mask = self.splats.len() - 1;
+        for (bits, k) in old.into_iter().filter(|&(_, k)| k != 0) {
+            let mut h = (bits.wrapping_mul(0x9E37_79B1) >> 16) as usize & mask;
+            while self.splats[h].1 != 0 {
+                h = (h + 1) & mask;
+            }
+            self.splats[h] = (bits, k);
+        }
     }
 
     /// A pool entry holding `entry` (repeated in both halves of a 32-byte entry).
@@ -540,7 +563,7 @@ pub fn compile<T: JitValue>(
         owner: [None; 16],
         taken: 0,
         pool: Vec::new(),
-        splats: Vec::new(),
+        splats: vec![(0, 0); (2 * code.len() + 32).next_power_of_two()],
         columns,
         frame_slots,
     };
@@ -812,5 +835,39 @@ fn fused_epilogue<T: JitValue>(c: &mut Compiler<'_, T>, out: u8, terms: Terms) {
                 c.a.store(acc, x);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splat_table_finds_every_constant_again_and_grows() {
+        let columns = [None; 1];
+        let mut c = Compiler::<i32> {
+            a: Asm::with_capacity(16, true),
+            groups: 1,
+            vbytes: 32,
+            locs: [Loc::Dyn; REGS],
+            vals: [[Val::default(); MAX_GROUPS]; REGS],
+            owner: [None; 16],
+            taken: 0,
+            pool: Vec::new(),
+            // Far too small: the table must grow instead of filling up.
+            splats: vec![(0, 0); 4],
+            columns: &columns,
+            frame_slots: 0,
+        };
+        let values: Vec<u32> = (0..500u32).map(|i| i.wrapping_mul(2_654_435_761) ^ 7).collect();
+        let first: Vec<Mem> = values.iter().map(|&v| c.splat(v)).collect();
+        assert_eq!(c.pool.len(), 500);
+        assert!(c.splats.len() >= 1000, "table of {} for 500 entries", c.splats.len());
+        for (&v, &m) in values.iter().zip(&first) {
+            assert_eq!(c.splat(v), m, "{v:#x} found again at the same entry");
+            let Mem::Const(k) = m else { panic!("a pool operand") };
+            assert_eq!(c.pool[k as usize], [v; 8]);
+        }
+        assert_eq!(c.pool.len(), 500, "no duplicates added");
     }
 }
