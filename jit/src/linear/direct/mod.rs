@@ -233,10 +233,10 @@ struct Compiler<'a, T> {
     /// Bit `x` set: allocatable xmm `x` has an owner.
     taken: u16,
     pool: Vec<[u32; 8]>,
-    /// Open-addressed table of the splat entries: `(bits, pool index + 1)`, 0 when empty.
-    /// Sized for at most half full (a program has fewer splats than instructions, plus a
-    /// few fixed constants), because the integer machine's immediates are mostly distinct
-    /// and a linear search over them grew quadratically.
+    /// Open-addressed table of the splat entries: `(bits, pool index + 1)`, 0 when empty,
+    /// kept at most half full (it starts at about one slot per instruction; most programs
+    /// have far fewer constants). A table, because the integer machine's immediates are
+    /// mostly distinct and a linear search over them grew quadratically.
     splats: Vec<(u32, u32)>,
     columns: &'a [Option<Gpr>],
     frame_slots: usize,
@@ -563,7 +563,7 @@ pub fn compile<T: JitValue>(
         owner: [None; 16],
         taken: 0,
         pool: Vec::new(),
-        splats: vec![(0, 0); (2 * code.len() + 32).next_power_of_two()],
+        splats: vec![(0, 0); (code.len() + 32).next_power_of_two()],
         columns,
         frame_slots,
     };
