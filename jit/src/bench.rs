@@ -79,11 +79,11 @@ pub struct CompileCost {
     pub break_even_cases: f64,
     /// The same against the scalar interpreter.
     pub break_even_cases_vs_scalar: f64,
-    /// The smallest case count at which compiling and running (one compile per evaluation)
-    /// was measured faster than the batched interpreter, found by bisection over
-    /// `1..=max cases` (`None` if not even at the largest). `break_even_cases` models the
-    /// interpreter by its per-case cost at the largest count; this measures both at `n`,
-    /// per-call costs included.
+    /// The case count from which compiling and running (one compile per evaluation) was
+    /// measured faster than the batched interpreter at every probe (see [`crossing`];
+    /// `None` if not even at the largest). `break_even_cases` models the interpreter by its
+    /// per-case cost at the largest count; this times both at each probed count, per-call
+    /// costs included.
     pub crossing_cases: Option<usize>,
 }
 
@@ -194,17 +194,27 @@ pub fn time_per_call(budget: Duration, mut f: impl FnMut()) -> f64 {
     start.elapsed().as_secs_f64() / calls as f64
 }
 
-/// The smallest `n` in `1..=max` with `wins(n)`, by bisection on a log scale to within 5 %,
-/// assuming `wins` is monotone (`None` if `wins(max)` is false).
+/// The case count from which compiling wins: the smallest `n` in `1..=max` such that `wins`
+/// holds at `n` and at every probe above it (`None` if it fails at `max`). `wins` need not
+/// be monotone (the batched interpreter is slow on very few cases, so compiling can win at
+/// 1 case, lose at 10 and win again from 100): a scan over powers of two finds the last
+/// loss, then a bisection on a log scale narrows the step above it to within 5 %.
 pub fn crossing(max: usize, mut wins: impl FnMut(usize) -> bool) -> Option<usize> {
     if max == 0 || !wins(max) {
         return None;
     }
-    if wins(1) {
-        return Some(1);
+    let mut lo = None;
+    let mut n = max / 2;
+    while n >= 1 {
+        if !wins(n) {
+            lo = Some(n);
+            break;
+        }
+        n /= 2;
     }
+    let Some(mut lo) = lo else { return Some(1) };
     // wins(lo) is false, wins(hi) true.
-    let (mut lo, mut hi) = (1usize, max);
+    let mut hi = (2 * lo).min(max).max(lo + 1);
     while hi - lo > 1 && (hi - lo) * 20 > lo {
         let mid = (((lo * hi) as f64).sqrt() as usize).clamp(lo + 1, hi - 1);
         if wins(mid) {
@@ -327,23 +337,28 @@ fn run_machine<T: JitValue>(
                 speedup_vs_batched: b / j,
             });
         }
-        // The measured crossing: bisection on n, both sides timed at n, alternately, best of 2.
+        // The measured crossing: bisection on n, both sides timed back to back at n in three
+        // rounds; compiling wins at n if it wins two of them (a single noisy timing on this
+        // shared machine must not move the crossing).
         let jit_wins = |n: usize| {
             let cases = take(n);
             let compiled: Vec<CompiledProgram<T>> =
                 jit.compile_for_cases::<T>(&machine, &slices, entry, n).expect("compiles");
-            let (mut b, mut j) = (f64::INFINITY, f64::INFINITY);
-            for _ in 0..2 {
-                b = b.min(one_thread(|| {
-                    time_per_call(budget, || {
-                        sink(prepared.iter().map(|p| p.sums_batched(&cases, &spec)))
-                    })
-                }));
-                j = j.min(one_thread(|| {
-                    time_per_call(budget, || sink(compiled.iter().map(|p| p.sums(&cases))))
-                }));
-            }
-            j + c1 * codes.len() as f64 <= b
+            let probe = budget / 2;
+            let wins = (0..3)
+                .filter(|_| {
+                    let b = one_thread(|| {
+                        time_per_call(probe, || {
+                            sink(prepared.iter().map(|p| p.sums_batched(&cases, &spec)))
+                        })
+                    });
+                    let j = one_thread(|| {
+                        time_per_call(probe, || sink(compiled.iter().map(|p| p.sums(&cases))))
+                    });
+                    j + c1 * codes.len() as f64 <= b
+                })
+                .count();
+            wins >= 2
         };
         let crossing = crossing(max_cases, jit_wins);
         // Per-case cost from the largest case count, per program.
@@ -431,8 +446,8 @@ impl fmt::Display for BenchReport {
         writeln!(
             f,
             "\nCompile cost per program (batch of 32) and break-even cases: modelled from per-case \
-             costs at the largest count (vs each interpreter), and measured (the smallest count \
-             at which compile + JIT beat the batched interpreter, by bisection)"
+             costs at the largest count (vs each interpreter), and measured (the count from \
+             which compile + JIT beat the batched interpreter at every probe)"
         )?;
         writeln!(
             f,
@@ -493,10 +508,13 @@ mod tests {
             })
             .expect("wins at the largest count");
             assert!(n >= t && n <= t + t / 20 + 1, "threshold {t}: found {n}");
-            assert!(calls <= 20, "threshold {t}: {calls} probes");
+            assert!(calls <= 25, "threshold {t}: {calls} probes");
         }
         assert_eq!(crossing(10_000, |_| true), Some(1));
         assert_eq!(crossing(10_000, |n| n > 10_000), None);
         assert_eq!(crossing(0, |_| true), None);
+        // Not monotone: a win at very few cases does not count.
+        let n = crossing(10_000, |n| n == 1 || n >= 300).expect("wins at the largest");
+        assert!((300..=315).contains(&n), "found {n}");
     }
 }
