@@ -331,20 +331,24 @@ impl Asm {
     }
 
     /// `dst = op(a, b)` (three-operand form).
+    #[inline(always)]
     pub fn v3(&mut self, op: VOp, dst: Xmm, a: Xmm, b: Rm) {
         self.vex(op, false, dst.0, a.0, b, None);
     }
 
     /// `dst = op(src)` (two-operand form: moves, conversions, square root).
+    #[inline(always)]
     pub fn v2(&mut self, op: VOp, dst: Xmm, src: Rm) {
         self.vex(op, false, dst.0, 0, src, None);
     }
 
     /// `vmovups [mem], src`.
+    #[inline(always)]
     pub fn store(&mut self, mem: Mem, src: Xmm) {
         self.vex(VMOVUPS_STORE, false, src.0, 0, Rm::Mem(mem), None);
     }
 
+    #[inline(always)]
     pub fn load(&mut self, dst: Xmm, mem: Mem) {
         self.v2(VMOVUPS_LOAD, dst, Rm::Mem(mem));
     }
