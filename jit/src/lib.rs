@@ -27,12 +27,14 @@
 //!   pointer table in the argument block), laid out in one blob in one `JITModule` per
 //!   batch, freed when its last program is dropped.
 //!
-//! ## Measured (AMD EPYC with AVX-512, 2 cores shared; `evojit bench`)
+//! ## Measured (Intel Xeon with AVX-512, 2 cores shared; `evojit bench`, 2026-12-16)
 //!
 //! 256 instructions, fused scaled MSE, one thread: the direct tier compiles a program in
-//! ≈18-27 µs (Cranelift: ≈0.6-0.8 ms f32, 1.3-1.9 ms i32) and runs at ≈24 GPops/s on f32
-//! `+ − × ÷` and ≈38-43 on i32 at 10k cases (the batched interpreter: ≈1.9 and ≈1.9), so
-//! compiling pays from ≈100-500 cases on (see [`linear::evaluator::DIRECT_MODEL_F32`]).
+//! ≈11-14 µs including loading (Cranelift: ≈0.5 ms f32, 1.2 ms i32) and runs at ≈17-19
+//! GPops/s on f32 `+ − × ÷` (the divider's ceiling here is 22) and ≈23-33 on i32 at 10k
+//! cases (the batched interpreter: ≈2.2-3.0 and ≈1.1-2.1), so compiling pays from ≈40-440
+//! cases on, depending on length and machine (see [`linear::evaluator::DIRECT_MODEL_F32`]).
+//! The README's Performance section has the full table and the AMD EPYC figures.
 
 use std::sync::Arc;
 
