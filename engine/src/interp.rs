@@ -4,7 +4,8 @@
 //! * **scalar**: one fitness case at a time through a register array, the textbook loop;
 //! * **batched**: each instruction runs over a block of [`BLOCK`] cases held as structure of
 //!   arrays, so the per-instruction dispatch is paid once per block and the inner loops
-//!   vectorise. This is the fair baseline for the JIT.
+//!   vectorise. This is the fair baseline for the JIT. Below [`SCALAR_BELOW`] cases it
+//!   runs the scalar loop, which is cheaper there.
 //!
 //! Both paths compute every case with the operations of [`Value::apply`], so they agree
 //! exactly; both feed the same [`LaneSums`] reduction.
@@ -16,6 +17,13 @@ use crate::machine::{MachineSpec, Value};
 
 /// Cases per block of the batched path (a multiple of the reduction's lane count).
 pub const BLOCK: usize = 64;
+
+/// Below this many cases the batched path runs the scalar loop: a block costs its [`BLOCK`]
+/// lanes whatever the case count, which made one case ≈10× slower than the scalar loop
+/// (`evojit bench`: 0.02-0.04 against 0.1-0.3 GPops/s) and ten cases still ≈20 % slower;
+/// the block wins from about 12 cases on. Both loops are the same semantics, so the result
+/// does not change.
+pub const SCALAR_BELOW: usize = 12;
 
 /// An instruction with its immediate resolved to a machine value.
 #[derive(Clone, Copy, Debug)]
@@ -149,6 +157,9 @@ impl<T: Value> Prepared<T> {
 
     /// Batched path: predictions for every case, `out[output][case]`.
     pub fn predict_batched(&self, cases: &Cases<T>, out: &mut [Vec<T>]) {
+        if cases.len() < SCALAR_BELOW {
+            return self.predict_scalar(cases, out);
+        }
         let mut regs = vec![[T::default(); BLOCK]; self.first_input];
         let mut start = 0;
         while start < cases.len() {
@@ -163,6 +174,9 @@ impl<T: Value> Prepared<T> {
 
     /// Batched path: the reduction of output 0 against the target.
     pub fn sums_batched(&self, cases: &Cases<T>, spec: &FitnessSpec) -> LaneSums {
+        if cases.len() < SCALAR_BELOW {
+            return self.sums_scalar(cases, spec);
+        }
         let mut sums = LaneSums::new(spec.terms());
         let mut regs = vec![[T::default(); BLOCK]; self.first_input];
         let mut start = 0;

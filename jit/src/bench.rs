@@ -196,9 +196,9 @@ pub fn time_per_call(budget: Duration, mut f: impl FnMut()) -> f64 {
 
 /// The case count from which compiling wins: the smallest `n` in `1..=max` such that `wins`
 /// holds at `n` and at every probe above it (`None` if it fails at `max`). `wins` need not
-/// be monotone (the batched interpreter is slow on very few cases, so compiling can win at
-/// 1 case, lose at 10 and win again from 100): a scan over powers of two finds the last
-/// loss, then a bisection on a log scale narrows the step above it to within 5 %.
+/// be monotone (per-call costs dominate both sides at a handful of cases, and timings are
+/// noisy): a scan over powers of two finds the last loss, then a bisection on a log scale
+/// narrows the step above it to within 5 %.
 pub fn crossing(max: usize, mut wins: impl FnMut(usize) -> bool) -> Option<usize> {
     if max == 0 || !wins(max) {
         return None;
