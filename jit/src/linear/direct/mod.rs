@@ -159,11 +159,12 @@ fn decode<T: JitValue>(code: &[Instr], machine: &MachineSpec) -> (Vec<Dec<T>>, u
                 Operand::Reg(r) => (true, r as u16),
                 Operand::Imm(v) => (false, v),
             };
-            let none = is_reg | i.op.is_unary();
-            let b = if is_reg && !i.op.is_unary() { field as u8 } else { NO_REG };
+            let unary = i.op.is_unary();
+            let no_imm = is_reg | unary;
+            let b = if is_reg && !unary { field as u8 } else { NO_REG };
             // Constant 0 exists on every machine (the f32 table is never empty).
-            let imm = T::immediate(if none { 0 } else { field }, &machine.constants);
-            let b_const = if none { T::default() } else { imm };
+            let imm = T::immediate(if no_imm { 0 } else { field }, &machine.constants);
+            let b_const = if no_imm { T::default() } else { imm };
             read |= 1 << i.src1 | 1 << b;
             Dec { op: i.op, dst: i.dst, a: i.src1, b, b_const, link: [NEVER; 3] }
         })
@@ -246,18 +247,24 @@ fn splat(bits: u32) -> [u32; 8] {
     [bits; 8]
 }
 
+/// The slot of `bits` in an open-addressed splat table (power-of-two size, never full):
+/// where it is, or the empty slot where it goes.
+fn splat_slot(table: &[(u32, u32)], bits: u32) -> usize {
+    let mask = table.len() - 1;
+    let mut h = (bits.wrapping_mul(0x9E37_79B1) >> 16) as usize & mask;
+    while table[h].1 != 0 && table[h].0 != bits {
+        h = (h + 1) & mask;
+    }
+    h
+}
+
 impl<T: JitValue> Compiler<'_, T> {
     /// The pool entry holding `bits` in every lane.
     #[inline(always)]
     fn splat(&mut self, bits: u32) -> Mem {
-        let mask = self.splats.len() - 1;
-        let mut h = (bits.wrapping_mul(0x9E37_79B1) >> 16) as usize & mask;
-        loop {
-            match self.splats[h] {
-                (b, k) if k != 0 && b == bits => return Mem::Const(k - 1),
-                (_, 0) => break,
-                _ => h = (h + 1) & mask,
-            }
+        let h = splat_slot(&self.splats, bits);
+        if self.splats[h].1 != 0 {
+            return Mem::Const(self.splats[h].1 - 1);
         }
         self.pool.push(splat(bits));
         let k = self.pool.len() as u32;
@@ -273,12 +280,8 @@ impl<T: JitValue> Compiler<'_, T> {
     fn grow_splats(&mut self) {
         let size = 2 * self.splats.len();
         let old = std::mem::replace(&mut self.splats, vec![(0, 0); size]);
-        let mask = self.splats.len() - 1;
         for (bits, k) in old.into_iter().filter(|&(_, k)| k != 0) {
-            let mut h = (bits.wrapping_mul(0x9E37_79B1) >> 16) as usize & mask;
-            while self.splats[h].1 != 0 {
-                h = (h + 1) & mask;
-            }
+            let h = splat_slot(&self.splats, bits);
             self.splats[h] = (bits, k);
         }
     }
