@@ -17,7 +17,7 @@ use evojit_engine::cases::Cases;
 use evojit_engine::evaluator::{EvalStats, Evaluator};
 use evojit_engine::fitness::{self, FitnessSpec, LANES, LaneSums, Score, TargetStats, Terms};
 use evojit_engine::interp::Prepared;
-use evojit_engine::isa::Instr;
+use evojit_engine::isa::{Instr, MAX_REGISTERS};
 use evojit_engine::machine::{Kind, MachineSpec};
 use evojit_engine::program::Program;
 use rayon::prelude::*;
@@ -181,15 +181,13 @@ impl<T: JitValue> CompiledProgram<T> {
         );
     }
 
-    /// Zero-padded copies of the last `n - start` cases of each column, one block long.
-    fn padded(&self, cols: &[Vec<T>], start: usize) -> Vec<Vec<T>> {
-        cols.iter()
-            .map(|c| {
-                let mut v = vec![T::default(); self.block()];
-                v[..c.len() - start].copy_from_slice(&c[start..]);
-                v
-            })
-            .collect()
+    /// Pointers to the first `n_inputs` columns, on the stack.
+    fn column_ptrs(&self, cols: &[Vec<T>]) -> [*const u8; MAX_REGISTERS] {
+        let mut ptrs = [std::ptr::null(); MAX_REGISTERS];
+        for (p, c) in ptrs.iter_mut().zip(&cols[..self.n_inputs]) {
+            *p = c.as_ptr().cast();
+        }
+        ptrs
     }
 
     /// The fused reduction of output 0 against the target (a `Fused` program).
@@ -205,7 +203,7 @@ impl<T: JitValue> CompiledProgram<T> {
         let fns = codegen::fn_table();
         let mut buf = [0.0f64; 3 * LANES];
         if main > 0 {
-            let cols: Vec<*const u8> = cases.inputs.iter().map(|c| c.as_ptr().cast()).collect();
+            let cols = self.column_ptrs(&cases.inputs);
             let args = Args {
                 inputs: cols.as_ptr(),
                 outputs: std::ptr::null(),
@@ -228,14 +226,13 @@ impl<T: JitValue> CompiledProgram<T> {
             // the real cases' lanes are added, in case order. A lane that received one term
             // from zero holds `0.0 + t`, which adds exactly like `t` because lane sums are
             // never -0.0.
-            let inputs = self.padded(&cases.inputs, main);
-            let target = self.padded(std::slice::from_ref(&cases.target), main);
-            let cols: Vec<*const u8> = inputs.iter().map(|c| c.as_ptr().cast()).collect();
+            let tail = Tail::new(&cases.inputs[..self.n_inputs], Some(&cases.target), main);
+            let cols = tail.ptrs();
             let mut scratch = [0.0f64; 3 * LANES];
             let args = Args {
                 inputs: cols.as_ptr(),
                 outputs: std::ptr::null(),
-                target: target[0].as_ptr().cast(),
+                target: tail.target.as_ptr().cast(),
                 sums: scratch.as_mut_ptr(),
                 n: self.block(),
                 lane_base: main % LANES,
@@ -266,7 +263,7 @@ impl<T: JitValue> CompiledProgram<T> {
         let fns = codegen::fn_table();
         let mut out = vec![vec![T::default(); n]; self.n_outputs];
         if main > 0 {
-            let cols: Vec<*const u8> = cases.inputs.iter().map(|c| c.as_ptr().cast()).collect();
+            let cols = self.column_ptrs(&cases.inputs);
             let outs: Vec<*mut u8> = out.iter_mut().map(|c| c.as_mut_ptr().cast()).collect();
             let args = Args {
                 inputs: cols.as_ptr(),
@@ -281,8 +278,8 @@ impl<T: JitValue> CompiledProgram<T> {
             unsafe { self.call(&args) };
         }
         if main < n {
-            let inputs = self.padded(&cases.inputs, main);
-            let cols: Vec<*const u8> = inputs.iter().map(|c| c.as_ptr().cast()).collect();
+            let padded = Tail::new(&cases.inputs[..self.n_inputs], None, main);
+            let cols = padded.ptrs();
             let mut tail = vec![vec![T::default(); self.block()]; self.n_outputs];
             let outs: Vec<*mut u8> = tail.iter_mut().map(|c| c.as_mut_ptr().cast()).collect();
             let args = Args {
@@ -301,6 +298,42 @@ impl<T: JitValue> CompiledProgram<T> {
             }
         }
         out
+    }
+}
+
+/// The cases from `start` on (fewer than one block) copied into zero-padded blocks on the
+/// stack: a block is at most [`LANES`] cases and a machine has at most [`MAX_REGISTERS`]
+/// columns. Scoring a small case set calls the code once or twice, so the tail must not cost
+/// an allocation per column.
+#[repr(C, align(32))]
+struct Tail<T> {
+    cols: [[T; LANES]; MAX_REGISTERS],
+    target: [T; LANES],
+    n_cols: usize,
+}
+
+impl<T: JitValue> Tail<T> {
+    fn new(cols: &[Vec<T>], target: Option<&Vec<T>>, start: usize) -> Tail<T> {
+        let mut t = Tail {
+            cols: [[T::default(); LANES]; MAX_REGISTERS],
+            target: [T::default(); LANES],
+            n_cols: cols.len(),
+        };
+        for (dst, c) in t.cols.iter_mut().zip(cols) {
+            dst[..c.len() - start].copy_from_slice(&c[start..]);
+        }
+        if let Some(y) = target {
+            t.target[..y.len() - start].copy_from_slice(&y[start..]);
+        }
+        t
+    }
+
+    fn ptrs(&self) -> [*const u8; MAX_REGISTERS] {
+        let mut ptrs = [std::ptr::null(); MAX_REGISTERS];
+        for (p, c) in ptrs.iter_mut().zip(&self.cols[..self.n_cols]) {
+            *p = c.as_ptr().cast();
+        }
+        ptrs
     }
 }
 
