@@ -3,9 +3,11 @@
 //! Cranelift spends ≈0.6 µs per IR instruction, so a 256-instruction program costs ≈1 ms to
 //! compile and only pays from thousands of cases on. A linear GP program is straight-line
 //! code over a tiny register file, which needs none of an optimising compiler's machinery:
-//! this tier walks the effective code once, allocates vector registers with Belady's
-//! furthest-next-use rule (optimal for straight-line code), and emits VEX instructions
-//! directly. It produces the same function as [`super::codegen`] (same [`Args`] block, same
+//! this tier walks the effective code once and emits VEX instructions directly. When every
+//! group's writable registers fit in the vector registers (the machines' defaults, up to two
+//! groups), each gets a register of its own and there is nothing to allocate; otherwise
+//! vector registers are allocated with Belady's furthest-next-use rule (optimal for
+//! straight-line code). It produces the same function as [`super::codegen`] (same [`Args`] block, same
 //! fused reduction order), so it plugs into the same code memory and the same evaluators;
 //! the differential tests run both tiers.
 //!
@@ -235,8 +237,8 @@ struct Compiler<'a, T> {
     taken: u16,
     pool: Vec<[u32; 8]>,
     /// Open-addressed table of the splat entries: `(bits, pool index + 1)`, 0 when empty,
-    /// kept at most half full (it starts at about one slot per instruction; most programs
-    /// have far fewer constants). A table, because the integer machine's immediates are
+    /// kept at most half full (it starts at one slot per four instructions and grows; most
+    /// programs have few constants, and zeroing a larger table cost more than growing). A table, because the integer machine's immediates are
     /// mostly distinct and a linear search over them grew quadratically.
     splats: Vec<(u32, u32)>,
     columns: &'a [Option<Gpr>],
@@ -566,7 +568,7 @@ pub fn compile<T: JitValue>(
         owner: [None; 16],
         taken: 0,
         pool: Vec::new(),
-        splats: vec![(0, 0); (code.len() + 32).next_power_of_two()],
+        splats: vec![(0, 0); (code.len() / 4 + 32).next_power_of_two()],
         columns,
         frame_slots,
     };
@@ -603,7 +605,11 @@ pub fn compile<T: JitValue>(
         Entry::Predict => first_output..first_output + machine.outputs.len(),
         Entry::Fused(_) => first_output..first_output + 1,
     };
-    next_uses(&mut dec, live_out);
+    // Fixed registers need no next-use links; a remainder loop runs one group, which fits
+    // whenever the main loop's groups do.
+    if !fits_fixed(machine, groups) {
+        next_uses(&mut dec, live_out);
+    }
     let code = &dec[..];
     if loops == 1 {
         // while off < n: `groups` vectors of cases.
@@ -652,21 +658,142 @@ pub fn compile<T: JitValue>(
     Some(CodeBytes { bytes: c.a.finish(&pool), alignment: vbytes as u64 })
 }
 
+/// Whether every group's writable registers (calculation and outputs) fit in the
+/// allocatable vector registers at once, so that [`Compiler::iteration`] can give each its own.
+fn fits_fixed(machine: &MachineSpec, groups: usize) -> bool {
+    machine.first_input() * groups <= ALLOCATABLE as usize
+}
+
 impl<T: JitValue> Compiler<'_, T> {
     /// One loop iteration over `self.groups` vectors of cases at `OFF`: the body, then the
     /// outputs (stored, or reduced against the target). Register state starts afresh.
     fn iteration(&mut self, code: &[Dec<T>], machine: &MachineSpec, entry: Entry, outputs: &[Gpr]) {
+        if fits_fixed(machine, self.groups) {
+            self.iteration_fixed(code, machine, entry, outputs);
+        } else {
+            self.iteration_allocated(code, machine, entry, outputs);
+        }
+    }
+
+    /// [`Self::iteration`] when the writable registers fit: writable register `r` of group
+    /// `g` lives in xmm `g·w + r` (`w` writable registers) whenever it is computed, inputs
+    /// stay memory operands, constants stay folded or pool operands. No allocation, no
+    /// spills, no next-use links: the cheapest compile, and no slower code, since the
+    /// register allocator would keep these values in registers anyway.
+    fn iteration_fixed(
+        &mut self,
+        code: &[Dec<T>],
+        machine: &MachineSpec,
+        entry: Entry,
+        outputs: &[Gpr],
+    ) {
         let c = self;
         let groups = c.groups;
+        let w = machine.first_input();
+        c.reset_locs(machine);
+        let table = match T::KIND {
+            Kind::F32 => &SIMPLE_F32,
+            Kind::I32 => &SIMPLE_I32,
+        };
+        for ins in code {
+            let a_loc = c.loc(ins.a);
+            let b_reg = (ins.b != NO_REG).then_some(ins.b);
+            let b_loc = match b_reg {
+                Some(r) => c.loc(r),
+                None => Loc::Const(ins.b_const),
+            };
+            let constant = |l: Loc<T>| match l {
+                Loc::Const(c) => Some(c),
+                _ => None,
+            };
+            let b_const = constant(b_loc);
+            let dst = ins.dst;
+            if let Some(v) = analysis::fold(ins.op, constant(a_loc), b_const) {
+                c.locs[dst as usize & (REGS - 1)] = Loc::Const(v);
+                continue;
+            }
+            // `emit` may load a memory first operand into `d` before reading `b`: if `b` is
+            // `d` itself, the load goes to the scratch register instead (a commutative
+            // one-instruction op swaps its operands and needs no load).
+            let swaps = commutes(T::KIND, ins.op) && table[ins.op as usize].is_some();
+            for g in 0..groups {
+                let d = Xmm((g * w) as u8 + dst);
+                let a = c.fixed_operand(ins.a, g, w);
+                let b = match b_reg {
+                    Some(r) => c.fixed_operand(r, g, w),
+                    None => Rm::Mem(c.splat(ins.b_const.bits())),
+                };
+                let a = match a {
+                    Rm::Mem(m) if b == Rm::Reg(d) && !swaps => {
+                        c.a.load(SCRATCH2, m);
+                        Rm::Reg(SCRATCH2)
+                    }
+                    a => a,
+                };
+                c.emit(ins.op, d, a, b, b_const);
+            }
+            c.locs[dst as usize & (REGS - 1)] = Loc::Dyn;
+        }
+        // The outputs are read through `operand`: point their values at their registers.
+        for r in machine.first_output()..w {
+            for g in 0..groups {
+                *c.val(r as u8, g) =
+                    Val { reg: Some((g * w + r) as u8), spilled: false, next_use: NEVER };
+            }
+        }
+        c.outputs(machine, entry, outputs);
+    }
+
+    /// Where register `r` of group `g` is read in [`Self::iteration_fixed`].
+    #[inline(always)]
+    fn fixed_operand(&mut self, r: u8, g: usize, w: usize) -> Rm {
+        match self.loc(r) {
+            Loc::Dyn => Rm::Reg(Xmm((g * w) as u8 + r)),
+            _ => self.operand(r, g),
+        }
+    }
+
+    /// Every register's initial location: writable ones hold 0, inputs their columns.
+    fn reset_locs(&mut self, machine: &MachineSpec) {
         let first_input = machine.first_input();
-        let first_output = machine.first_output();
-        for (r, loc) in c.locs[..machine.register_count()].iter_mut().enumerate() {
+        for (r, loc) in self.locs[..machine.register_count()].iter_mut().enumerate() {
             *loc = if r < first_input {
                 Loc::Const(T::default())
             } else {
                 Loc::Input((r - first_input) as u8)
             };
         }
+    }
+
+    /// The end of an iteration: outputs stored, or reduced against the target.
+    fn outputs(&mut self, machine: &MachineSpec, entry: Entry, outputs: &[Gpr]) {
+        let c = self;
+        let first_output = machine.first_output();
+        match entry {
+            Entry::Predict => {
+                for (o, &col) in outputs.iter().enumerate() {
+                    for g in 0..c.groups {
+                        let v = c.operand((first_output + o) as u8, g);
+                        let x = c.in_reg(SCRATCH, v);
+                        c.a.store(Mem::indexed(col, OFF, (c.vbytes * g) as i32), x);
+                    }
+                }
+            }
+            Entry::Fused(terms) => fused_epilogue(c, first_output as u8, terms),
+        }
+    }
+
+    /// [`Self::iteration`] with Belady register allocation over all groups' values.
+    fn iteration_allocated(
+        &mut self,
+        code: &[Dec<T>],
+        machine: &MachineSpec,
+        entry: Entry,
+        outputs: &[Gpr],
+    ) {
+        let c = self;
+        let groups = c.groups;
+        c.reset_locs(machine);
         let registers = machine.register_count();
         c.vals[..registers].iter_mut().for_each(|v| *v = [Val::default(); MAX_GROUPS]);
         c.owner = [None; 16];
@@ -749,19 +876,7 @@ impl<T: JitValue> Compiler<'_, T> {
             c.locs[dst as usize & (REGS - 1)] = Loc::Dyn;
         }
 
-        // Outputs.
-        match entry {
-            Entry::Predict => {
-                for (o, &col) in outputs.iter().enumerate() {
-                    for g in 0..groups {
-                        let v = c.operand((first_output + o) as u8, g);
-                        let x = c.in_reg(SCRATCH, v);
-                        c.a.store(Mem::indexed(col, OFF, (c.vbytes * g) as i32), x);
-                    }
-                }
-            }
-            Entry::Fused(terms) => fused_epilogue(c, first_output as u8, terms),
-        }
+        c.outputs(machine, entry, outputs);
     }
 }
 
