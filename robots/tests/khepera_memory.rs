@@ -6,7 +6,7 @@ use std::sync::Arc;
 use evojit_engine::{InterpPath, Interpreter, Program, isa};
 use evojit_robots::khepera::buffer::{Buffer, Event, motor_input};
 use evojit_robots::khepera::config::{FitnessConfig, Policy, Protect};
-use evojit_robots::khepera::planner::Planner;
+use evojit_robots::khepera::planner::{Planner, TieBreak};
 use evojit_robots::khepera::{fitness, level_of, memory};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -74,25 +74,29 @@ fn m1_times_m2() -> Program {
 
 #[test]
 fn planner_searches_all_256_actions() {
-    let c = planner().choose(&m1_times_m2(), &[0; 8], 0, None);
+    let c = planner().choose(&m1_times_m2(), &[0; 8], 0, TieBreak::Pleasure);
     assert_eq!(c.m, (8, 8), "15 × 15 is the largest product of motor inputs");
     assert_eq!(c.predicted, 225);
     assert_eq!(c.tied, 1, "a single best action");
 }
 
 #[test]
-fn ties_are_broken_by_pleasure_or_at_random() {
+fn ties_are_broken_by_pleasure_first_index_or_at_random() {
     let constant = Program::new(Vec::new());
     let p = planner();
-    let c = p.choose(&constant, &[0; 8], 0, None);
+    let c = p.choose(&constant, &[0; 8], 0, TieBreak::Pleasure);
     assert_eq!(c.m, (8, 8), "pleasure tie-break");
     assert_eq!(c.tied, 256, "a constant model ties every action");
+    let c = p.choose(&constant, &[0; 8], 0, TieBreak::First);
+    assert_eq!((c.action, c.m), (0, (-7, -7)), "first in action-index order");
+    let c = p.choose(&m1_times_m2(), &[0; 8], 0, TieBreak::First);
+    assert_eq!(c.m, (8, 8), "a unique best is chosen whatever the rule");
     let mut a = Xoshiro256PlusPlus::seed_from_u64(3);
     let mut b = Xoshiro256PlusPlus::seed_from_u64(3);
     let pa: Vec<_> =
-        (0..20).map(|_| p.choose(&constant, &[0; 8], 0, Some(&mut a)).action).collect();
+        (0..20).map(|_| p.choose(&constant, &[0; 8], 0, TieBreak::Random(&mut a)).action).collect();
     let pb: Vec<_> =
-        (0..20).map(|_| p.choose(&constant, &[0; 8], 0, Some(&mut b)).action).collect();
+        (0..20).map(|_| p.choose(&constant, &[0; 8], 0, TieBreak::Random(&mut b)).action).collect();
     assert_eq!(pa, pb, "seeded");
     assert!(pa.iter().collect::<std::collections::HashSet<_>>().len() > 10, "explores: {pa:?}");
 }

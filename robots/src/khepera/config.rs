@@ -113,6 +113,8 @@ pub enum Ties {
     Random,
     /// Higher pleasure min(m1, m2), then smaller |m1 − m2|, then lower action index.
     Pleasure,
+    /// The first best action in action-index order (a plain `if f > best` scan).
+    First,
 }
 
 /// `[memory]`: the event buffer, childhood and learning effort.

@@ -36,10 +36,10 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Value as Json, json};
 
 use super::buffer::{Buffer, Event, model_inputs, model_outputs};
-use super::config::{MemoryExpConfig, Ties, TimeMode};
+use super::config::{MemoryExpConfig, TimeMode};
 use super::learner::Learner;
 use super::lifecycle::Experiment;
-use super::planner::Planner;
+use super::planner::{Planner, TieBreak};
 use super::strategy;
 use super::track::{self, Sample};
 use crate::backend;
@@ -114,8 +114,8 @@ impl PlanSide {
     fn period(&mut self, cfg: &MemoryExpConfig, model: &Program) -> Option<Event> {
         let s = self.s.ir;
         let state = self.s.state;
-        let rng = (cfg.memory.ties == Ties::Random).then_some(&mut self.s.rng);
-        let choice = self.planner.choose(model, &s, state, rng);
+        let ties = TieBreak::new(cfg.memory.ties, &mut self.s.rng);
+        let choice = self.planner.choose(model, &s, state, ties);
         self.s.planned += 1;
         self.s.tied_sum += choice.tied as u64;
         let (m, next_state) =

@@ -6,7 +6,9 @@
 //! planner's RNG, so a model that is indifferent to the action explores instead of repeating
 //! one action (a robot pressed against a wall by a model that ignores m1, m2 would stay there
 //! for ever); `pleasure` prefers the higher known pleasure term min(m1, m2) of eq. (3), then
-//! the smaller |m1 − m2|, then the lower action index.
+//! the smaller |m1 − m2|, then the lower action index; `first` keeps the first best action in
+//! action-index order (left level −7 first, then right level −7 first), as a plain
+//! `if f > best` scan over the 256 actions does.
 
 use std::sync::Arc;
 
@@ -17,6 +19,25 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::Controller;
 use super::buffer::motor_input;
+use super::config::Ties;
+
+/// How [`Planner::choose`] breaks a tie, with the RNG that `random` draws from.
+pub enum TieBreak<'a> {
+    Random(&'a mut Xoshiro256PlusPlus),
+    Pleasure,
+    First,
+}
+
+impl<'a> TieBreak<'a> {
+    /// The rule `ties` names, drawing from `rng` if it is `random`.
+    pub fn new(ties: Ties, rng: &'a mut Xoshiro256PlusPlus) -> TieBreak<'a> {
+        match ties {
+            Ties::Random => TieBreak::Random(rng),
+            Ties::Pleasure => TieBreak::Pleasure,
+            Ties::First => TieBreak::First,
+        }
+    }
+}
 
 /// The 256 actions as (m1, m2) signed levels, in action-index order.
 pub fn actions() -> Vec<(i8, i8)> {
@@ -57,23 +78,18 @@ impl Planner {
     }
 
     /// The best action under `model` (tie-breaking in the module doc).
-    pub fn choose(
-        &self,
-        model: &Program,
-        s: &[u16; 8],
-        state: i32,
-        rng: Option<&mut Xoshiro256PlusPlus>,
-    ) -> Choice {
+    pub fn choose(&self, model: &Program, s: &[u16; 8], state: i32, ties: TieBreak<'_>) -> Choice {
         let (pred, next) = self.predict_all(model, s, state);
         let acts = actions();
         let top = pred.iter().copied().max().unwrap_or(0);
         let tied = pred.iter().filter(|&&p| p == top).count() as u16;
-        let best = match rng {
-            Some(rng) => {
+        let best = match ties {
+            TieBreak::Random(rng) => {
                 let tied: Vec<usize> = (0..acts.len()).filter(|&a| pred[a] == top).collect();
                 tied[rng.random_range(0..tied.len())]
             }
-            None => {
+            TieBreak::First => pred.iter().position(|&p| p == top).unwrap_or(0),
+            TieBreak::Pleasure => {
                 let key = |a: usize| {
                     let (l, r) = acts[a];
                     (pred[a], l.min(r), -((l as i32 - r as i32).abs()))
@@ -108,13 +124,15 @@ pub struct ModelController {
     pub planner: Planner,
     pub model: Program,
     pub state: i32,
-    /// `Some` for random tie-breaking.
-    pub rng: Option<Xoshiro256PlusPlus>,
+    pub ties: Ties,
+    /// Draws for random tie-breaking.
+    pub rng: Xoshiro256PlusPlus,
 }
 
 impl Controller for ModelController {
     fn act(&mut self, sensors: &[u16; 8]) -> (i8, i8) {
-        let c = self.planner.choose(&self.model, sensors, self.state, self.rng.as_mut());
+        let ties = TieBreak::new(self.ties, &mut self.rng);
+        let c = self.planner.choose(&self.model, sensors, self.state, ties);
         self.state = c.next_state;
         c.m
     }

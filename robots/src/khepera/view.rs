@@ -8,7 +8,7 @@ use evojit_engine::model::Model;
 use evojit_sim::khepera;
 use serde::Serialize;
 
-use super::config::{ExperimentConfig, Ties};
+use super::config::ExperimentConfig;
 use super::direct::ProgramController;
 use super::planner::{ModelController, Planner};
 use super::render::{self, Scene};
@@ -59,8 +59,8 @@ pub fn view(dir: &Path, at: Option<f64>) -> CliResult<ViewResult> {
             planner: Planner { machine: model.machine.clone(), evaluator },
             model: model.program(),
             state: 0,
-            rng: (c.memory.ties == Ties::Random)
-                .then(|| Xoshiro256PlusPlus::seed_from_u64(run.seed)),
+            ties: c.memory.ties,
+            rng: Xoshiro256PlusPlus::seed_from_u64(run.seed),
         }),
     };
     let (mut world, id) = super::new_world(config.arena(), config.robot(), run.seed)?;
