@@ -24,7 +24,7 @@ fn run<T: JitValue>(kind: Kind) {
         let slices: Vec<&[_]> = codes.iter().map(|c| c.as_slice()).collect();
         let bytes = time_per_call(budget, || {
             for c in &slices {
-                std::hint::black_box(direct::compile::<T>(c, &m, entry, 1, true));
+                std::hint::black_box(direct::compile::<T>(c, &m, entry, 1, true, true));
             }
         }) / 32.0;
         // On one thread (as `evojit bench` measures), without the hand-off to a pool thread.
@@ -51,7 +51,7 @@ fn profile<T: JitValue>(kind: Kind) {
     let codes: Vec<_> = (0..32).map(|_| effective_program(&m, len, &mut rng)).collect();
     let round = || {
         for c in &codes {
-            std::hint::black_box(direct::compile::<T>(c, &m, entry, 1, true));
+            std::hint::black_box(direct::compile::<T>(c, &m, entry, 1, true, true));
         }
     };
     if let Some(n) = std::env::var("ROUNDS").ok().and_then(|s| s.parse::<usize>().ok()) {

@@ -36,6 +36,10 @@ pub struct JitSettings {
     /// direct-tier code: the same code size and compile time for twice the cases per
     /// instruction (`cargo run --release -p evojit-jit --example direct_groups`).
     pub direct_wide: bool,
+    /// Let direct-tier code use vector registers 16..31 (EVEX encodings) where the host has
+    /// AVX-512VL: then up to 29 writable registers across all groups get a register each
+    /// (4 groups of the default machines) instead of being allocated and spilled.
+    pub direct_evex: bool,
 }
 
 impl Default for JitSettings {
@@ -50,6 +54,7 @@ impl Default for JitSettings {
             direct: true,
             direct_groups: 1,
             direct_wide: true,
+            direct_evex: true,
         }
     }
 }
@@ -72,10 +77,10 @@ impl JitSettings {
     }
 
     /// The settings for larger case counts: direct-tier code with `groups` interleaved
-    /// groups of vectors. At 256 instructions on ymm, 2 groups run f32 `+ − × ÷` ≈1.7× and
-    /// 4 groups ≈3× as fast as 1, for ≈1.6× and ≈4.8× the compile time (4 groups end with a
-    /// one-group remainder loop); i32 gains ≈1.25× from 2 groups and nothing more from 4
-    /// (`cargo run --release -p evojit-jit --example direct_groups`).
+    /// groups of vectors. At 256 instructions on ymm, 2 groups run f32 `+ − × ÷` ≈1.55× and
+    /// 4 groups ≈2.3× as fast as 1, for ≈1.5× and ≈2.9× the compile time; i32 gains ≈1.35×
+    /// from 2 groups and ≈1.5× from 4 (`cargo run --release -p evojit-jit --example
+    /// direct_groups`, with registers 16..31 on an AVX-512 host).
     pub fn interleaved(groups: usize) -> JitSettings {
         JitSettings { direct_groups: groups, ..JitSettings::default() }
     }

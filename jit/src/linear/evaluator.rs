@@ -65,7 +65,7 @@ impl Compiler {
     ) -> Result<Vec<CompiledProgram<T>>, JitError> {
         let cc = self.isa.default_call_conv();
         let direct = self.settings.direct && super::direct::host_supported();
-        let bytes: Vec<(CodeBytes, usize)> = codes
+        let bytes: Vec<(CodeBytes, (usize, bool))> = codes
             .par_iter()
             .map_init(
                 // Cranelift contexts are only built by workers that meet a program the direct
@@ -79,10 +79,14 @@ impl Compiler {
                             entry,
                             self.settings.direct_groups,
                             self.settings.direct_wide,
+                            self.settings.direct_evex,
                         )
                     {
                         let s = &self.settings;
-                        return Ok((b, super::direct::block(s.direct_groups, s.direct_wide)));
+                        let (g, w) = (s.direct_groups, s.direct_wide);
+                        let masked =
+                            super::direct::masked_tail(g, w) && matches!(entry, Entry::Fused(_));
+                        return Ok((b, (super::direct::block(g, w), masked)));
                     }
                     let (ctx, fctx) = contexts
                         .get_or_insert_with(|| (Context::new(), FunctionBuilderContext::new()));
@@ -108,22 +112,23 @@ impl Compiler {
                             bytes: compiled.code_buffer().to_vec(),
                             alignment: compiled.buffer.alignment as u64,
                         },
-                        WIDTH * self.settings.groups,
+                        (WIDTH * self.settings.groups, false),
                     ))
                 },
             )
             .collect::<Result<_, _>>()?;
-        let (bytes, blocks): (Vec<CodeBytes>, Vec<usize>) = bytes.into_iter().unzip();
+        let (bytes, blocks): (Vec<CodeBytes>, Vec<(usize, bool)>) = bytes.into_iter().unzip();
         let (batch, addrs) = arena::load_batch(&self.isa, &self.sig, &bytes)?;
         let batch = Arc::new(batch);
         Ok(addrs
             .into_iter()
             .zip(codes)
             .zip(blocks)
-            .map(|((addr, code), block)| CompiledProgram {
+            .map(|((addr, code), (block, masked_tail))| CompiledProgram {
                 addr,
                 _batch: batch.clone(),
                 block,
+                masked_tail,
                 n_inputs: machine.inputs.len(),
                 n_outputs: machine.outputs.len(),
                 entry,
@@ -138,8 +143,11 @@ impl Compiler {
 pub struct CompiledProgram<T> {
     addr: usize,
     _batch: Arc<CodeBatch>,
-    /// Cases per call granularity (see `direct::block`); at most 16, the reduction lanes.
+    /// Cases per loop iteration (see `direct::block`): at most 16 (the reduction lanes) unless
+    /// `masked_tail`, at most [`TAIL`].
     block: usize,
+    /// The code takes any case count and masks a partial last block (`direct::masked_tail`).
+    masked_tail: bool,
     n_inputs: usize,
     n_outputs: usize,
     entry: Entry,
@@ -199,7 +207,6 @@ impl<T: JitValue> CompiledProgram<T> {
         assert_eq!(cases.target.len(), cases.len(), "fitness needs a target column");
         let n = cases.len();
         let main = n - n % self.block();
-        debug_assert!(self.block() <= LANES, "the padded tail needs a lane per case");
         let fns = codegen::fn_table();
         let mut buf = [0.0f64; 3 * LANES];
         if main > 0 {
@@ -216,16 +223,34 @@ impl<T: JitValue> CompiledProgram<T> {
             // SAFETY: every column has `n >= main` values (checked above).
             unsafe { self.call(&args) };
         }
+        if main < n && self.masked_tail {
+            // The tail as one partial block, zero-padded to a whole one, on the real sums: the
+            // code adds +0.0 for the padding (see `direct::masked_tail`).
+            let tail = Tail::new(&cases.inputs[..self.n_inputs], Some(&cases.target), main);
+            let cols = tail.ptrs();
+            let args = Args {
+                inputs: cols.as_ptr(),
+                outputs: std::ptr::null(),
+                target: tail.target.as_ptr().cast(),
+                sums: buf.as_mut_ptr(),
+                n: n - main,
+                lane_base: main % LANES,
+                fns: fns.as_ptr(),
+            };
+            // SAFETY: padded columns hold a whole block.
+            unsafe { self.call(&args) };
+        }
         let mut sums = LaneSums::new(terms);
         for (t, lanes) in sums.sums.iter_mut().enumerate() {
             lanes.copy_from_slice(&buf[t * LANES..(t + 1) * LANES]);
         }
-        if main < n {
+        if main < n && !self.masked_tail {
             // The tail runs through the same code on a zero-padded block; each padded case
             // lands in its own lane of a scratch buffer (a block is at most 16 cases), and only
             // the real cases' lanes are added, in case order. A lane that received one term
             // from zero holds `0.0 + t`, which adds exactly like `t` because lane sums are
             // never -0.0.
+            debug_assert!(self.block() <= LANES, "the padded tail needs a lane per case");
             let tail = Tail::new(&cases.inputs[..self.n_inputs], Some(&cases.target), main);
             let cols = tail.ptrs();
             let mut scratch = [0.0f64; 3 * LANES];
@@ -301,22 +326,25 @@ impl<T: JitValue> CompiledProgram<T> {
     }
 }
 
+/// The largest block (`direct::block`: 4 groups of 8 cases).
+const TAIL: usize = 32;
+
 /// The cases from `start` on (fewer than one block) copied into zero-padded blocks on the
-/// stack: a block is at most [`LANES`] cases and a machine has at most [`MAX_REGISTERS`]
+/// stack: a block is at most [`TAIL`] cases and a machine has at most [`MAX_REGISTERS`]
 /// columns. Scoring a small case set calls the code once or twice, so the tail must not cost
 /// an allocation per column.
 #[repr(C, align(32))]
 struct Tail<T> {
-    cols: [[T; LANES]; MAX_REGISTERS],
-    target: [T; LANES],
+    cols: [[T; TAIL]; MAX_REGISTERS],
+    target: [T; TAIL],
     n_cols: usize,
 }
 
 impl<T: JitValue> Tail<T> {
     fn new(cols: &[Vec<T>], target: Option<&Vec<T>>, start: usize) -> Tail<T> {
         let mut t = Tail {
-            cols: [[T::default(); LANES]; MAX_REGISTERS],
-            target: [T::default(); LANES],
+            cols: [[T::default(); TAIL]; MAX_REGISTERS],
+            target: [T::default(); TAIL],
             n_cols: cols.len(),
         };
         for (dst, c) in t.cols.iter_mut().zip(cols) {
@@ -361,14 +389,14 @@ pub const DEFAULT_TUNED_MIN_CASES: usize = 200_000;
 
 /// Case counts from which [`JitEvaluator::new`] compiles with 2 interleaved groups
 /// ([`JitSettings::interleaved`]), per machine: where the faster code repays the longer
-/// compilation, measured at 256 instructions on ymm (f32 `+ − × ÷`: 32 → 18.5 ns per case
-/// for 11 µs more compile time, ≈800 cases; i32: 8.4 → 6.7 ns for 15 µs, ≈9000 cases;
-/// `cargo run --release -p evojit-jit --example direct_groups`).
-pub const DEFAULT_TWO_GROUPS_MIN_CASES: (usize, usize) = (800, 9_000);
+/// compilation, measured at 256 instructions on ymm (f32 `+ − × ÷`: 31 → 20 ns per case
+/// for 5.3 µs more compile time, ≈500 cases; i32: 10.8 → 8.0 ns for 4.6 µs, ≈1600 cases;
+/// `cargo run --release -p evojit-jit --example direct_groups`, 2026-12-16).
+pub const DEFAULT_TWO_GROUPS_MIN_CASES: (usize, usize) = (500, 1_600);
 
-/// The same for 4 groups: f32 18.5 → 10.7 ns per case for 57 µs more, ≈7500 cases; i32
-/// code runs no faster with 4 groups than with 2, so never.
-pub const DEFAULT_FOUR_GROUPS_MIN_CASES: (usize, usize) = (7_500, usize::MAX);
+/// The same for 4 groups: f32 20 → 13.8 ns per case for 14 µs more, ≈2300 cases; i32
+/// 8.0 → 7.3 ns for 13 µs, ≈20 000 cases.
+pub const DEFAULT_FOUR_GROUPS_MIN_CASES: (usize, usize) = (2_300, 20_000);
 
 /// Minimum case counts of one compiler setting, per machine kind.
 #[derive(Clone, Copy)]

@@ -4,7 +4,13 @@
 //!
 //! Only the forms the direct compiler emits are implemented, so every encoding here is
 //! exercised by the differential tests (a wrong byte shows up as a wrong lane, not silently).
-//! Reference: Intel SDM vol. 2, §2.1 (ModRM/SIB) and §2.3 (VEX).
+//! Reference: Intel SDM vol. 2, §2.1 (ModRM/SIB), §2.3 (VEX) and §2.7 (EVEX).
+//!
+//! Vector registers 16..31 exist only with AVX-512 (VL for 128/256-bit operations): an
+//! instruction naming one is EVEX-encoded instead ([`Asm::v3`] and the others choose), with
+//! the same operation, no masking and no broadcast. `vcmpps` and `vblendvps` have no EVEX form
+//! with the same semantics (EVEX compares write a mask register), so they take registers
+//! 0..15 only.
 
 /// A 64-bit general-purpose register, by hardware number (0 = rax … 15 = r15).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -34,7 +40,7 @@ impl Gpr {
     }
 }
 
-/// A vector register, 0..16: xmm, or ymm while the assembler is wide.
+/// A vector register, 0..32 (16..32 need AVX-512VL): xmm, or ymm while the assembler is wide.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Xmm(pub u8);
 
@@ -116,6 +122,8 @@ pub const VADDPD: VOp = vop(Pp::P66, Map::M0F, 0x58);
 pub const VMULPD: VOp = vop(Pp::P66, Map::M0F, 0x59);
 pub const VSUBPD: VOp = vop(Pp::P66, Map::M0F, 0x5C);
 pub const VPSHIFTD_IMM: VOp = vop(Pp::P66, Map::M0F, 0x72);
+pub const VPCMPGTQ: VOp = vop(Pp::P66, Map::M0F38, 0x37);
+pub const VPBROADCASTQ: VOp = vop(Pp::P66, Map::M0F38, 0x59);
 pub const VPAND: VOp = vop(Pp::P66, Map::M0F, 0xDB);
 pub const VPOR: VOp = vop(Pp::P66, Map::M0F, 0xEB);
 pub const VPXOR: VOp = vop(Pp::P66, Map::M0F, 0xEF);
@@ -202,6 +210,13 @@ impl Asm {
     /// `vvvv` the extra source (0 when unused), `imm` a trailing immediate byte.
     #[inline(always)]
     fn vex(&mut self, op: VOp, w: bool, reg: u8, vvvv: u8, rm: Rm, imm: Option<u8>) {
+        let rm_reg = match rm {
+            Rm::Reg(x) => x.0,
+            Rm::Mem(_) => 0,
+        };
+        if (reg | vvvv | rm_reg) >= 16 {
+            return self.evex(op, w, reg, vvvv, rm, imm);
+        }
         // Fast paths for the forms nearly all instructions take (register or constant-pool
         // operand, no immediate): fixed-size appends, no per-byte bookkeeping. This encoder is
         // a large part of compile time.
@@ -296,6 +311,78 @@ impl Asm {
             }
         }
         self.vex_general(op, w, reg, vvvv, rm, imm);
+    }
+
+    /// The EVEX form of a VEX operation (W0, 128/256-bit per `self.l`, no masking or
+    /// broadcast), for operands among registers 16..31. An 8-bit displacement is scaled by
+    /// the vector size (EVEX's compressed disp8*N, N = the full vector a memory operand of
+    /// these instructions is), so other displacements take 32 bits.
+    #[cold]
+    fn evex(&mut self, op: VOp, w: bool, reg: u8, vvvv: u8, rm: Rm, imm: Option<u8>) {
+        assert!(!w, "only W0 operations are EVEX-encoded");
+        assert!(
+            !(op.opcode == VCMPPS.opcode
+                && matches!(op.map, Map::M0F)
+                && matches!(op.pp, Pp::None))
+                && !(op.opcode == VBLENDVPS.opcode && matches!(op.map, Map::M0F3A)),
+            "vcmpps and vblendvps have no EVEX form with VEX semantics"
+        );
+        let (x, b) = match rm {
+            // A register operand's bit 4 travels in EVEX.X.
+            Rm::Reg(r) => (r.0 >> 4 & 1, r.0 >> 3 & 1),
+            Rm::Mem(Mem::Base { base, index, .. }) => {
+                (index.map_or(0, |i| i.0 >> 3 & 1), base.0 >> 3 & 1)
+            }
+            Rm::Mem(Mem::Const(_)) => (0, 0),
+        };
+        let mut e = Enc::default();
+        e.byte(0x62);
+        e.byte(
+            ((reg >> 3 & 1) ^ 1) << 7
+                | (x ^ 1) << 6
+                | (b ^ 1) << 5
+                | ((reg >> 4 & 1) ^ 1) << 4
+                | op.map as u8,
+        );
+        e.byte((!vvvv & 0xF) << 3 | 0b100 | op.pp as u8);
+        e.byte(self.l << 5 | ((vvvv >> 4 & 1) ^ 1) << 3);
+        e.byte(op.opcode);
+        let reg3 = (reg & 7) << 3;
+        let mut fixup = None;
+        match rm {
+            Rm::Reg(r) => e.byte(0xC0 | reg3 | (r.0 & 7)),
+            Rm::Mem(Mem::Const(k)) => {
+                e.byte(reg3 | 0b101);
+                fixup = Some((e.n, k));
+                e.i32(0);
+            }
+            Rm::Mem(Mem::Base { base, index, disp }) => {
+                let low = base.0 & 7;
+                let n = 16i32 << self.l;
+                let mode = if disp == 0 && low != 5 {
+                    0
+                } else if disp % n == 0 && (-128..=127).contains(&(disp / n)) {
+                    1
+                } else {
+                    2
+                };
+                if index.is_some() || low == 4 {
+                    e.byte(mode << 6 | reg3 | 0b100);
+                    e.byte(index.map_or(0b100, |i| i.0 & 7) << 3 | low);
+                } else {
+                    e.byte(mode << 6 | reg3 | low);
+                }
+                match mode {
+                    1 => e.byte((disp / n) as i8 as u8),
+                    2 => e.i32(disp),
+                    _ => {}
+                }
+            }
+        }
+        if let Some(i) = imm {
+            e.byte(i);
+        }
+        self.put(&e, fixup);
     }
 
     /// Every VEX form, byte by byte: the reference the fast paths above are tested against.
@@ -453,6 +540,34 @@ impl Asm {
     /// `mov dst, src`.
     pub fn mov(&mut self, dst: Gpr, src: Gpr) {
         self.gpr_insn(&[0x89], src.0, RmAny::Reg(dst.0), None);
+    }
+
+    /// `sub dst, src`.
+    pub fn sub(&mut self, dst: Gpr, src: Gpr) {
+        self.gpr_insn(&[0x29], src.0, RmAny::Reg(dst.0), None);
+    }
+
+    /// `cmp a, imm32` (flags of `a − imm`).
+    pub fn cmp_imm(&mut self, a: Gpr, imm: i32) {
+        self.gpr_insn(&[0x81], 7, RmAny::Reg(a.0), Some(Imm::I32(imm)));
+    }
+
+    /// `vmovq dst, src`: a 64-bit integer register into the low lane of `dst` (0..15).
+    pub fn vmovq_from_gpr(&mut self, dst: Xmm, src: Gpr) {
+        assert!(dst.0 < 16, "VEX form only");
+        // VEX.128.66.0F.W1 6E /r: three-byte VEX for W1.
+        let p1 = ((dst.0 >> 3) ^ 1) << 7 | 1 << 6 | ((src.0 >> 3) ^ 1) << 5 | Map::M0F as u8;
+        let p2 = 1 << 7 | 0xF << 3 | Pp::P66 as u8;
+        let modrm = 0xC0 | (dst.0 & 7) << 3 | (src.0 & 7);
+        self.buf.extend_from_slice(&[0xC4, p1, p2, 0x6E, modrm]);
+    }
+
+    /// `jmp` to a label bound later.
+    pub fn jmp_forward(&mut self) -> Label {
+        self.buf.push(0xE9);
+        let at = self.pos();
+        self.buf.extend_from_slice(&[0; 4]);
+        Label(at)
     }
 
     /// `cmp a, b` (flags of `a − b`).
@@ -628,6 +743,143 @@ enum Imm {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    // Expected bytes from GNU as 2.40 (`.intel_syntax`, objdump -d).
+    #[test]
+    fn evex_encodings_for_registers_16_to_31() {
+        let ymm = |f: &dyn Fn(&mut Asm)| {
+            let mut a = Asm::with_capacity(64, true);
+            f(&mut a);
+            a.buf
+        };
+        let x = Xmm;
+        let cases: Vec<(Vec<u8>, &[u8])> = vec![
+            // vaddps ymm17, ymm2, ymm20
+            (
+                ymm(&|a| a.v3(VADDPS, x(17), x(2), Rm::Reg(x(20)))),
+                &[0x62, 0xa1, 0x6c, 0x28, 0x58, 0xcc],
+            ),
+            // vaddps ymm1, ymm18, [rax + rdx + 64]  (disp8 * 32)
+            (
+                ymm(&|a| a.v3(VADDPS, x(1), x(18), Rm::Mem(Mem::indexed(RAX, RDX, 64)))),
+                &[0x62, 0xf1, 0x6c, 0x20, 0x58, 0x4c, 0x10, 0x02],
+            ),
+            // vmovups ymm20, [rcx + rdx + 32]
+            (
+                ymm(&|a| a.load(x(20), Mem::indexed(RCX, RDX, 32))),
+                &[0x62, 0xe1, 0x7c, 0x28, 0x10, 0x64, 0x11, 0x01],
+            ),
+            // vmovups [rsp + 8], ymm20  (8 is no multiple of 32: disp32)
+            (
+                ymm(&|a| a.store(Mem::at(RSP, 8), x(20))),
+                &[0x62, 0xe1, 0x7c, 0x28, 0x11, 0xa4, 0x24, 0x08, 0, 0, 0],
+            ),
+            // vpaddd ymm31, ymm15, ymm16
+            (
+                ymm(&|a| a.v3(VPADDD, x(31), x(15), Rm::Reg(x(16)))),
+                &[0x62, 0x21, 0x05, 0x28, 0xfe, 0xf8],
+            ),
+            // vpslld ymm17, ymm18, 5; vpsrld ymm1, ymm30, 31
+            (
+                ymm(&|a| a.vpshiftd_imm(SHIFT_LEFT, x(17), x(18), 5)),
+                &[0x62, 0xb1, 0x75, 0x20, 0x72, 0xf2, 0x05],
+            ),
+            (
+                ymm(&|a| a.vpshiftd_imm(SHIFT_RIGHT_LOGICAL, x(1), x(30), 31)),
+                &[0x62, 0x91, 0x75, 0x28, 0x72, 0xd6, 0x1f],
+            ),
+            // vpsllvd ymm16, ymm3, ymm24; vpmulld ymm21, ymm22, ymm23
+            (
+                ymm(&|a| a.vpshiftvd(VPSLLVD, x(16), x(3), Rm::Reg(x(24)))),
+                &[0x62, 0x82, 0x65, 0x28, 0x47, 0xc0],
+            ),
+            (
+                ymm(&|a| a.v3(VPMULLD, x(21), x(22), Rm::Reg(x(23)))),
+                &[0x62, 0xa2, 0x4d, 0x20, 0x40, 0xef],
+            ),
+            // vpxord ymm16, ymm16, ymm16; vmovups ymm13, ymm20; vsqrtps ymm16, ymm13
+            (
+                ymm(&|a| a.v3(VPXOR, x(16), x(16), Rm::Reg(x(16)))),
+                &[0x62, 0xa1, 0x7d, 0x20, 0xef, 0xc0],
+            ),
+            (
+                ymm(&|a| a.v2(VMOVUPS_LOAD, x(13), Rm::Reg(x(20)))),
+                &[0x62, 0x31, 0x7c, 0x28, 0x10, 0xec],
+            ),
+            (ymm(&|a| a.v2(VSQRTPS, x(16), Rm::Reg(x(13)))), &[0x62, 0xc1, 0x7c, 0x28, 0x51, 0xc5]),
+            // vdivps ymm19, ymm19, [rbx + 4096]; vandps ymm16, ymm17, [rax]
+            (
+                ymm(&|a| a.v3(VDIVPS, x(19), x(19), Rm::Mem(Mem::at(RBX, 4096)))),
+                &[0x62, 0xe1, 0x64, 0x20, 0x5e, 0x9b, 0x00, 0x10, 0, 0],
+            ),
+            (
+                ymm(&|a| a.v3(VANDPS, x(16), x(17), Rm::Mem(Mem::at(RAX, 0)))),
+                &[0x62, 0xe1, 0x74, 0x20, 0x54, 0x00],
+            ),
+            // vpandd ymm9, ymm16, [rbp]; vpord ymm25, ymm26, [r12 + r13 - 64]
+            (
+                ymm(&|a| a.v3(VPAND, x(9), x(16), Rm::Mem(Mem::at(RBP, 0)))),
+                &[0x62, 0x71, 0x7d, 0x20, 0xdb, 0x4d, 0x00],
+            ),
+            (
+                ymm(&|a| a.v3(VPOR, x(25), x(26), Rm::Mem(Mem::indexed(R12, R13, -64)))),
+                &[0x62, 0x01, 0x2d, 0x20, 0xeb, 0x4c, 0x2c, 0xfe],
+            ),
+        ];
+        for (k, (got, want)) in cases.iter().enumerate() {
+            assert_eq!(got.as_slice(), *want, "case {k}");
+        }
+        // 128-bit: vsubps xmm17, xmm1, xmm2; vmulps xmm16, xmm1, [rsi + 48] (disp8 * 16)
+        let mut a = Asm::with_capacity(64, false);
+        a.v3(VSUBPS, x(17), x(1), Rm::Reg(x(2)));
+        a.v3(VMULPS, x(16), x(1), Rm::Mem(Mem::at(RSI, 48)));
+        assert_eq!(
+            a.buf,
+            [0x62, 0xe1, 0x74, 0x08, 0x5c, 0xca, 0x62, 0xe1, 0x74, 0x08, 0x59, 0x46, 0x03]
+        );
+        // A constant-pool operand: the rel32 is fixed up from the end of the instruction.
+        let mut a = Asm::with_capacity(64, true);
+        a.v3(VMULPS, x(16), x(16), Rm::Mem(Mem::Const(0)));
+        let code = a.finish(&[[0x3f80_0000; 8]]);
+        // vmulps ymm16, ymm16, [rip + rel32]: 62 e1 7c 20 59 05 rel32; the pool follows at 32.
+        assert_eq!(&code[..6], &[0x62, 0xe1, 0x7c, 0x20, 0x59, 0x05]);
+        let rel = i32::from_le_bytes(code[6..10].try_into().unwrap());
+        assert_eq!(10 + rel, 32, "the pool entry, aligned after the code");
+    }
+
+    // GNU as 2.40: sub r11, rdx; cmp r11, 32; vmovq xmm4, r11; vmovq xmm9, rax;
+    // vpbroadcastq ymm4, xmm4; vpcmpgtq ymm5, ymm4, [rip]; jmp rel32.
+    #[test]
+    fn tail_mask_encodings() {
+        let mut a = Asm::with_capacity(64, true);
+        a.sub(R11, RDX);
+        a.cmp_imm(R11, 32);
+        a.vmovq_from_gpr(Xmm(4), R11);
+        a.vmovq_from_gpr(Xmm(9), RAX);
+        a.v2(VPBROADCASTQ, Xmm(4), Rm::Reg(Xmm(4)));
+        let n = a.buf.len();
+        a.v3(VPCMPGTQ, Xmm(5), Xmm(4), Rm::Mem(Mem::Const(0)));
+        let l = a.jmp_forward();
+        a.bind(l);
+        #[rustfmt::skip]
+        let want = [
+            0x49, 0x29, 0xd3,
+            0x49, 0x81, 0xfb, 0x20, 0, 0, 0,
+            0xc4, 0xc1, 0xf9, 0x6e, 0xe3,
+            0xc4, 0x61, 0xf9, 0x6e, 0xc8,
+            0xc4, 0xe2, 0x7d, 0x59, 0xe4,
+        ];
+        assert_eq!(&a.buf[..n], &want);
+        assert_eq!(&a.buf[n..n + 6], &[0xc4, 0xe2, 0x5d, 0x37, 0x2d, 0]);
+        assert_eq!(&a.buf[a.buf.len() - 5..], &[0xe9, 0, 0, 0, 0]);
+    }
+
+    #[test]
+    #[should_panic(expected = "no EVEX form")]
+    fn compares_and_blends_refuse_registers_16_to_31() {
+        let mut a = Asm::with_capacity(64, true);
+        a.vblendvps(Xmm(16), Xmm(1), Rm::Reg(Xmm(2)), Xmm(3));
+    }
 
     // Expected bytes from the Intel SDM / GNU as.
     #[test]

@@ -14,9 +14,13 @@
 //! Cranelift's x86 backend stops at 128-bit vectors; this tier is not bound by that. Its
 //! vectors are xmm (4 cases) or, by default, ymm (8 cases): the same instruction count for
 //! twice the cases, which doubles throughput wherever latency binds (one or two groups).
-//! Wide code with more than two groups ends with a one-group loop, so that it takes any
-//! multiple of 8 cases ([`block`]) and the caller's padded tail stays within the 16
-//! reduction lanes.
+//! Wide code with more than two groups (24 or 32 cases per iteration) masks the cases
+//! missing from a partial last block in its reduction ([`masked_tail`]), so that the caller's
+//! padded tail is one call whatever the block.
+//!
+//! On a host with AVX-512VL the tier also uses vector registers 16..31 (EVEX encodings,
+//! [`asm`]): the writable registers of 3 or 4 groups of the default machines then each get
+//! a register of their own too.
 //!
 //! It covers the vector operations (`+ − × ÷ √ |x| aq` on f32, `+ − × ∧ ∨ ⊕ << >>` on i32),
 //! which are the default function sets of both machines. Programs with transcendental calls
@@ -81,16 +85,21 @@ fn columns_needed(used: &[bool], machine: &MachineSpec, entry: Entry) -> usize {
     used.iter().filter(|&&u| u).count() + outputs
 }
 
-/// Cases per call granularity of code compiled with `groups` groups, `wide` or not: the
-/// caller runs the function on a multiple of this and pads the rest, which must fit the 16
-/// reduction lanes (one lane per padded case).
+/// Cases per loop iteration of code compiled with `groups` groups, `wide` or not. The caller
+/// runs the function on a multiple of this and the rest on a zero-padded block: with
+/// [`masked_tail`] by one call on the real sums, otherwise with one reduction lane per padded
+/// case (so at most 16).
 pub fn block(groups: usize, wide: bool) -> usize {
-    if remainder_loop(groups, wide) { 8 } else { 4 * groups * (1 + wide as usize) }
+    4 * groups * (1 + wide as usize)
 }
 
-/// Wide code with more than two groups (blocks of 24 or 32 cases) ends with a one-group loop.
-fn remainder_loop(groups: usize, wide: bool) -> bool {
-    wide && groups > 2
+/// Whether fused code of this shape takes a case count that is no multiple of [`block`]
+/// (blocks of 24 or 32 cases: wide code with more than two groups). It then reads whole
+/// blocks (the caller pads the last) and adds `+0.0` for each case from the count on; the
+/// reduction lanes wrap within a block, each still receiving its terms in case order. A
+/// one-group remainder loop did this job before and cost a quarter of the compile time.
+pub fn masked_tail(groups: usize, wide: bool) -> bool {
+    block(groups, wide) > 16
 }
 
 // Fixed integer registers. rdi holds `&Args` on entry (System V).
@@ -243,6 +252,10 @@ struct Compiler<'a, T> {
     splats: Vec<(u32, u32)>,
     columns: &'a [Option<Gpr>],
     frame_slots: usize,
+    /// Registers 16..31 may be used (the host has AVX-512VL and the caller allows it).
+    evex: bool,
+    /// The current iteration uses them ([`Fixed::Evex`]).
+    high: bool,
 }
 
 fn splat(bits: u32) -> [u32; 8] {
@@ -290,7 +303,11 @@ impl<T: JitValue> Compiler<'_, T> {
 
     /// A pool entry holding `entry` (repeated in both halves of a 32-byte entry).
     fn constant(&mut self, entry: [u32; 4]) -> Mem {
-        let entry = [entry, entry].concat().try_into().expect("8 words");
+        self.constant_words([entry, entry].concat().try_into().expect("8 words"))
+    }
+
+    /// A pool entry holding `entry` (its first 4 words in xmm code).
+    fn constant_words(&mut self, entry: [u32; 8]) -> Mem {
         let k = match self.pool.iter().position(|e| *e == entry) {
             Some(k) => k,
             None => {
@@ -510,8 +527,10 @@ pub fn compile<T: JitValue>(
     entry: Entry,
     groups: usize,
     wide: bool,
+    evex: bool,
 ) -> Option<CodeBytes> {
     assert!((1..=MAX_GROUPS).contains(&groups));
+    let evex = evex && evex_supported();
     let ops = ops(T::KIND).iter().fold(0u32, |m, &op| m | 1 << op as u32);
     if code.iter().any(|i| ops >> i.op as u32 & 1 == 0) {
         return None;
@@ -556,11 +575,11 @@ pub fn compile<T: JitValue>(
     // calls are made, so rsp needs no particular alignment.
     let frame_slots = registers * groups + groups;
     let frame = (vbytes * frame_slots) as i32;
-    let loops = if remainder_loop(groups, wide) { 2 } else { 1 };
+    let masked = masked_tail(groups, wide) && matches!(entry, Entry::Fused(_));
 
     let mut c = Compiler::<T> {
         // Room for the usual case (≈ 6-12 bytes per instruction and group) without regrowth.
-        a: Asm::with_capacity(256 + code.len() * (groups + loops - 1) * 24, wide),
+        a: Asm::with_capacity(256 + code.len() * groups * 24, wide),
         groups,
         vbytes,
         locs: [Loc::Dyn; REGS],
@@ -571,6 +590,8 @@ pub fn compile<T: JitValue>(
         splats: vec![(0, 0); (code.len() / 4 + 32).next_power_of_two()],
         columns,
         frame_slots,
+        evex,
+        high: false,
     };
 
     // Prologue.
@@ -605,47 +626,21 @@ pub fn compile<T: JitValue>(
         Entry::Predict => first_output..first_output + machine.outputs.len(),
         Entry::Fused(_) => first_output..first_output + 1,
     };
-    // Fixed registers need no next-use links; a remainder loop runs one group, which fits
-    // whenever the main loop's groups do.
-    if !fits_fixed(machine, groups) {
+    // Fixed registers need no next-use links.
+    if fixed(machine, groups, evex) == Fixed::No {
         next_uses(&mut dec, live_out);
     }
     let code = &dec[..];
-    if loops == 1 {
-        // while off < n: `groups` vectors of cases.
-        c.a.test(N_BYTES);
-        let skip = c.a.jz_forward();
-        c.a.zero(OFF);
-        let top = c.a.pos();
-        c.iteration(code, machine, entry, &outputs);
-        c.a.add_imm(OFF, (vbytes * groups) as i32);
-        c.a.cmp(OFF, N_BYTES);
-        c.a.jb_back(top);
-        c.a.bind(skip);
-    } else {
-        // while off + groups vectors <= n: `groups` vectors; then while off < n: one.
-        let step = (vbytes * groups) as i32;
-        c.a.zero(OFF);
-        c.a.lea(TMP, Mem::at(OFF, step));
-        c.a.cmp(TMP, N_BYTES);
-        let skip_main = c.a.jcc_forward(asm::Cc::A);
-        let top = c.a.pos();
-        c.iteration(code, machine, entry, &outputs);
-        c.a.add_imm(OFF, step);
-        c.a.lea(TMP, Mem::at(OFF, step));
-        c.a.cmp(TMP, N_BYTES);
-        c.a.jcc_back(asm::Cc::Be, top);
-        c.a.bind(skip_main);
-        c.a.cmp(OFF, N_BYTES);
-        let done = c.a.jcc_forward(asm::Cc::Ae);
-        c.groups = 1;
-        let top = c.a.pos();
-        c.iteration(code, machine, entry, &outputs);
-        c.a.add_imm(OFF, vbytes as i32);
-        c.a.cmp(OFF, N_BYTES);
-        c.a.jb_back(top);
-        c.a.bind(done);
-    }
+    // while off < n: `groups` vectors of cases.
+    c.a.test(N_BYTES);
+    let skip = c.a.jz_forward();
+    c.a.zero(OFF);
+    let top = c.a.pos();
+    c.iteration(code, machine, entry, &outputs, masked);
+    c.a.add_imm(OFF, (vbytes * groups) as i32);
+    c.a.cmp(OFF, N_BYTES);
+    c.a.jb_back(top);
+    c.a.bind(skip);
     c.a.add_imm(asm::RSP, frame);
     for &r in saved.iter().rev() {
         c.a.pop(r);
@@ -658,35 +653,78 @@ pub fn compile<T: JitValue>(
     Some(CodeBytes { bytes: c.a.finish(&pool), alignment: vbytes as u64 })
 }
 
-/// Whether every group's writable registers (calculation and outputs) fit in the
-/// allocatable vector registers at once, so that [`Compiler::iteration`] can give each its own.
-fn fits_fixed(machine: &MachineSpec, groups: usize) -> bool {
-    machine.first_input() * groups <= ALLOCATABLE as usize
+/// How an iteration's vector registers are assigned.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Fixed {
+    /// Every group's writable registers (calculation and outputs) fit in xmm0..13: each has
+    /// its own, VEX-encoded ([`Compiler::iteration_fixed`]).
+    Vex,
+    /// They fit in xmm0..12 and xmm16..31 (AVX-512VL, EVEX-encoded where a register beyond
+    /// 15 appears; xmm13 is a third scratch register).
+    Evex,
+    /// Belady allocation over xmm0..13 ([`Compiler::iteration_allocated`]).
+    No,
+}
+
+/// Fixed registers with EVEX: xmm0..12 and xmm16..31.
+const FIXED_EVEX: usize = 13 + 16;
+/// The third scratch register of EVEX code.
+const SCRATCH3: Xmm = Xmm(13);
+
+fn fixed(machine: &MachineSpec, groups: usize, evex: bool) -> Fixed {
+    let n = machine.first_input() * groups;
+    if n <= ALLOCATABLE as usize {
+        Fixed::Vex
+    } else if evex && n <= FIXED_EVEX {
+        Fixed::Evex
+    } else {
+        Fixed::No
+    }
+}
+
+/// Whether the host runs EVEX-encoded 128/256-bit code (AVX-512 F, VL and DQ, the last for
+/// `vandps`), so that the direct tier may use vector registers 16..31.
+pub fn evex_supported() -> bool {
+    #[cfg(all(target_arch = "x86_64", unix))]
+    {
+        std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+    }
+    #[cfg(not(all(target_arch = "x86_64", unix)))]
+    {
+        false
+    }
 }
 
 impl<T: JitValue> Compiler<'_, T> {
     /// One loop iteration over `self.groups` vectors of cases at `OFF`: the body, then the
     /// outputs (stored, or reduced against the target). Register state starts afresh.
-    fn iteration(&mut self, code: &[Dec<T>], machine: &MachineSpec, entry: Entry, outputs: &[Gpr]) {
-        if fits_fixed(machine, self.groups) {
-            self.iteration_fixed(code, machine, entry, outputs);
-        } else {
-            self.iteration_allocated(code, machine, entry, outputs);
-        }
-    }
-
-    /// [`Self::iteration`] when the writable registers fit: writable register `r` of group
-    /// `g` lives in xmm `g·w + r` (`w` writable registers) whenever it is computed, inputs
-    /// stay memory operands, constants stay folded or pool operands. No allocation, no
-    /// spills, no next-use links: the cheapest compile, and no slower code, since the
-    /// register allocator would keep these values in registers anyway.
-    fn iteration_fixed(
+    /// `masked`: the last iteration may be partial ([`masked_tail`]).
+    fn iteration(
         &mut self,
         code: &[Dec<T>],
         machine: &MachineSpec,
         entry: Entry,
         outputs: &[Gpr],
+        masked: bool,
     ) {
+        let mode = fixed(machine, self.groups, self.evex);
+        self.high = mode == Fixed::Evex;
+        match mode {
+            Fixed::No => self.iteration_allocated(code, machine),
+            Fixed::Vex | Fixed::Evex => self.iteration_fixed(code, machine),
+        }
+        self.outputs(machine, entry, outputs, masked);
+    }
+
+    /// [`Self::iteration`] when the writable registers fit: writable register `r` of group
+    /// `g` lives in fixed register number `g·w + r` (`w` writable registers;
+    /// [`Self::fixed_reg`]) whenever it is computed, inputs stay memory operands, constants
+    /// stay folded or pool operands. No allocation, no spills, no next-use links: the
+    /// cheapest compile, and no slower code, since the register allocator would keep these
+    /// values in registers anyway.
+    fn iteration_fixed(&mut self, code: &[Dec<T>], machine: &MachineSpec) {
         let c = self;
         let groups = c.groups;
         let w = machine.first_input();
@@ -715,14 +753,32 @@ impl<T: JitValue> Compiler<'_, T> {
             // `emit` may load a memory first operand into `d` before reading `b`: if `b` is
             // `d` itself, the load goes to the scratch register instead (a commutative
             // one-instruction op swaps its operands and needs no load).
-            let swaps = commutes(T::KIND, ins.op) && table[ins.op as usize].is_some();
+            let simple = table[ins.op as usize].filter(|_| ins.op != Op::Div || b_const.is_some());
+            let swaps = commutes(T::KIND, ins.op) && simple.is_some();
             for g in 0..groups {
-                let d = Xmm((g * w) as u8 + dst);
+                let d = c.fixed_reg(g * w + dst as usize);
                 let a = c.fixed_operand(ins.a, g, w);
                 let b = match b_reg {
                     Some(r) => c.fixed_operand(r, g, w),
                     None => Rm::Mem(c.splat(ins.b_const.bits())),
                 };
+                let high = |rm: Rm| matches!(rm, Rm::Reg(x) if x.0 >= 16);
+                if simple.is_none() && (d.0 >= 16 || high(a) || high(b)) {
+                    // The compare and blend of the multi-instruction ops have VEX forms only:
+                    // compute in xmm13 from copies in registers below 16, then move.
+                    let low = |c: &mut Self, rm: Rm, x: Xmm| match rm {
+                        Rm::Reg(r) if r.0 >= 16 => {
+                            c.a.v2(asm::VMOVUPS_LOAD, x, rm);
+                            Rm::Reg(x)
+                        }
+                        rm => rm,
+                    };
+                    let a = low(c, a, SCRATCH3);
+                    let b = low(c, b, SCRATCH2);
+                    c.emit(ins.op, SCRATCH3, a, b, b_const);
+                    c.a.v2(asm::VMOVUPS_LOAD, d, Rm::Reg(SCRATCH3));
+                    continue;
+                }
                 let a = match a {
                     Rm::Mem(m) if b == Rm::Reg(d) && !swaps => {
                         c.a.load(SCRATCH2, m);
@@ -737,20 +793,26 @@ impl<T: JitValue> Compiler<'_, T> {
         // The outputs are read through `operand`: point their values at their registers.
         for r in machine.first_output()..w {
             for g in 0..groups {
-                *c.val(r as u8, g) =
-                    Val { reg: Some((g * w + r) as u8), spilled: false, next_use: NEVER };
+                let x = c.fixed_reg(g * w + r);
+                *c.val(r as u8, g) = Val { reg: Some(x.0), spilled: false, next_use: NEVER };
             }
         }
-        c.outputs(machine, entry, outputs);
     }
 
     /// Where register `r` of group `g` is read in [`Self::iteration_fixed`].
     #[inline(always)]
     fn fixed_operand(&mut self, r: u8, g: usize, w: usize) -> Rm {
         match self.loc(r) {
-            Loc::Dyn => Rm::Reg(Xmm((g * w) as u8 + r)),
+            Loc::Dyn => Rm::Reg(self.fixed_reg(g * w + r as usize)),
             _ => self.operand(r, g),
         }
+    }
+
+    /// Fixed register number `k`: xmm`k`, except from 13 on in [`Fixed::Evex`] code, xmm16..
+    /// (in VEX code `k` stays below 14).
+    #[inline(always)]
+    fn fixed_reg(&self, k: usize) -> Xmm {
+        Xmm(if self.high && k >= 13 { k + 3 } else { k } as u8)
     }
 
     /// Every register's initial location: writable ones hold 0, inputs their columns.
@@ -765,8 +827,9 @@ impl<T: JitValue> Compiler<'_, T> {
         }
     }
 
-    /// The end of an iteration: outputs stored, or reduced against the target.
-    fn outputs(&mut self, machine: &MachineSpec, entry: Entry, outputs: &[Gpr]) {
+    /// The end of an iteration: outputs stored, or reduced against the target (with `masked`,
+    /// a partial last iteration takes a copy of the reduction that masks the missing cases).
+    fn outputs(&mut self, machine: &MachineSpec, entry: Entry, outputs: &[Gpr], masked: bool) {
         let c = self;
         let first_output = machine.first_output();
         match entry {
@@ -779,18 +842,24 @@ impl<T: JitValue> Compiler<'_, T> {
                     }
                 }
             }
-            Entry::Fused(terms) => fused_epilogue(c, first_output as u8, terms),
+            Entry::Fused(terms) if masked => {
+                // TMP = bytes of cases left from this iteration on.
+                c.a.mov(TMP, N_BYTES);
+                c.a.sub(TMP, OFF);
+                c.a.cmp_imm(TMP, (c.vbytes * c.groups) as i32);
+                let partial = c.a.jcc_forward(asm::Cc::B);
+                fused_epilogue(c, first_output as u8, terms, false);
+                let done = c.a.jmp_forward();
+                c.a.bind(partial);
+                fused_epilogue(c, first_output as u8, terms, true);
+                c.a.bind(done);
+            }
+            Entry::Fused(terms) => fused_epilogue(c, first_output as u8, terms, false),
         }
     }
 
     /// [`Self::iteration`] with Belady register allocation over all groups' values.
-    fn iteration_allocated(
-        &mut self,
-        code: &[Dec<T>],
-        machine: &MachineSpec,
-        entry: Entry,
-        outputs: &[Gpr],
-    ) {
+    fn iteration_allocated(&mut self, code: &[Dec<T>], machine: &MachineSpec) {
         let c = self;
         let groups = c.groups;
         c.reset_locs(machine);
@@ -875,8 +944,6 @@ impl<T: JitValue> Compiler<'_, T> {
             }
             c.locs[dst as usize & (REGS - 1)] = Loc::Dyn;
         }
-
-        c.outputs(machine, entry, outputs);
     }
 }
 
@@ -886,9 +953,10 @@ impl<T: JitValue> Compiler<'_, T> {
 /// each 4-case quarter of memory: in wide code with one 256-bit f64 instruction per quarter
 /// (wide code takes multiples of 8 cases, so `lane_base` is a multiple of 8 and a quarter's
 /// 4 lanes never wrap around the 16), in xmm code with two 128-bit ones.
-fn fused_epilogue<T: JitValue>(c: &mut Compiler<'_, T>, out: u8, terms: Terms) {
+fn fused_epilogue<T: JitValue>(c: &mut Compiler<'_, T>, out: u8, terms: Terms, masked: bool) {
     use asm::*;
     let groups = c.groups;
+
     // Every group's output in memory first, so that all vector registers are free below.
     let mut f_mem = [Mem::Const(0); MAX_GROUPS];
     for (g, slot) in f_mem.iter_mut().enumerate().take(groups) {
@@ -900,6 +968,14 @@ fn fused_epilogue<T: JitValue>(c: &mut Compiler<'_, T>, out: u8, terms: Terms) {
                 m
             }
         };
+    }
+    // Masked: xmm4 = the bytes of cases left (TMP) in every 64-bit lane; a term's lane is
+    // kept where its case's byte offset in this iteration is below that.
+    let left = Xmm(4);
+    let keep = Xmm(5);
+    if masked {
+        c.a.vmovq_from_gpr(left, TMP);
+        c.a.v2(VPBROADCASTQ, left, Rm::Reg(left));
     }
     let wide = c.vbytes == 32;
     let halves = if wide { 1 } else { 2 };
@@ -947,6 +1023,19 @@ fn fused_epilogue<T: JitValue>(c: &mut Compiler<'_, T>, out: u8, terms: Terms) {
                     &[Xmm(0), Xmm(2), Xmm(3)]
                 }
             };
+            if masked {
+                // The byte offsets of this half's cases, one per 64-bit lane.
+                let first = 4 * q + 2 * half as usize;
+                let mut offsets = [0u32; 8];
+                for (j, lane) in offsets.chunks_mut(2).enumerate() {
+                    lane[0] = 4 * (first + j % (4 / halves as usize)) as u32;
+                }
+                let offsets = c.constant_words(offsets);
+                c.a.v3(VPCMPGTQ, keep, left, Rm::Mem(offsets));
+                for &x in t {
+                    c.a.v3(VANDPD, x, x, Rm::Reg(keep));
+                }
+            }
             for (term, &x) in t.iter().enumerate() {
                 let acc = Mem::at(TMP, (term * 128) as i32 + 16 * half);
                 c.a.v3(VADDPD, x, x, Rm::Mem(acc));
@@ -976,6 +1065,8 @@ mod tests {
             splats: vec![(0, 0); 4],
             columns: &columns,
             frame_slots: 0,
+            evex: false,
+            high: false,
         };
         let values: Vec<u32> = (0..500u32).map(|i| i.wrapping_mul(2_654_435_761) ^ 7).collect();
         let first: Vec<Mem> = values.iter().map(|&v| c.splat(v)).collect();
