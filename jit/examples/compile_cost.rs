@@ -41,17 +41,19 @@ fn run<T: JitValue>(kind: Kind) {
     }
 }
 
-/// `-- profile`: only `direct::compile` at LEN (256) instructions (f32, or i32 with `KIND=i32`)
+/// `-- profile`: only `direct::compile` at LEN (256) instructions and NGROUPS (1) groups (f32,
+/// or i32 with `KIND=i32`)
 /// for SECS (3) seconds, or exactly ROUNDS rounds untimed (for cachegrind's exact counts).
 fn profile<T: JitValue>(kind: Kind) {
     let m = bench_machine(kind);
     let entry = Entry::Fused(FitnessSpec::scaled_mse().terms());
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
     let len = std::env::var("LEN").ok().and_then(|s| s.parse().ok()).unwrap_or(256);
+    let groups = std::env::var("NGROUPS").ok().and_then(|s| s.parse().ok()).unwrap_or(1);
     let codes: Vec<_> = (0..32).map(|_| effective_program(&m, len, &mut rng)).collect();
     let round = || {
         for c in &codes {
-            std::hint::black_box(direct::compile::<T>(c, &m, entry, 1, true, true));
+            std::hint::black_box(direct::compile::<T>(c, &m, entry, groups, true, true));
         }
     };
     if let Some(n) = std::env::var("ROUNDS").ok().and_then(|s| s.parse::<usize>().ok()) {

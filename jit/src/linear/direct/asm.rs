@@ -316,8 +316,9 @@ impl Asm {
     /// The EVEX form of a VEX operation (W0, 128/256-bit per `self.l`, no masking or
     /// broadcast), for operands among registers 16..31. An 8-bit displacement is scaled by
     /// the vector size (EVEX's compressed disp8*N, N = the full vector a memory operand of
-    /// these instructions is), so other displacements take 32 bits.
-    #[cold]
+    /// these instructions is), so other displacements take 32 bits. The bytes are built in
+    /// one integer and appended in one store, like the VEX fast paths: code with 3-4 groups
+    /// emits most of its instructions here.
     fn evex(&mut self, op: VOp, w: bool, reg: u8, vvvv: u8, rm: Rm, imm: Option<u8>) {
         assert!(!w, "only W0 operations are EVEX-encoded");
         assert!(
@@ -335,54 +336,67 @@ impl Asm {
             }
             Rm::Mem(Mem::Const(_)) => (0, 0),
         };
-        let mut e = Enc::default();
-        e.byte(0x62);
-        e.byte(
-            ((reg >> 3 & 1) ^ 1) << 7
-                | (x ^ 1) << 6
-                | (b ^ 1) << 5
-                | ((reg >> 4 & 1) ^ 1) << 4
-                | op.map as u8,
-        );
-        e.byte((!vvvv & 0xF) << 3 | 0b100 | op.pp as u8);
-        e.byte(self.l << 5 | ((vvvv >> 4 & 1) ^ 1) << 3);
-        e.byte(op.opcode);
+        let p0 = ((reg >> 3 & 1) ^ 1) << 7
+            | (x ^ 1) << 6
+            | (b ^ 1) << 5
+            | ((reg >> 4 & 1) ^ 1) << 4
+            | op.map as u8;
+        let p1 = (!vvvv & 0xF) << 3 | 0b100 | op.pp as u8;
+        let p2 = self.l << 5 | ((vvvv >> 4 & 1) ^ 1) << 3;
+        let mut v: u128 = 0x62
+            | (p0 as u128) << 8
+            | (p1 as u128) << 16
+            | (p2 as u128) << 24
+            | (op.opcode as u128) << 32;
+        let mut n = 5;
+        let mut push = |v: &mut u128, bytes: u64, k: usize| {
+            *v |= (bytes as u128) << (8 * n);
+            n += k;
+        };
         let reg3 = (reg & 7) << 3;
         let mut fixup = None;
         match rm {
-            Rm::Reg(r) => e.byte(0xC0 | reg3 | (r.0 & 7)),
+            Rm::Reg(r) => push(&mut v, (0xC0 | reg3 | (r.0 & 7)) as u64, 1),
             Rm::Mem(Mem::Const(k)) => {
-                e.byte(reg3 | 0b101);
-                fixup = Some((e.n, k));
-                e.i32(0);
+                push(&mut v, (reg3 | 0b101) as u64, 1);
+                fixup = Some((6, k));
+                push(&mut v, 0, 4);
             }
             Rm::Mem(Mem::Base { base, index, disp }) => {
                 let low = base.0 & 7;
-                let n = 16i32 << self.l;
+                // disp8 counts vectors of 16 << l bytes (shifts: a division here was a
+                // quarter of this function's time).
+                let shift = 4 + self.l as u32;
+                let scaled = disp >> shift;
                 let mode = if disp == 0 && low != 5 {
                     0
-                } else if disp % n == 0 && (-128..=127).contains(&(disp / n)) {
+                } else if disp & ((1 << shift) - 1) == 0 && (-128..=127).contains(&scaled) {
                     1
                 } else {
                     2
                 };
                 if index.is_some() || low == 4 {
-                    e.byte(mode << 6 | reg3 | 0b100);
-                    e.byte(index.map_or(0b100, |i| i.0 & 7) << 3 | low);
+                    let sib = index.map_or(0b100, |i| i.0 & 7) << 3 | low;
+                    push(&mut v, (mode << 6 | reg3 | 0b100) as u64 | (sib as u64) << 8, 2);
                 } else {
-                    e.byte(mode << 6 | reg3 | low);
+                    push(&mut v, (mode << 6 | reg3 | low) as u64, 1);
                 }
                 match mode {
-                    1 => e.byte((disp / n) as i8 as u8),
-                    2 => e.i32(disp),
+                    1 => push(&mut v, scaled as i8 as u8 as u64, 1),
+                    2 => push(&mut v, disp as u32 as u64, 4),
                     _ => {}
                 }
             }
         }
         if let Some(i) = imm {
-            e.byte(i);
+            push(&mut v, i as u64, 1);
         }
-        self.put(&e, fixup);
+        let at = self.buf.len();
+        if let Some((rel, k)) = fixup {
+            self.fixups.push((at + rel, at + n, k));
+        }
+        self.buf.extend_from_slice(&v.to_le_bytes());
+        self.buf.truncate(at + n);
     }
 
     /// Every VEX form, byte by byte: the reference the fast paths above are tested against.
