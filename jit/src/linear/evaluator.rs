@@ -389,14 +389,14 @@ pub const DEFAULT_TUNED_MIN_CASES: usize = 200_000;
 
 /// Case counts from which [`JitEvaluator::new`] compiles with 2 interleaved groups
 /// ([`JitSettings::interleaved`]), per machine: where the faster code repays the longer
-/// compilation, measured at 256 instructions on ymm (f32 `+ − × ÷`: 31 → 20 ns per case
-/// for 5.3 µs more compile time, ≈500 cases; i32: 10.8 → 8.0 ns for 4.6 µs, ≈1600 cases;
-/// `cargo run --release -p evojit-jit --example direct_groups`, 2026-12-16).
-pub const DEFAULT_TWO_GROUPS_MIN_CASES: (usize, usize) = (500, 1_600);
+/// compilation, measured at 256 instructions on ymm (f32 `+ − × ÷`: 30.5 → 19.8 ns per case
+/// for 4 µs more compile time, ≈400 cases; i32: 10.4 → 7.8 ns for 3.3 µs, ≈1250 cases;
+/// `cargo run --release -p evojit-jit --example direct_groups`, two runs, 2026-12-16).
+pub const DEFAULT_TWO_GROUPS_MIN_CASES: (usize, usize) = (400, 1_250);
 
-/// The same for 4 groups: f32 20 → 13.8 ns per case for 14 µs more, ≈2300 cases; i32
-/// 8.0 → 7.3 ns for 13 µs, ≈20 000 cases.
-pub const DEFAULT_FOUR_GROUPS_MIN_CASES: (usize, usize) = (2_300, 20_000);
+/// The same for 4 groups: f32 19.8 → 13.8 ns per case for 12.5 µs more, ≈2100 cases; i32
+/// 7.8 → 6.9 ns for 12 µs, ≈13 000 cases.
+pub const DEFAULT_FOUR_GROUPS_MIN_CASES: (usize, usize) = (2_100, 13_000);
 
 /// Minimum case counts of one compiler setting, per machine kind.
 #[derive(Clone, Copy)]

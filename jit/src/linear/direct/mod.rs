@@ -755,6 +755,36 @@ impl<T: JitValue> Compiler<'_, T> {
             // one-instruction op swaps its operands and needs no load).
             let simple = table[ins.op as usize].filter(|_| ins.op != Op::Div || b_const.is_some());
             let swaps = commutes(T::KIND, ins.op) && simple.is_some();
+            if let Some(vop) = simple {
+                // The common case, without `emit`'s dispatch: one instruction per group, the
+                // sources' locations looked up once.
+                let b_pool = b_reg.is_none().then(|| Rm::Mem(c.splat(ins.b_const.bits())));
+                for g in 0..groups {
+                    let d = c.fixed_reg(g * w + dst as usize);
+                    let a = c.fixed_operand(ins.a, g, w);
+                    let b = match (b_reg, b_pool) {
+                        (Some(r), _) => c.fixed_operand(r, g, w),
+                        (None, Some(m)) => m,
+                        (None, None) => unreachable!("a pool operand without a register"),
+                    };
+                    let (a, b) = match (a, b) {
+                        (Rm::Mem(_), Rm::Reg(_)) if swaps => (b, a),
+                        ab => ab,
+                    };
+                    let ra = match a {
+                        Rm::Reg(x) => x,
+                        // Not into `d` if `b` is `d`: its value is still to be read.
+                        Rm::Mem(m) => {
+                            let x = if b == Rm::Reg(d) { SCRATCH2 } else { d };
+                            c.a.load(x, m);
+                            x
+                        }
+                    };
+                    c.a.v3(vop, d, ra, b);
+                }
+                c.locs[dst as usize & (REGS - 1)] = Loc::Dyn;
+                continue;
+            }
             for g in 0..groups {
                 let d = c.fixed_reg(g * w + dst as usize);
                 let a = c.fixed_operand(ins.a, g, w);
