@@ -664,12 +664,12 @@ pub const DEFAULT_MODEL_F32: (u64, u64) = (5_000, 270_000);
 pub const DEFAULT_MODEL_I32: (u64, u64) = (12_000, 200_000);
 /// The same model for programs the direct tier compiles, fitted to `evojit bench`'s
 /// measured break-even against the batched interpreter on the Intel Xeon machine of
-/// 2026-12-16 (three runs, f32: 261-441 / 130-327 / 130-325 / 65-196 cases at
-/// L = 16 / 64 / 256 / 1024; i32: 162-325 / 65-130 / 65 / 38-55). The model's thresholds:
-/// f32 275 / 181 / 158 / 152, i32 231 / 95 / 61 / 53.
+/// 2026-12-16, after that day's fixed-register and EVEX work (three runs, f32: 201-460 /
+/// 124-130 / 114-261 / 65-201 cases at L = 16 / 64 / 256 / 1024; i32: 130 / 62-65 / 18-65
+/// / 5-65). The model's thresholds: f32 275 / 181 / 158 / 152, i32 131 / 70 / 56 / 52.
 pub const DIRECT_MODEL_F32: (u64, u64) = (150, 2_000);
 /// See [`DIRECT_MODEL_F32`].
-pub const DIRECT_MODEL_I32: (u64, u64) = (50, 2_900);
+pub const DIRECT_MODEL_I32: (u64, u64) = (50, 1_300);
 
 /// Per program: compiles when `effective_len × (cases − min_cases) ≥ min_work` (model per
 /// machine kind and tier), interprets (batched) otherwise. The decision depends only on the
