@@ -18,8 +18,9 @@
 //!   constant-folded with the engine's own `Value::apply` (bit-exact by construction).
 //! * One function per program loops over all cases, `groups` vectors of cases per iteration:
 //!   i32x4 / f32x4 in Cranelift code, 8-lane ymm in the direct tier (Cranelift's x86 backend
-//!   has no 256-bit vectors; the direct tier is our own encoder). The remainder runs through
-//!   the same code on a zero-padded block (so the tail is still JIT code).
+//!   has no 256-bit vectors; the direct tier is our own encoder, and on AVX-512VL hosts
+//!   also uses ymm16..31). The remainder runs through the same code on a zero-padded block
+//!   (so the tail is still JIT code).
 //! * Two entries: predict (writes every output column) and fused fitness (adds |f−y|, (f−y)²
 //!   or f, f², f·y in f64 into the 16 interleaved lanes of the engine's reduction order;
 //!   `fitness::finish` then gives scores bit-identical to the interpreter's).
@@ -30,9 +31,9 @@
 //! ## Measured (Intel Xeon with AVX-512, 2 cores shared; `evojit bench`, 2026-12-16)
 //!
 //! 256 instructions, fused scaled MSE, one thread: the direct tier compiles a program in
-//! ≈11-14 µs including loading (Cranelift: ≈0.5 ms f32, 1.2 ms i32) and runs at ≈17-19
-//! GPops/s on f32 `+ − × ÷` (the divider's ceiling here is 22) and ≈23-33 on i32 at 10k
-//! cases (the batched interpreter: ≈2.2-3.0 and ≈1.1-2.1), so compiling pays from ≈40-440
+//! ≈10-17 µs including loading (Cranelift: ≈0.5 ms f32, 1.2 ms i32) and runs at ≈18.5-19
+//! GPops/s on f32 `+ − × ÷` (the divider's ceiling here is ≈23) and ≈30-32 on i32 at 10k
+//! cases (the batched interpreter: ≈2.7-3.3 and ≈1.6-2.1), so compiling pays from ≈5-460
 //! cases on, depending on length and machine (see [`linear::evaluator::DIRECT_MODEL_F32`]).
 //! The README's Performance section has the full table and the AMD EPYC figures.
 
