@@ -29,7 +29,11 @@ static VARIANTS: LazyLock<Vec<JitEvaluator>> = LazyLock::new(|| {
         JitSettings { direct_wide: false, ..d.clone() },
         JitSettings { direct_wide: false, direct_groups: 2, ..d.clone() },
         JitSettings { direct_wide: false, direct_groups: 4, ..d.clone() },
-        // Without registers 16..31, 3-4 groups of most machines take the allocator.
+        JitSettings { direct_groups: 2, ..d.clone() },
+        // Without registers 16..31 (an AVX2-only host), machines with more than 14
+        // writable registers in all groups take the allocator.
+        JitSettings { direct_evex: false, direct_groups: 1, ..d.clone() },
+        JitSettings { direct_evex: false, direct_groups: 2, ..d.clone() },
         JitSettings { direct_evex: false, direct_groups: 3, ..d.clone() },
         JitSettings { direct_evex: false, direct_groups: 4, ..d.clone() },
         JitSettings::tuned(),
@@ -204,13 +208,13 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 400, max_shrink_iters: 2000, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
-    fn settings_variants_match_interpreter_i32(v in 0..14usize, (m, p, cases) in scenario::<i32>(Kind::I32, ints)) {
+    fn settings_variants_match_interpreter_i32(v in 0..17usize, (m, p, cases) in scenario::<i32>(Kind::I32, ints)) {
         let r = diff::check(&VARIANTS[v], &m, &p, &cases);
         prop_assert!(r.is_ok(), "variant {v}: {}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
     }
 
     #[test]
-    fn settings_variants_match_interpreter_f32(v in 0..14usize, (m, p, cases) in scenario::<f32>(Kind::F32, floats)) {
+    fn settings_variants_match_interpreter_f32(v in 0..17usize, (m, p, cases) in scenario::<f32>(Kind::F32, floats)) {
         let r = diff::check(&VARIANTS[v], &m, &p, &cases);
         prop_assert!(r.is_ok(), "variant {v}: {}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
     }
@@ -246,13 +250,13 @@ proptest! {
     }
 
     #[test]
-    fn direct_tier_groups_match_interpreter_f32(v in 1..9usize, (m, p, cases) in scenario_with::<f32>(Kind::F32, Some(direct::ops(Kind::F32)), 1..=16, 0..=160, floats)) {
+    fn direct_tier_groups_match_interpreter_f32(v in 1..12usize, (m, p, cases) in scenario_with::<f32>(Kind::F32, Some(direct::ops(Kind::F32)), 1..=16, 0..=160, floats)) {
         let r = diff::check(&VARIANTS[v], &m, &p, &cases);
         prop_assert!(r.is_ok(), "variant {v}: {}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
     }
 
     #[test]
-    fn direct_tier_groups_match_interpreter_i32(v in 1..9usize, (m, p, cases) in scenario_with::<i32>(Kind::I32, Some(direct::ops(Kind::I32)), 1..=16, 0..=160, ints)) {
+    fn direct_tier_groups_match_interpreter_i32(v in 1..12usize, (m, p, cases) in scenario_with::<i32>(Kind::I32, Some(direct::ops(Kind::I32)), 1..=16, 0..=160, ints)) {
         let r = diff::check(&VARIANTS[v], &m, &p, &cases);
         prop_assert!(r.is_ok(), "variant {v}: {}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
     }

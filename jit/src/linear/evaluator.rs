@@ -395,8 +395,15 @@ pub const DEFAULT_TUNED_MIN_CASES: usize = 200_000;
 pub const DEFAULT_TWO_GROUPS_MIN_CASES: (usize, usize) = (400, 1_250);
 
 /// The same for 4 groups: f32 19.8 → 13.8 ns per case for 12.5 µs more, ≈2100 cases; i32
-/// 7.8 → 6.9 ns for 12 µs, ≈13 000 cases.
+/// 7.8 → 6.9 ns for 12 µs, ≈13 000 cases. These need registers 16..31 (AVX-512VL,
+/// `direct::evex_supported`), which give 4 groups of the default machines a register per
+/// value.
 pub const DEFAULT_FOUR_GROUPS_MIN_CASES: (usize, usize) = (2_100, 13_000);
+
+/// [`DEFAULT_FOUR_GROUPS_MIN_CASES`] on hosts with AVX2 only, where 4 groups are register
+/// allocated and spill: measured before registers 16..31 were used (f32 ≈7500 cases; i32
+/// ran no faster with 4 groups than with 2, so never).
+pub const DEFAULT_FOUR_GROUPS_MIN_CASES_AVX2: (usize, usize) = (7_500, usize::MAX);
 
 /// Minimum case counts of one compiler setting, per machine kind.
 #[derive(Clone, Copy)]
@@ -441,7 +448,12 @@ impl JitEvaluator {
         let mut jit = JitEvaluator::with_settings(JitSettings::default())
             .expect("cranelift supports the host");
         let tuned = DEFAULT_TUNED_MIN_CASES;
-        let (two, four) = (DEFAULT_TWO_GROUPS_MIN_CASES, DEFAULT_FOUR_GROUPS_MIN_CASES);
+        let four = if super::direct::evex_supported() {
+            DEFAULT_FOUR_GROUPS_MIN_CASES
+        } else {
+            DEFAULT_FOUR_GROUPS_MIN_CASES_AVX2
+        };
+        let two = DEFAULT_TWO_GROUPS_MIN_CASES;
         for (min, settings) in [
             (MinCases { f32: two.0, i32: two.1 }, JitSettings::interleaved(2)),
             (MinCases { f32: four.0, i32: four.1 }, JitSettings::interleaved(4)),
@@ -666,7 +678,7 @@ pub const DEFAULT_MODEL_I32: (u64, u64) = (12_000, 200_000);
 /// measured break-even against the batched interpreter on the Intel Xeon machine of
 /// 2026-12-16, after that day's fixed-register and EVEX work (three runs, f32: 201-460 /
 /// 124-130 / 114-261 / 65-201 cases at L = 16 / 64 / 256 / 1024; i32: 130 / 62-65 / 18-65
-/// / 5-65). The model's thresholds: f32 275 / 181 / 158 / 152, i32 131 / 70 / 56 / 52.
+/// / 5-65). The model's thresholds: f32 275 / 182 / 158 / 152, i32 132 / 71 / 56 / 52.
 pub const DIRECT_MODEL_F32: (u64, u64) = (150, 2_000);
 /// See [`DIRECT_MODEL_F32`].
 pub const DIRECT_MODEL_I32: (u64, u64) = (50, 1_300);

@@ -8,9 +8,9 @@
 //!
 //! Vector registers 16..31 exist only with AVX-512 (VL for 128/256-bit operations): an
 //! instruction naming one is EVEX-encoded instead ([`Asm::v3`] and the others choose), with
-//! the same operation, no masking and no broadcast. `vcmpps` and `vblendvps` have no EVEX form
-//! with the same semantics (EVEX compares write a mask register), so they take registers
-//! 0..15 only.
+//! the same operation, no masking and no broadcast. Only operations marked so ([`VOp`]'s
+//! `evex`) may: `vcmpps` and `vblendvps`, for one, have no EVEX form with the same semantics
+//! (EVEX compares write a mask register), so they take registers 0..15 only.
 
 /// A 64-bit general-purpose register, by hardware number (0 = rax … 15 = r15).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -100,38 +100,49 @@ pub struct VOp {
     pp: Pp,
     map: Map,
     opcode: u8,
+    /// The EVEX form (W0, full-vector memory operand) is the same operation, so the
+    /// instruction may name registers 16..31. False for the compare and blend (EVEX
+    /// compares write mask registers; there is no EVEX `vblendvps`), the f64 operations
+    /// (EVEX.W1), the half-vector conversions (their disp8 scale differs) and the
+    /// broadcast (EVEX W0 is `vbroadcasti32x2`).
+    evex: bool,
 }
 
 const fn vop(pp: Pp, map: Map, opcode: u8) -> VOp {
-    VOp { pp, map, opcode }
+    VOp { pp, map, opcode, evex: false }
 }
 
-pub const VMOVUPS_LOAD: VOp = vop(Pp::None, Map::M0F, 0x10);
-pub const VMOVUPS_STORE: VOp = vop(Pp::None, Map::M0F, 0x11);
-pub const VSQRTPS: VOp = vop(Pp::None, Map::M0F, 0x51);
-pub const VANDPS: VOp = vop(Pp::None, Map::M0F, 0x54);
+/// An operation whose EVEX.W0 form is the same instruction ([`VOp::evex`]).
+const fn vop_evex(pp: Pp, map: Map, opcode: u8) -> VOp {
+    VOp { pp, map, opcode, evex: true }
+}
+
+pub const VMOVUPS_LOAD: VOp = vop_evex(Pp::None, Map::M0F, 0x10);
+pub const VMOVUPS_STORE: VOp = vop_evex(Pp::None, Map::M0F, 0x11);
+pub const VSQRTPS: VOp = vop_evex(Pp::None, Map::M0F, 0x51);
+pub const VANDPS: VOp = vop_evex(Pp::None, Map::M0F, 0x54);
 pub const VXORPS: VOp = vop(Pp::None, Map::M0F, 0x57);
-pub const VADDPS: VOp = vop(Pp::None, Map::M0F, 0x58);
-pub const VMULPS: VOp = vop(Pp::None, Map::M0F, 0x59);
+pub const VADDPS: VOp = vop_evex(Pp::None, Map::M0F, 0x58);
+pub const VMULPS: VOp = vop_evex(Pp::None, Map::M0F, 0x59);
 pub const VCVTPS2PD: VOp = vop(Pp::None, Map::M0F, 0x5A);
-pub const VSUBPS: VOp = vop(Pp::None, Map::M0F, 0x5C);
-pub const VDIVPS: VOp = vop(Pp::None, Map::M0F, 0x5E);
+pub const VSUBPS: VOp = vop_evex(Pp::None, Map::M0F, 0x5C);
+pub const VDIVPS: VOp = vop_evex(Pp::None, Map::M0F, 0x5E);
 pub const VCMPPS: VOp = vop(Pp::None, Map::M0F, 0xC2);
 pub const VANDPD: VOp = vop(Pp::P66, Map::M0F, 0x54);
 pub const VADDPD: VOp = vop(Pp::P66, Map::M0F, 0x58);
 pub const VMULPD: VOp = vop(Pp::P66, Map::M0F, 0x59);
 pub const VSUBPD: VOp = vop(Pp::P66, Map::M0F, 0x5C);
-pub const VPSHIFTD_IMM: VOp = vop(Pp::P66, Map::M0F, 0x72);
+pub const VPSHIFTD_IMM: VOp = vop_evex(Pp::P66, Map::M0F, 0x72);
 pub const VPCMPGTQ: VOp = vop(Pp::P66, Map::M0F38, 0x37);
 pub const VPBROADCASTQ: VOp = vop(Pp::P66, Map::M0F38, 0x59);
-pub const VPAND: VOp = vop(Pp::P66, Map::M0F, 0xDB);
-pub const VPOR: VOp = vop(Pp::P66, Map::M0F, 0xEB);
-pub const VPXOR: VOp = vop(Pp::P66, Map::M0F, 0xEF);
-pub const VPSUBD: VOp = vop(Pp::P66, Map::M0F, 0xFA);
-pub const VPADDD: VOp = vop(Pp::P66, Map::M0F, 0xFE);
-pub const VPMULLD: VOp = vop(Pp::P66, Map::M0F38, 0x40);
-pub const VPSRLVD: VOp = vop(Pp::P66, Map::M0F38, 0x45);
-pub const VPSLLVD: VOp = vop(Pp::P66, Map::M0F38, 0x47);
+pub const VPAND: VOp = vop_evex(Pp::P66, Map::M0F, 0xDB);
+pub const VPOR: VOp = vop_evex(Pp::P66, Map::M0F, 0xEB);
+pub const VPXOR: VOp = vop_evex(Pp::P66, Map::M0F, 0xEF);
+pub const VPSUBD: VOp = vop_evex(Pp::P66, Map::M0F, 0xFA);
+pub const VPADDD: VOp = vop_evex(Pp::P66, Map::M0F, 0xFE);
+pub const VPMULLD: VOp = vop_evex(Pp::P66, Map::M0F38, 0x40);
+pub const VPSRLVD: VOp = vop_evex(Pp::P66, Map::M0F38, 0x45);
+pub const VPSLLVD: VOp = vop_evex(Pp::P66, Map::M0F38, 0x47);
 pub const VBLENDVPS: VOp = vop(Pp::P66, Map::M0F3A, 0x4A);
 pub const VCVTDQ2PD: VOp = vop(Pp::F3, Map::M0F, 0xE6);
 
@@ -320,14 +331,7 @@ impl Asm {
     /// one integer and appended in one store, like the VEX fast paths: code with 3-4 groups
     /// emits most of its instructions here.
     fn evex(&mut self, op: VOp, w: bool, reg: u8, vvvv: u8, rm: Rm, imm: Option<u8>) {
-        assert!(!w, "only W0 operations are EVEX-encoded");
-        assert!(
-            !(op.opcode == VCMPPS.opcode
-                && matches!(op.map, Map::M0F)
-                && matches!(op.pp, Pp::None))
-                && !(op.opcode == VBLENDVPS.opcode && matches!(op.map, Map::M0F3A)),
-            "vcmpps and vblendvps have no EVEX form with VEX semantics"
-        );
+        assert!(!w && op.evex, "this operation has no EVEX form with the VEX semantics");
         let (x, b) = match rm {
             // A register operand's bit 4 travels in EVEX.X.
             Rm::Reg(r) => (r.0 >> 4 & 1, r.0 >> 3 & 1),

@@ -224,6 +224,18 @@ const fn simple_ops(kind: Kind) -> [Option<asm::VOp>; Op::ALL.len()] {
 const SIMPLE_F32: [Option<asm::VOp>; Op::ALL.len()] = simple_ops(Kind::F32);
 const SIMPLE_I32: [Option<asm::VOp>; Op::ALL.len()] = simple_ops(Kind::I32);
 
+/// [`Compiler::sources`]: the operands of one instruction.
+struct Sources<T> {
+    a_loc: Loc<T>,
+    b_loc: Loc<T>,
+    /// The second source register, if it is one.
+    b_reg: Option<u8>,
+    /// The second operand's value if it is constant.
+    b_const: Option<T>,
+    /// The result if both operands are constant.
+    folded: Option<T>,
+}
+
 #[derive(Clone, Copy, Default)]
 struct Val {
     reg: Option<u8>,
@@ -519,8 +531,10 @@ fn next_uses<T>(code: &mut [Dec<T>], live_out: impl Iterator<Item = usize>) {
 /// Compiles `code` (the effective instructions of a program valid on `machine`) to a
 /// relocation-free function with the [`super::codegen::Args`] signature, or `None` if this
 /// tier does not support it (see [`supports`]). `groups` independent vectors of cases are
-/// interleaved per iteration; `wide` selects ymm vectors (8 cases) over xmm (4). The
-/// function takes a multiple of [`block`]`(groups, wide)` cases.
+/// interleaved per iteration; `wide` selects ymm vectors (8 cases) over xmm (4); `evex`
+/// allows registers 16..31 where the host has them ([`evex_supported`]). The function takes
+/// a multiple of [`block`]`(groups, wide)` cases, or with [`masked_tail`] any count (reading
+/// whole blocks).
 pub fn compile<T: JitValue>(
     code: &[Instr],
     machine: &MachineSpec,
@@ -734,19 +748,9 @@ impl<T: JitValue> Compiler<'_, T> {
             Kind::I32 => &SIMPLE_I32,
         };
         for ins in code {
-            let a_loc = c.loc(ins.a);
-            let b_reg = (ins.b != NO_REG).then_some(ins.b);
-            let b_loc = match b_reg {
-                Some(r) => c.loc(r),
-                None => Loc::Const(ins.b_const),
-            };
-            let constant = |l: Loc<T>| match l {
-                Loc::Const(c) => Some(c),
-                _ => None,
-            };
-            let b_const = constant(b_loc);
+            let Sources { b_reg, b_const, folded, .. } = c.sources(ins);
             let dst = ins.dst;
-            if let Some(v) = analysis::fold(ins.op, constant(a_loc), b_const) {
+            if let Some(v) = folded {
                 c.locs[dst as usize & (REGS - 1)] = Loc::Const(v);
                 continue;
             }
@@ -793,7 +797,7 @@ impl<T: JitValue> Compiler<'_, T> {
                     None => Rm::Mem(c.splat(ins.b_const.bits())),
                 };
                 let high = |rm: Rm| matches!(rm, Rm::Reg(x) if x.0 >= 16);
-                if simple.is_none() && (d.0 >= 16 || high(a) || high(b)) {
+                if d.0 >= 16 || high(a) || high(b) {
                     // The compare and blend of the multi-instruction ops have VEX forms only:
                     // compute in xmm13 from copies in registers below 16, then move.
                     let low = |c: &mut Self, rm: Rm, x: Xmm| match rm {
@@ -827,6 +831,24 @@ impl<T: JitValue> Compiler<'_, T> {
                 *c.val(r as u8, g) = Val { reg: Some(x.0), spilled: false, next_use: NEVER };
             }
         }
+    }
+
+    /// Where an instruction's sources are, and its value if both are constants.
+    #[inline(always)]
+    fn sources(&self, ins: &Dec<T>) -> Sources<T> {
+        let a_loc = self.loc(ins.a);
+        let b_reg = (ins.b != NO_REG).then_some(ins.b);
+        let b_loc = match b_reg {
+            Some(r) => self.loc(r),
+            None => Loc::Const(ins.b_const),
+        };
+        let constant = |l: Loc<T>| match l {
+            Loc::Const(c) => Some(c),
+            _ => None,
+        };
+        let b_const = constant(b_loc);
+        let folded = analysis::fold(ins.op, constant(a_loc), b_const);
+        Sources { a_loc, b_loc, b_reg, b_const, folded }
     }
 
     /// Where register `r` of group `g` is read in [`Self::iteration_fixed`].
@@ -901,19 +923,9 @@ impl<T: JitValue> Compiler<'_, T> {
         // Body: instruction-major, so the groups' independent chains interleave.
         for ins in code {
             let link = &ins.link;
-            let a_loc = c.loc(ins.a);
-            let b_reg = (ins.b != NO_REG).then_some(ins.b);
-            let b_loc = match b_reg {
-                Some(r) => c.loc(r),
-                None => Loc::Const(ins.b_const),
-            };
-            let constant = |l: Loc<T>| match l {
-                Loc::Const(c) => Some(c),
-                _ => None,
-            };
-            let b_const = constant(b_loc);
+            let Sources { a_loc, b_loc, b_reg, b_const, folded } = c.sources(ins);
             let dst = ins.dst;
-            if let Some(v) = analysis::fold(ins.op, constant(a_loc), b_const) {
+            if let Some(v) = folded {
                 c.kill(dst);
                 c.locs[dst as usize & (REGS - 1)] = Loc::Const(v);
                 continue;
@@ -981,8 +993,9 @@ impl<T: JitValue> Compiler<'_, T> {
 /// of this iteration into lane `(lane_base + i) % 16`, exactly as `codegen` does (each lane
 /// receives its terms in case order, so the sums are the same bit for bit). It works on
 /// each 4-case quarter of memory: in wide code with one 256-bit f64 instruction per quarter
-/// (wide code takes multiples of 8 cases, so `lane_base` is a multiple of 8 and a quarter's
-/// 4 lanes never wrap around the 16), in xmm code with two 128-bit ones.
+/// (wide code's blocks are multiples of 8 cases, so `lane_base` is a multiple of 8 and a
+/// quarter's 4 lanes never wrap around the 16), in xmm code with two 128-bit ones. With
+/// `masked` (a partial last block), the terms of the cases from the count on are `+0.0`.
 fn fused_epilogue<T: JitValue>(c: &mut Compiler<'_, T>, out: u8, terms: Terms, masked: bool) {
     use asm::*;
     let groups = c.groups;
