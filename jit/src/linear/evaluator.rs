@@ -5,6 +5,7 @@
 //! no relocations, see `codegen`) are then copied into one `JITModule`, finalised once.
 
 use std::collections::HashMap;
+use std::mem::MaybeUninit;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
@@ -335,20 +336,25 @@ const TAIL: usize = 32;
 /// an allocation per column.
 #[repr(C, align(32))]
 struct Tail<T> {
-    cols: [[T; TAIL]; MAX_REGISTERS],
+    /// Only the first `n_cols` rows are written: zeroing all 32 (4 KiB) cost about as much
+    /// as a small case set's whole call.
+    cols: [MaybeUninit<[T; TAIL]>; MAX_REGISTERS],
     target: [T; TAIL],
     n_cols: usize,
 }
 
 impl<T: JitValue> Tail<T> {
+    #[inline(always)]
     fn new(cols: &[Vec<T>], target: Option<&Vec<T>>, start: usize) -> Tail<T> {
         let mut t = Tail {
-            cols: [[T::default(); TAIL]; MAX_REGISTERS],
+            cols: [MaybeUninit::uninit(); MAX_REGISTERS],
             target: [T::default(); TAIL],
             n_cols: cols.len(),
         };
         for (dst, c) in t.cols.iter_mut().zip(cols) {
-            dst[..c.len() - start].copy_from_slice(&c[start..]);
+            let mut row = [T::default(); TAIL];
+            row[..c.len() - start].copy_from_slice(&c[start..]);
+            dst.write(row);
         }
         if let Some(y) = target {
             t.target[..y.len() - start].copy_from_slice(&y[start..]);
@@ -356,6 +362,7 @@ impl<T: JitValue> Tail<T> {
         t
     }
 
+    /// Pointers to the written rows (the code reads only those: the machine's inputs).
     fn ptrs(&self) -> [*const u8; MAX_REGISTERS] {
         let mut ptrs = [std::ptr::null(); MAX_REGISTERS];
         for (p, c) in ptrs.iter_mut().zip(&self.cols[..self.n_cols]) {
