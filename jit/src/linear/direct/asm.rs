@@ -491,6 +491,7 @@ impl Asm {
 
     // --- 64-bit integer instructions ---------------------------------------------------
 
+    #[cfg(test)]
     fn rex(e: &mut Enc, w: bool, reg: u8, rm: RmAny) {
         let (x, b) = match rm {
             RmAny::Reg(r) => (0, r >> 3),
@@ -505,7 +506,74 @@ impl Asm {
         }
     }
 
+    /// A 64-bit integer instruction (REX.W, one opcode byte), built in one integer and
+    /// appended in one store: bytes stored one by one and then copied as 16 stalled on store
+    /// forwarding, which made these few prologue, loop and epilogue instructions ≈14 % of
+    /// the batch path at 16 instructions.
     fn gpr_insn(&mut self, opcode: &[u8], reg: u8, rm: RmAny, imm: Option<Imm>) {
+        debug_assert_eq!(opcode.len(), 1, "one-byte opcodes only");
+        let (x, b) = match rm {
+            RmAny::Reg(r) => (0, r >> 3),
+            RmAny::Mem(Mem::Base { base, index, .. }) => {
+                (index.map_or(0, |i| i.0 >> 3), base.0 >> 3)
+            }
+            RmAny::Mem(Mem::Const(_)) => (0, 0),
+        };
+        let rex = 0x48 | (reg >> 3) << 2 | x << 1 | b;
+        let mut v: u128 = rex as u128 | (opcode[0] as u128) << 8;
+        let mut n = 2;
+        let mut push = |v: &mut u128, bytes: u64, k: usize| {
+            *v |= (bytes as u128) << (8 * n);
+            n += k;
+        };
+        let reg3 = (reg & 7) << 3;
+        let mut fixup = None;
+        match rm {
+            RmAny::Reg(r) => push(&mut v, (0xC0 | reg3 | (r & 7)) as u64, 1),
+            RmAny::Mem(Mem::Const(k)) => {
+                push(&mut v, (reg3 | 0b101) as u64, 1);
+                fixup = Some((3, k));
+                push(&mut v, 0, 4);
+            }
+            RmAny::Mem(Mem::Base { base, index, disp }) => {
+                let low = base.0 & 7;
+                let mode = if disp == 0 && low != 5 {
+                    0
+                } else if (-128..=127).contains(&disp) {
+                    1
+                } else {
+                    2
+                };
+                if index.is_some() || low == 4 {
+                    debug_assert!(index != Some(RSP), "rsp cannot be an index");
+                    let sib = index.map_or(0b100, |i| i.0 & 7) << 3 | low;
+                    push(&mut v, (mode << 6 | reg3 | 0b100) as u64 | (sib as u64) << 8, 2);
+                } else {
+                    push(&mut v, (mode << 6 | reg3 | low) as u64, 1);
+                }
+                match mode {
+                    1 => push(&mut v, disp as i8 as u8 as u64, 1),
+                    2 => push(&mut v, disp as u32 as u64, 4),
+                    _ => {}
+                }
+            }
+        }
+        match imm {
+            Some(Imm::I8(i)) => push(&mut v, i as u8 as u64, 1),
+            Some(Imm::I32(i)) => push(&mut v, i as u32 as u64, 4),
+            None => {}
+        }
+        let at = self.buf.len();
+        if let Some((rel, k)) = fixup {
+            self.fixups.push((at + rel, at + n, k));
+        }
+        self.buf.extend_from_slice(&v.to_le_bytes());
+        self.buf.truncate(at + n);
+    }
+
+    /// [`Self::gpr_insn`] byte by byte: the reference it is tested against.
+    #[cfg(test)]
+    fn gpr_general(&mut self, opcode: &[u8], reg: u8, rm: RmAny, imm: Option<Imm>) {
         let mut e = Enc::default();
         Self::rex(&mut e, true, reg, rm);
         for &b in opcode {
@@ -1009,6 +1077,36 @@ mod tests {
             }
         }
         assert!(forms > 10_000);
+    }
+
+    #[test]
+    fn integer_instructions_encode_like_the_general_encoder() {
+        let mut rms: Vec<RmAny> = (0..16).map(RmAny::Reg).collect();
+        rms.extend([RmAny::Mem(Mem::Const(0)), RmAny::Mem(Mem::Const(5))]);
+        for base in [RAX, RBX, RSP, RBP, R12, R13, R15] {
+            for disp in [0, 8, -8, 127, -128, 128, -129, 0x1234, -0x1234] {
+                rms.push(RmAny::Mem(Mem::at(base, disp)));
+                rms.push(RmAny::Mem(Mem::indexed(base, RDX, disp)));
+                rms.push(RmAny::Mem(Mem::indexed(base, R11, disp)));
+            }
+        }
+        let mut forms = 0;
+        for opcode in [0x01u8, 0x8B, 0x8D, 0x81, 0xC1] {
+            for reg in [0, 4, 5, 8, 12, 15] {
+                for &rm in &rms {
+                    for imm in [None, Some(Imm::I8(-3)), Some(Imm::I32(0x1234_5678))] {
+                        let mut fast = Asm::with_capacity(64, false);
+                        let mut slow = Asm::with_capacity(64, false);
+                        fast.gpr_insn(&[opcode], reg, rm, imm);
+                        slow.gpr_general(&[opcode], reg, rm, imm);
+                        assert_eq!(fast.buf, slow.buf, "{opcode:#x} {reg}");
+                        assert_eq!(fast.fixups, slow.fixups);
+                        forms += 1;
+                    }
+                }
+            }
+        }
+        assert!(forms > 5_000);
     }
 
     #[test]
