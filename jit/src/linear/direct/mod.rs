@@ -789,6 +789,9 @@ impl<T: JitValue> Compiler<'_, T> {
                 c.locs[dst as usize & (REGS - 1)] = Loc::Dyn;
                 continue;
             }
+            // Of the multi-instruction operations only f32 division (a compare and a blend)
+            // needs registers below 16; shifts, |x|, √ and aq have EVEX forms throughout.
+            let vex_only = T::KIND == Kind::F32 && ins.op == Op::Div;
             for g in 0..groups {
                 let d = c.fixed_reg(g * w + dst as usize);
                 let a = c.fixed_operand(ins.a, g, w);
@@ -797,8 +800,8 @@ impl<T: JitValue> Compiler<'_, T> {
                     None => Rm::Mem(c.splat(ins.b_const.bits())),
                 };
                 let high = |rm: Rm| matches!(rm, Rm::Reg(x) if x.0 >= 16);
-                if d.0 >= 16 || high(a) || high(b) {
-                    // The compare and blend of the multi-instruction ops have VEX forms only:
+                if vex_only && (d.0 >= 16 || high(a) || high(b)) {
+                    // The compare and blend of protected division have VEX forms only:
                     // compute in xmm13 from copies in registers below 16, then move.
                     let low = |c: &mut Self, rm: Rm, x: Xmm| match rm {
                         Rm::Reg(r) if r.0 >= 16 => {
