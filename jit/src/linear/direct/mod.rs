@@ -4,12 +4,12 @@
 //! compile and only pays from thousands of cases on. A linear GP program is straight-line
 //! code over a tiny register file, which needs none of an optimising compiler's machinery:
 //! this tier walks the effective code once and emits VEX instructions directly. When every
-//! group's writable registers fit in the vector registers (the machines' defaults, up to two
-//! groups), each gets a register of its own and there is nothing to allocate; otherwise
-//! vector registers are allocated with Belady's furthest-next-use rule (optimal for
-//! straight-line code). It produces the same function as [`super::codegen`] (same [`Args`] block, same
-//! fused reduction order), so it plugs into the same code memory and the same evaluators;
-//! the differential tests run both tiers.
+//! group's writable registers fit in the vector registers (the machines' defaults), each
+//! gets a register of its own and there is nothing to allocate; otherwise vector registers
+//! are allocated with Belady's furthest-next-use rule (optimal for straight-line code). It
+//! produces the same function as [`super::codegen`] (same [`Args`] block, same fused
+//! reduction order), so it plugs into the same code memory and the same evaluators; the
+//! differential tests run both tiers.
 //!
 //! Cranelift's x86 backend stops at 128-bit vectors; this tier is not bound by that. Its
 //! vectors are xmm (4 cases) or, by default, ymm (8 cases): the same instruction count for
@@ -258,9 +258,10 @@ struct Compiler<'a, T> {
     taken: u16,
     pool: Vec<[u32; 8]>,
     /// Open-addressed table of the splat entries: `(bits, pool index + 1)`, 0 when empty,
-    /// kept at most half full (it starts at one slot per four instructions and grows; most
-    /// programs have few constants, and zeroing a larger table cost more than growing). A table, because the integer machine's immediates are
-    /// mostly distinct and a linear search over them grew quadratically.
+    /// kept at most half full (it starts at one slot per four instructions and grows: most
+    /// programs have few constants, and zeroing a larger table cost more than growing). A
+    /// table, because the integer machine's immediates are mostly distinct and a linear
+    /// search over them grew quadratically.
     splats: Vec<(u32, u32)>,
     columns: &'a [Option<Gpr>],
     frame_slots: usize,
