@@ -86,16 +86,30 @@ impl Terms {
     }
 }
 
-/// The raw lane sums of a reduction: `sums[term][lane]`.
+/// Most reduction terms of any [`Terms`].
+pub const MAX_TERMS: usize = 3;
+
+/// The raw lane sums of a reduction: `sums[term][lane]` for the first `terms.count()` terms
+/// (the rest stay zero). A fixed array: one is made per program evaluation, and at small
+/// case counts an allocation is a noticeable part of the call.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LaneSums {
     pub terms: Terms,
-    pub sums: Vec<[f64; LANES]>,
+    pub sums: [[f64; LANES]; MAX_TERMS],
 }
 
 impl LaneSums {
     pub fn new(terms: Terms) -> LaneSums {
-        LaneSums { terms, sums: vec![[0.0; LANES]; terms.count()] }
+        LaneSums { terms, sums: [[0.0; LANES]; MAX_TERMS] }
+    }
+
+    /// The sums of the terms in use.
+    pub fn lanes(&self) -> &[[f64; LANES]] {
+        &self.sums[..self.terms.count()]
+    }
+
+    pub fn lanes_mut(&mut self) -> &mut [[f64; LANES]] {
+        &mut self.sums[..self.terms.count()]
     }
 
     /// Adds the contribution of case number `case`, prediction `f`, target `y`.
@@ -117,9 +131,9 @@ impl LaneSums {
         }
     }
 
-    /// The combined value of each term.
-    pub fn totals(&self) -> Vec<f64> {
-        self.sums.iter().map(combine).collect()
+    /// The combined value of each term (zero beyond `terms.count()`).
+    pub fn totals(&self) -> [f64; MAX_TERMS] {
+        self.sums.each_ref().map(combine)
     }
 }
 

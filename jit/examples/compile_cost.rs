@@ -92,6 +92,27 @@ fn main() {
         println!("{:.2} us per program", t / 32.0 * 1e6);
         return;
     }
+    // `-- profile-call`: `sums` of 32 compiled LEN (16) instruction f32 programs on N (10)
+    // cases, for SECS (3) seconds: the per-call cost at small case counts.
+    if std::env::args().nth(1).as_deref() == Some("profile-call") {
+        let m = bench_machine(Kind::F32);
+        let entry = Entry::Fused(FitnessSpec::scaled_mse().terms());
+        let jit = JitEvaluator::new();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        let var = |k: &str, d: f64| std::env::var(k).ok().and_then(|s| s.parse().ok()).unwrap_or(d);
+        let (len, n, secs) = (var("LEN", 16.0) as usize, var("N", 10.0) as usize, var("SECS", 3.0));
+        let codes: Vec<_> = (0..32).map(|_| effective_program(&m, len, &mut rng)).collect();
+        let slices: Vec<&[_]> = codes.iter().map(|c| c.as_slice()).collect();
+        let cases = evojit_jit::bench::random_cases::<f32>(&m, n, &mut rng);
+        let progs = jit.compile_for_cases::<f32>(&m, &slices, entry, n).expect("compiles");
+        let t = time_per_call(Duration::from_secs_f64(secs), || {
+            for p in &progs {
+                std::hint::black_box(p.sums(&cases));
+            }
+        });
+        println!("{:.1} ns per call", t / 32.0 * 1e9);
+        return;
+    }
     run::<f32>(Kind::F32);
     run::<i32>(Kind::I32);
 }

@@ -20,6 +20,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::linear::{CompiledProgram, Entry, JitEvaluator, JitValue};
+use crate::settings::JitSettings;
 
 /// What to measure.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -58,13 +59,22 @@ pub struct Throughput {
     pub cases: usize,
     pub interp_scalar_gops: f64,
     pub interp_batched_gops: f64,
-    /// Fused-fitness kernel, compile time excluded.
+    /// Fused-fitness kernel, compile time excluded: code compiled for many calls
+    /// ([`REUSE_CALLS`]; the compile time it costs is not counted, so the fastest rung of the
+    /// evaluator's ladder that fits the case count).
     pub jit_gops: f64,
-    /// Including compile time (one compile per evaluation).
+    /// The code an evaluation compiles for one call (the ladder's choice at this case
+    /// count), compile time excluded.
+    pub jit_one_call_gops: f64,
+    /// That code with its compile time (one compile per evaluation, as in a GP run).
     pub jit_with_compile_gops: f64,
+    /// Kernel against each interpreter.
     pub speedup_vs_scalar: f64,
     pub speedup_vs_batched: f64,
 }
+
+/// The calls the kernel of [`Throughput::jit_gops`] is compiled for.
+pub const REUSE_CALLS: usize = 1 << 20;
 
 /// Compile cost per program of one length (batch compiled on one thread, and on all).
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -296,14 +306,34 @@ fn run_machine<T: JitValue>(
         // The code compiling is charged for: the default settings (small case counts).
         let base: Vec<CompiledProgram<T>> =
             jit.compile::<T>(&machine, &slices, entry).expect("compiles");
+        // Compile seconds per program of each rung the ladder picks for one call, measured
+        // once per rung on one thread (`c1` is the default rung's).
+        let mut rung_cost: Vec<(JitSettings, f64)> = vec![(jit.compiler().settings().clone(), c1)];
+        let mut compile_cost = |n: usize| {
+            let compiler = jit.compiler_for(T::KIND, n, 1);
+            if let Some(&(_, c)) = rung_cost.iter().find(|(s, _)| s == compiler.settings()) {
+                return c;
+            }
+            let c = one_thread(|| {
+                time_per_call(budget, || {
+                    drop(compiler.compile_batch::<T>(&machine, &batch, entry).expect("compiles"))
+                })
+            }) / batch.len() as f64;
+            rung_cost.push((compiler.settings().clone(), c));
+            c
+        };
         let work_per_case = (len * codes.len()) as f64;
         // Per-case seconds at the largest case count: (scalar, batched, JIT default settings).
         let mut per_case = (0.0, 0.0, 0.0);
         for &n in &config.cases {
             let cases = take(n);
-            // What the evaluators run at this case count.
+            // What an evaluation runs at this case count, and the kernel for reuse.
             let compiled: Vec<CompiledProgram<T>> =
                 jit.compile_for_cases::<T>(&machine, &slices, entry, n).expect("compiles");
+            let kernel: Vec<CompiledProgram<T>> = jit
+                .compile_for_calls::<T>(&machine, &slices, entry, n, REUSE_CALLS)
+                .expect("compiles");
+            let c_n = compile_cost(n);
             let work = work_per_case * n as f64 / 1e9;
             let s = one_thread(|| {
                 time_per_call(budget, || {
@@ -316,9 +346,12 @@ fn run_machine<T: JitValue>(
                 })
             });
             let j = one_thread(|| {
+                time_per_call(budget, || sink(kernel.iter().map(|p| p.sums(&cases))))
+            });
+            let j1 = one_thread(|| {
                 time_per_call(budget, || sink(compiled.iter().map(|p| p.sums(&cases))))
             });
-            let jc = j + c1 * codes.len() as f64;
+            let jc = j1 + c_n * codes.len() as f64;
             if n == max_cases {
                 let jb = one_thread(|| {
                     time_per_call(budget, || sink(base.iter().map(|p| p.sums(&cases))))
@@ -332,6 +365,7 @@ fn run_machine<T: JitValue>(
                 interp_scalar_gops: work / s,
                 interp_batched_gops: work / b,
                 jit_gops: work / j,
+                jit_one_call_gops: work / j1,
                 jit_with_compile_gops: work / jc,
                 speedup_vs_scalar: s / j,
                 speedup_vs_batched: b / j,
@@ -342,6 +376,7 @@ fn run_machine<T: JitValue>(
         // shared machine must not move the crossing).
         let jit_wins = |n: usize| {
             let cases = take(n);
+            let c_n = compile_cost(n);
             let compiled: Vec<CompiledProgram<T>> =
                 jit.compile_for_cases::<T>(&machine, &slices, entry, n).expect("compiles");
             let probe = budget / 2;
@@ -355,7 +390,7 @@ fn run_machine<T: JitValue>(
                     let j = one_thread(|| {
                         time_per_call(probe, || sink(compiled.iter().map(|p| p.sums(&cases))))
                     });
-                    j + c1 * codes.len() as f64 <= b
+                    j + c_n * codes.len() as f64 <= b
                 })
                 .count();
             wins >= 2
@@ -425,19 +460,34 @@ impl fmt::Display for BenchReport {
         )?;
         writeln!(
             f,
-            "{:<4} {:>5} {:>7} | {:>8} {:>8} {:>8} {:>9} | {:>8} {:>8}",
-            "mach", "len", "cases", "scalar", "batched", "jit", "jit+comp", "×scalar", "×batched"
+            "(jit: the kernel, compiled for many calls; 1 call: the code a GP evaluation \
+             compiles, without and with its compile time; × columns: the kernel)"
+        )?;
+        writeln!(
+            f,
+            "{:<4} {:>5} {:>7} | {:>8} {:>8} {:>8} {:>8} {:>9} | {:>8} {:>8}",
+            "mach",
+            "len",
+            "cases",
+            "scalar",
+            "batched",
+            "jit",
+            "1 call",
+            "+compile",
+            "×scalar",
+            "×batched"
         )?;
         for t in &self.throughput {
             writeln!(
                 f,
-                "{:<4} {:>5} {:>7} | {:>8.3} {:>8.3} {:>8.3} {:>9.3} | {:>8.1} {:>8.1}",
+                "{:<4} {:>5} {:>7} | {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>9.3} | {:>8.1} {:>8.1}",
                 t.machine.name(),
                 t.length,
                 t.cases,
                 t.interp_scalar_gops,
                 t.interp_batched_gops,
                 t.jit_gops,
+                t.jit_one_call_gops,
                 t.jit_with_compile_gops,
                 t.speedup_vs_scalar,
                 t.speedup_vs_batched

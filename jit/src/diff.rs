@@ -46,7 +46,10 @@ fn same_cols<T: JitValue>(a: &[Vec<T>], b: &[Vec<T>]) -> bool {
 
 fn same_sums(a: &LaneSums, b: &LaneSums) -> bool {
     a.terms == b.terms
-        && a.sums.iter().zip(&b.sums).all(|(x, y)| x.iter().zip(y).all(|(p, q)| same_f64(*p, *q)))
+        && a.lanes()
+            .iter()
+            .zip(b.lanes())
+            .all(|(x, y)| x.iter().zip(y).all(|(p, q)| same_f64(*p, *q)))
 }
 
 /// Checks one (valid) program on `cases` (which need a target column). `Err` describes the

@@ -133,3 +133,30 @@ fn factory_builds_every_backend() {
         assert_eq!(e.name(), i.name());
     }
 }
+
+/// The ladder counts every case the code will evaluate: code for one call on 1000 f32 cases
+/// gets fewer groups than code for many such calls, and no call count buys groups whose
+/// block is larger than a call's cases.
+#[test]
+fn ladder_weighs_compile_time_against_all_calls() {
+    let jit = JitEvaluator::new();
+    let groups = |cases: usize, calls: usize| {
+        jit.compiler_for(Kind::F32, cases, calls).settings().direct_groups
+    };
+    assert_eq!(groups(10, 1), 1);
+    assert_eq!(groups(10, 1 << 20), 1, "a 10-case call runs one 8-case block and a tail");
+    assert_eq!(groups(1000, 1), 2);
+    assert!(groups(1000, 1000) > groups(1000, 1));
+    assert_eq!(groups(1000, 1000), groups(1_000_000, 1), "the total is what counts");
+    assert!(groups(100, 1 << 20) > 1);
+    // One call is what `compile_for_cases` compiles for.
+    let m = bench_machine(Kind::F32);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+    let code = effective_program(&m, 32, &mut rng);
+    let entry = evojit_jit::Entry::Fused(FitnessSpec::scaled_mse().terms());
+    let cases = random_cases::<f32>(&m, 1000, &mut rng);
+    let once = jit.compile_for_cases::<f32>(&m, &[&code], entry, 1000).unwrap().pop().unwrap();
+    let many =
+        jit.compile_for_calls::<f32>(&m, &[&code], entry, 1000, 1000).unwrap().pop().unwrap();
+    assert_eq!(once.sums(&cases), many.sums(&cases), "same sums, bit for bit");
+}

@@ -131,6 +131,7 @@ impl Compiler {
                 block,
                 masked_tail,
                 n_inputs: machine.inputs.len(),
+                reads: super::analysis::inputs_read(code, machine),
                 n_outputs: machine.outputs.len(),
                 entry,
                 eff_len: code.len(),
@@ -150,6 +151,9 @@ pub struct CompiledProgram<T> {
     /// The code takes any case count and masks a partial last block (`direct::masked_tail`).
     masked_tail: bool,
     n_inputs: usize,
+    /// Bit `k`: the code reads input column `k` (both tiers load no other column pointer),
+    /// so a padded tail copies only these.
+    reads: u64,
     n_outputs: usize,
     entry: Entry,
     eff_len: usize,
@@ -209,14 +213,16 @@ impl<T: JitValue> CompiledProgram<T> {
         let n = cases.len();
         let main = n - n % self.block();
         let fns = codegen::fn_table();
-        let mut buf = [0.0f64; 3 * LANES];
+        // The code accumulates straight into the result (`[term][lane]`, contiguous).
+        let mut sums = LaneSums::new(terms);
+        let acc: *mut f64 = sums.sums.as_mut_ptr().cast();
         if main > 0 {
             let cols = self.column_ptrs(&cases.inputs);
             let args = Args {
                 inputs: cols.as_ptr(),
                 outputs: std::ptr::null(),
                 target: cases.target.as_ptr().cast(),
-                sums: buf.as_mut_ptr(),
+                sums: acc,
                 n: main,
                 lane_base: 0,
                 fns: fns.as_ptr(),
@@ -227,23 +233,26 @@ impl<T: JitValue> CompiledProgram<T> {
         if main < n && self.masked_tail {
             // The tail as one partial block, zero-padded to a whole one, on the real sums: the
             // code adds +0.0 for the padding (see `direct::masked_tail`).
-            let tail = Tail::new(&cases.inputs[..self.n_inputs], Some(&cases.target), main);
+            let mut slot = MaybeUninit::uninit();
+            let tail = Tail::fill(
+                &mut slot,
+                &cases.inputs[..self.n_inputs],
+                self.reads,
+                Some(&cases.target),
+                main,
+            );
             let cols = tail.ptrs();
             let args = Args {
                 inputs: cols.as_ptr(),
                 outputs: std::ptr::null(),
                 target: tail.target.as_ptr().cast(),
-                sums: buf.as_mut_ptr(),
+                sums: acc,
                 n: n - main,
                 lane_base: main % LANES,
                 fns: fns.as_ptr(),
             };
             // SAFETY: padded columns hold a whole block.
             unsafe { self.call(&args) };
-        }
-        let mut sums = LaneSums::new(terms);
-        for (t, lanes) in sums.sums.iter_mut().enumerate() {
-            lanes.copy_from_slice(&buf[t * LANES..(t + 1) * LANES]);
         }
         if main < n && !self.masked_tail {
             // The tail runs through the same code on a zero-padded block; each padded case
@@ -252,7 +261,14 @@ impl<T: JitValue> CompiledProgram<T> {
             // from zero holds `0.0 + t`, which adds exactly like `t` because lane sums are
             // never -0.0.
             debug_assert!(self.block() <= LANES, "the padded tail needs a lane per case");
-            let tail = Tail::new(&cases.inputs[..self.n_inputs], Some(&cases.target), main);
+            let mut slot = MaybeUninit::uninit();
+            let tail = Tail::fill(
+                &mut slot,
+                &cases.inputs[..self.n_inputs],
+                self.reads,
+                Some(&cases.target),
+                main,
+            );
             let cols = tail.ptrs();
             let mut scratch = [0.0f64; 3 * LANES];
             let args = Args {
@@ -268,7 +284,7 @@ impl<T: JitValue> CompiledProgram<T> {
             unsafe { self.call(&args) };
             for case in main..n {
                 let lane = case % LANES;
-                for (t, lanes) in sums.sums.iter_mut().enumerate() {
+                for (t, lanes) in sums.lanes_mut().iter_mut().enumerate() {
                     lanes[lane] += scratch[t * LANES + lane];
                 }
             }
@@ -304,7 +320,9 @@ impl<T: JitValue> CompiledProgram<T> {
             unsafe { self.call(&args) };
         }
         if main < n {
-            let padded = Tail::new(&cases.inputs[..self.n_inputs], None, main);
+            let mut slot = MaybeUninit::uninit();
+            let padded =
+                Tail::fill(&mut slot, &cases.inputs[..self.n_inputs], self.reads, None, main);
             let cols = padded.ptrs();
             let mut tail = vec![vec![T::default(); self.block()]; self.n_outputs];
             let outs: Vec<*mut u8> = tail.iter_mut().map(|c| c.as_mut_ptr().cast()).collect();
@@ -336,33 +354,49 @@ const TAIL: usize = 32;
 /// an allocation per column.
 #[repr(C, align(32))]
 struct Tail<T> {
-    /// Only the first `n_cols` rows are written: zeroing all 32 (4 KiB) cost about as much
-    /// as a small case set's whole call.
+    /// Only the rows of the columns the code reads are written: zeroing all 32 (4 KiB) cost
+    /// about as much as a small case set's whole call.
     cols: [MaybeUninit<[T; TAIL]>; MAX_REGISTERS],
     target: [T; TAIL],
     n_cols: usize,
 }
 
 impl<T: JitValue> Tail<T> {
+    /// Fills `slot` in place and returns it: returned by value, this 4 KiB struct was copied
+    /// on every call (a third of a small case set's call time).
     #[inline(always)]
-    fn new(cols: &[Vec<T>], target: Option<&Vec<T>>, start: usize) -> Tail<T> {
-        let mut t = Tail {
-            cols: [MaybeUninit::uninit(); MAX_REGISTERS],
-            target: [T::default(); TAIL],
-            n_cols: cols.len(),
-        };
-        for (dst, c) in t.cols.iter_mut().zip(cols) {
-            let mut row = [T::default(); TAIL];
-            row[..c.len() - start].copy_from_slice(&c[start..]);
-            dst.write(row);
+    /// Only the columns in `reads` are copied: the code loads no other column's pointer.
+    fn fill<'s>(
+        slot: &'s mut MaybeUninit<Tail<T>>,
+        cols: &[Vec<T>],
+        reads: u64,
+        target: Option<&Vec<T>>,
+        start: usize,
+    ) -> &'s Tail<T> {
+        let p = slot.as_mut_ptr();
+        // SAFETY: `p` points to writable memory for a `Tail`; every field is written before
+        // the reference is made (the rows are `MaybeUninit` and need nothing).
+        unsafe {
+            std::ptr::addr_of_mut!((*p).n_cols).write(cols.len());
+            let rows = &mut *std::ptr::addr_of_mut!((*p).cols);
+            for (k, (dst, c)) in rows.iter_mut().zip(cols).enumerate() {
+                if reads >> k & 1 == 0 {
+                    continue;
+                }
+                let row = dst.write([T::default(); TAIL]);
+                row[..c.len() - start].copy_from_slice(&c[start..]);
+            }
+            let t = &mut *std::ptr::addr_of_mut!((*p).target).cast::<MaybeUninit<[T; TAIL]>>();
+            let t = t.write([T::default(); TAIL]);
+            if let Some(y) = target {
+                t[..y.len() - start].copy_from_slice(&y[start..]);
+            }
+            slot.assume_init_ref()
         }
-        if let Some(y) = target {
-            t.target[..y.len() - start].copy_from_slice(&y[start..]);
-        }
-        t
     }
 
-    /// Pointers to the written rows (the code reads only those: the machine's inputs).
+    /// Pointers to the rows of the machine's inputs (of which only the rows of columns the
+    /// code reads are written, and the code loads no other pointer).
     fn ptrs(&self) -> [*const u8; MAX_REGISTERS] {
         let mut ptrs = [std::ptr::null(); MAX_REGISTERS];
         for (p, c) in ptrs.iter_mut().zip(&self.cols[..self.n_cols]) {
@@ -509,7 +543,8 @@ impl JitEvaluator {
         self.compile_with(&self.compiler, machine, codes, entry)
     }
 
-    /// Compiles a batch with the settings chosen for `cases` fitness cases.
+    /// Compiles a batch with the settings chosen for one call on `cases` fitness cases (a
+    /// GP evaluation: each program compiled is run once).
     pub fn compile_for_cases<T: JitValue>(
         &self,
         machine: &MachineSpec,
@@ -517,13 +552,37 @@ impl JitEvaluator {
         entry: Entry,
         cases: usize,
     ) -> Option<Vec<CompiledProgram<T>>> {
-        let compiler = self
-            .by_cases
+        self.compile_with(self.compiler_for(T::KIND, cases, 1), machine, codes, entry)
+    }
+
+    /// Compiles a batch for code that will be called `calls` times on `cases` cases each (a
+    /// model applied again and again, or a benchmark's kernel).
+    pub fn compile_for_calls<T: JitValue>(
+        &self,
+        machine: &MachineSpec,
+        codes: &[&[Instr]],
+        entry: Entry,
+        cases: usize,
+        calls: usize,
+    ) -> Option<Vec<CompiledProgram<T>>> {
+        self.compile_with(self.compiler_for(T::KIND, cases, calls), machine, codes, entry)
+    }
+
+    /// The compiler for `calls` calls on `cases` cases. The rungs trade compile time against
+    /// time per case, so what counts is the cases evaluated over the code's life; but a rung
+    /// whose direct-tier block holds more cases than one call has never pays, since a call
+    /// runs at least one whole (masked or padded) block.
+    pub fn compiler_for(&self, kind: Kind, cases: usize, calls: usize) -> &Compiler {
+        let total = cases.saturating_mul(calls.max(1));
+        self.by_cases
             .iter()
             .rev()
-            .find(|(min, _)| cases >= min.of(T::KIND))
-            .map_or(&self.compiler, |(_, c)| c);
-        self.compile_with(compiler, machine, codes, entry)
+            .find(|(min, c)| {
+                let s = c.settings();
+                total >= min.of(kind)
+                    && super::direct::block(s.direct_groups, s.direct_wide) <= cases
+            })
+            .map_or(&self.compiler, |(_, c)| c)
     }
 
     fn compile_with<T: JitValue>(

@@ -279,7 +279,9 @@ fn splat(bits: u32) -> [u32; 8] {
 /// where it is, or the empty slot where it goes.
 fn splat_slot(table: &[(u32, u32)], bits: u32) -> usize {
     let mask = table.len() - 1;
-    let mut h = (bits.wrapping_mul(0x9E37_79B1) >> 16) as usize & mask;
+    // Fibonacci hashing keeps the product's top bits, which every bit of `bits` reaches (the
+    // low ones are zero for the small integers and round floats programs use most).
+    let mut h = (bits.wrapping_mul(0x9E37_79B1) >> (32 - table.len().trailing_zeros())) as usize;
     while table[h].1 != 0 && table[h].0 != bits {
         h = (h + 1) & mask;
     }
