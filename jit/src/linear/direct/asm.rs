@@ -181,12 +181,14 @@ pub struct Asm {
 impl Asm {
     /// A buffer for 128-bit code, or for 256-bit code with 32-byte pool entries if `wide`.
     pub fn with_capacity(bytes: usize, wide: bool) -> Asm {
-        Asm {
-            buf: Vec::with_capacity(bytes),
-            fixups: Vec::with_capacity(bytes / 16),
-            l: wide as u8,
-            wide_pool: wide,
-        }
+        Asm::reusing(bytes, Vec::with_capacity(bytes / 16), wide)
+    }
+
+    /// The same, keeping pool references in `fixups` (cleared): a vector an earlier
+    /// [`Self::finish_parts`] gave back, so that compiling allocates only the code.
+    pub fn reusing(bytes: usize, mut fixups: Vec<(usize, usize, u32)>, wide: bool) -> Asm {
+        fixups.clear();
+        Asm { buf: Vec::with_capacity(bytes), fixups, l: wide as u8, wide_pool: wide }
     }
 
     /// Emit 256-bit (ymm) vector instructions from here on, or 128-bit ones. Only a buffer
@@ -510,6 +512,8 @@ impl Asm {
     /// appended in one store: bytes stored one by one and then copied as 16 stalled on store
     /// forwarding, which made these few prologue, loop and epilogue instructions ≈14 % of
     /// the batch path at 16 instructions.
+    // Inlined: call sites pass constant registers and forms, which then fold away.
+    #[inline(always)]
     fn gpr_insn(&mut self, opcode: &[u8], reg: u8, rm: RmAny, imm: Option<Imm>) {
         debug_assert_eq!(opcode.len(), 1, "one-byte opcodes only");
         let (x, b) = match rm {
@@ -589,51 +593,61 @@ impl Asm {
     }
 
     /// `mov dst, [mem]`.
+    #[inline(always)]
     pub fn mov_load(&mut self, dst: Gpr, mem: Mem) {
         self.gpr_insn(&[0x8B], dst.0, RmAny::Mem(mem), None);
     }
 
     /// `lea dst, [mem]`.
+    #[inline(always)]
     pub fn lea(&mut self, dst: Gpr, mem: Mem) {
         self.gpr_insn(&[0x8D], dst.0, RmAny::Mem(mem), None);
     }
 
     /// `shl dst, imm`.
+    #[inline(always)]
     pub fn shl_imm(&mut self, dst: Gpr, imm: u8) {
         self.gpr_insn(&[0xC1], 4, RmAny::Reg(dst.0), Some(Imm::I8(imm as i8)));
     }
 
     /// `add dst, imm32`.
+    #[inline(always)]
     pub fn add_imm(&mut self, dst: Gpr, imm: i32) {
         self.gpr_insn(&[0x81], 0, RmAny::Reg(dst.0), Some(Imm::I32(imm)));
     }
 
     /// `sub dst, imm32`.
+    #[inline(always)]
     pub fn sub_imm(&mut self, dst: Gpr, imm: i32) {
         self.gpr_insn(&[0x81], 5, RmAny::Reg(dst.0), Some(Imm::I32(imm)));
     }
 
     /// `and dst, imm32`.
+    #[inline(always)]
     pub fn and_imm(&mut self, dst: Gpr, imm: i32) {
         self.gpr_insn(&[0x81], 4, RmAny::Reg(dst.0), Some(Imm::I32(imm)));
     }
 
     /// `add dst, src`.
+    #[inline(always)]
     pub fn add(&mut self, dst: Gpr, src: Gpr) {
         self.gpr_insn(&[0x01], src.0, RmAny::Reg(dst.0), None);
     }
 
     /// `mov dst, src`.
+    #[inline(always)]
     pub fn mov(&mut self, dst: Gpr, src: Gpr) {
         self.gpr_insn(&[0x89], src.0, RmAny::Reg(dst.0), None);
     }
 
     /// `sub dst, src`.
+    #[inline(always)]
     pub fn sub(&mut self, dst: Gpr, src: Gpr) {
         self.gpr_insn(&[0x29], src.0, RmAny::Reg(dst.0), None);
     }
 
     /// `cmp a, imm32` (flags of `a − imm`).
+    #[inline(always)]
     pub fn cmp_imm(&mut self, a: Gpr, imm: i32) {
         self.gpr_insn(&[0x81], 7, RmAny::Reg(a.0), Some(Imm::I32(imm)));
     }
@@ -657,11 +671,13 @@ impl Asm {
     }
 
     /// `cmp a, b` (flags of `a − b`).
+    #[inline(always)]
     pub fn cmp(&mut self, a: Gpr, b: Gpr) {
         self.gpr_insn(&[0x39], b.0, RmAny::Reg(a.0), None);
     }
 
     /// `test a, a`.
+    #[inline(always)]
     pub fn test(&mut self, a: Gpr) {
         self.gpr_insn(&[0x85], a.0, RmAny::Reg(a.0), None);
     }
@@ -724,25 +740,59 @@ impl Asm {
         self.buf.extend_from_slice(&(rel as i32).to_le_bytes());
     }
 
+    /// Where a recording ([`Self::recorded`]) starts: the code and pool references so far.
+    pub fn mark(&self) -> (usize, usize) {
+        (self.buf.len(), self.fixups.len())
+    }
+
+    /// The code since `mark`, with its constant-pool references relative to its start, for
+    /// [`Self::replay`]. Code is position-independent apart from those references (jumps are
+    /// relative), so a replay anywhere with the same pool entries is the same code.
+    pub fn recorded(&self, mark: (usize, usize)) -> (Vec<u8>, Vec<(usize, usize, u32)>) {
+        let (at, f) = mark;
+        let fixups = self.fixups[f..].iter().map(|&(p, e, k)| (p - at, e - at, k)).collect();
+        (self.buf[at..].to_vec(), fixups)
+    }
+
+    /// Appends recorded code whose pool references point at entries `entry(k)`.
+    pub fn replay(
+        &mut self,
+        bytes: &[u8],
+        fixups: &[(usize, usize, u32)],
+        mut entry: impl FnMut(usize) -> u32,
+    ) {
+        let at = self.buf.len();
+        self.buf.extend_from_slice(bytes);
+        for (i, &(p, e, _)) in fixups.iter().enumerate() {
+            self.fixups.push((at + p, at + e, entry(i)));
+        }
+    }
+
     /// Appends the constant pool (aligned to its entry size, after the code) and resolves
     /// references. Each entry is 8 words; a 16-byte pool keeps the first 4 of each.
-    pub fn finish(mut self, pool: &[[u32; 8]]) -> Vec<u8> {
+    pub fn finish(self, pool: &[[u32; 8]]) -> Vec<u8> {
+        self.finish_parts(pool).0
+    }
+
+    /// [`Self::finish`], also giving back the vector of pool references for reuse.
+    pub fn finish_parts(mut self, pool: &[[u32; 8]]) -> (Vec<u8>, Vec<(usize, usize, u32)>) {
         let entry_bytes = self.pool_entry_bytes();
-        while !self.buf.len().is_multiple_of(entry_bytes) {
-            // int3 padding: never executed.
-            self.buf.push(0xCC);
-        }
-        let base = self.buf.len();
+        // int3 padding: never executed.
+        let base = self.buf.len().next_multiple_of(entry_bytes);
+        self.buf.reserve(base - self.buf.len() + pool.len() * entry_bytes);
+        self.buf.resize(base, 0xCC);
         for entry in pool {
-            for w in &entry[..entry_bytes / 4] {
-                self.buf.extend_from_slice(&w.to_le_bytes());
+            let mut bytes = [0u8; 32];
+            for (b, w) in bytes.chunks_exact_mut(4).zip(entry) {
+                b.copy_from_slice(&w.to_le_bytes());
             }
+            self.buf.extend_from_slice(&bytes[..entry_bytes]);
         }
         for &(at, end, k) in &self.fixups {
             let rel = (base + entry_bytes * k as usize) as i64 - end as i64;
             self.buf[at..at + 4].copy_from_slice(&(rel as i32).to_le_bytes());
         }
-        self.buf
+        (self.buf, self.fixups)
     }
 }
 

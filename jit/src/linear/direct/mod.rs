@@ -271,6 +271,61 @@ struct Compiler<'a, T> {
     high: bool,
 }
 
+/// The index of `entry` in `pool`, added if missing.
+fn constant_index(pool: &mut Vec<[u32; 8]>, entry: [u32; 8]) -> usize {
+    match pool.iter().position(|e| *e == entry) {
+        Some(k) => k,
+        None => {
+            pool.push(entry);
+            pool.len() - 1
+        }
+    }
+}
+
+/// Everything the fused epilogue's code depends on ([`Compiler::epilogue_key`]).
+#[derive(Clone, Copy, PartialEq, Eq)]
+struct EpilogueKey {
+    kind: Kind,
+    terms: Terms,
+    groups: usize,
+    vbytes: usize,
+    masked: bool,
+    frame_slots: usize,
+    /// Where each group's output is.
+    outs: [Option<Rm>; MAX_GROUPS],
+}
+
+/// A recorded epilogue: its bytes, constant-pool references and the entries they read.
+struct Epilogue {
+    bytes: Vec<u8>,
+    fixups: Vec<(usize, usize, u32)>,
+    entries: Vec<[u32; 8]>,
+}
+
+/// Recorded epilogues kept per thread: a run compiles for one machine, fitness and a case
+/// count or two, so a few cover it.
+const EPILOGUE_CACHE: usize = 8;
+
+thread_local! {
+    /// The fused epilogue (≈ 30 vector and integer instructions per group, the same for every
+    /// program of a run) is emitted once per shape and then copied: at 16 instructions it was
+    /// a fifth of the compile time.
+    static EPILOGUES: std::cell::RefCell<Vec<(EpilogueKey, Epilogue)>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// [`compile`]'s working vectors between programs.
+#[derive(Default)]
+struct Buffers {
+    fixups: Vec<(usize, usize, u32)>,
+    pool: Vec<[u32; 8]>,
+    splats: Vec<(u32, u32)>,
+}
+
+thread_local! {
+    static BUFFERS: std::cell::RefCell<Buffers> = std::cell::RefCell::new(Buffers::default());
+}
+
 fn splat(bits: u32) -> [u32; 8] {
     [bits; 8]
 }
@@ -323,14 +378,7 @@ impl<T: JitValue> Compiler<'_, T> {
 
     /// A pool entry holding `entry` (its first 4 words in xmm code).
     fn constant_words(&mut self, entry: [u32; 8]) -> Mem {
-        let k = match self.pool.iter().position(|e| *e == entry) {
-            Some(k) => k,
-            None => {
-                self.pool.push(entry);
-                self.pool.len() - 1
-            }
-        };
-        Mem::Const(k as u32)
+        Mem::Const(constant_index(&mut self.pool, entry) as u32)
     }
 
     fn slot(&self, r: u8, g: usize) -> Mem {
@@ -594,17 +642,23 @@ pub fn compile<T: JitValue>(
     let frame = (vbytes * frame_slots) as i32;
     let masked = masked_tail(groups, wide) && matches!(entry, Entry::Fused(_));
 
+    // The compiler's working vectors, kept per thread between programs (their allocations
+    // were a tenth of the compile time at 16 instructions).
+    let mut scratch = BUFFERS.with_borrow_mut(std::mem::take);
+    scratch.pool.clear();
+    scratch.splats.clear();
+    scratch.splats.resize((code.len() / 4 + 32).next_power_of_two(), (0, 0));
     let mut c = Compiler::<T> {
         // Room for the usual case (≈ 6-12 bytes per instruction and group) without regrowth.
-        a: Asm::with_capacity(256 + code.len() * groups * 24, wide),
+        a: Asm::reusing(256 + code.len() * groups * 24, scratch.fixups, wide),
         groups,
         vbytes,
         locs: [Loc::Dyn; REGS],
         vals: [[Val::default(); MAX_GROUPS]; REGS],
         owner: [None; 16],
         taken: 0,
-        pool: Vec::new(),
-        splats: vec![(0, 0); (code.len() / 4 + 32).next_power_of_two()],
+        pool: scratch.pool,
+        splats: scratch.splats,
         columns,
         frame_slots,
         evex,
@@ -666,8 +720,9 @@ pub fn compile<T: JitValue>(
         c.a.vzeroupper();
     }
     c.a.ret();
-    let pool = std::mem::take(&mut c.pool);
-    Some(CodeBytes { bytes: c.a.finish(&pool), alignment: vbytes as u64 })
+    let (bytes, fixups) = c.a.finish_parts(&c.pool);
+    BUFFERS.with_borrow_mut(|s| *s = Buffers { fixups, pool: c.pool, splats: c.splats });
+    Some(CodeBytes { bytes, alignment: vbytes as u64 })
 }
 
 /// How an iteration's vector registers are assigned.
@@ -687,6 +742,13 @@ enum Fixed {
 const FIXED_EVEX: usize = 13 + 16;
 /// The third scratch register of EVEX code.
 const SCRATCH3: Xmm = Xmm(13);
+
+/// Fixed register number `k`: xmm`k`, except from 13 on in [`Fixed::Evex`] code (`HIGH`),
+/// xmm16.. (in VEX code `k` stays below 14).
+#[inline(always)]
+fn fixed_reg<const HIGH: bool>(k: usize) -> Xmm {
+    Xmm(if HIGH && k >= 13 { k + 3 } else { k } as u8)
+}
 
 fn fixed(machine: &MachineSpec, groups: usize, evex: bool) -> Fixed {
     let n = machine.first_input() * groups;
@@ -728,22 +790,36 @@ impl<T: JitValue> Compiler<'_, T> {
     ) {
         let mode = fixed(machine, self.groups, self.evex);
         self.high = mode == Fixed::Evex;
-        match mode {
-            Fixed::No => self.iteration_allocated(code, machine),
-            Fixed::Vex | Fixed::Evex => self.iteration_fixed(code, machine),
+        // Monomorphised per group count and register file: the per-group loops unroll and
+        // the register numbering folds (≈ a tenth of the compile time at one group).
+        match (mode, self.groups) {
+            (Fixed::No, _) => self.iteration_allocated(code, machine),
+            (Fixed::Vex, 1) => self.iteration_fixed::<1, false>(code, machine),
+            (Fixed::Vex, 2) => self.iteration_fixed::<2, false>(code, machine),
+            (Fixed::Vex, 3) => self.iteration_fixed::<3, false>(code, machine),
+            (Fixed::Vex, _) => self.iteration_fixed::<4, false>(code, machine),
+            (Fixed::Evex, 1) => self.iteration_fixed::<1, true>(code, machine),
+            (Fixed::Evex, 2) => self.iteration_fixed::<2, true>(code, machine),
+            (Fixed::Evex, 3) => self.iteration_fixed::<3, true>(code, machine),
+            (Fixed::Evex, _) => self.iteration_fixed::<4, true>(code, machine),
         }
         self.outputs(machine, entry, outputs, masked);
     }
 
     /// [`Self::iteration`] when the writable registers fit: writable register `r` of group
     /// `g` lives in fixed register number `g·w + r` (`w` writable registers;
-    /// [`Self::fixed_reg`]) whenever it is computed, inputs stay memory operands, constants
+    /// [`fixed_reg`]) whenever it is computed, inputs stay memory operands, constants
     /// stay folded or pool operands. No allocation, no spills, no next-use links: the
     /// cheapest compile, and no slower code, since the register allocator would keep these
     /// values in registers anyway.
-    fn iteration_fixed(&mut self, code: &[Dec<T>], machine: &MachineSpec) {
+    fn iteration_fixed<const G: usize, const HIGH: bool>(
+        &mut self,
+        code: &[Dec<T>],
+        machine: &MachineSpec,
+    ) {
         let c = self;
-        let groups = c.groups;
+        debug_assert_eq!((G, HIGH), (c.groups, c.high));
+        let groups = G;
         let w = machine.first_input();
         c.reset_locs(machine);
         let table = match T::KIND {
@@ -767,10 +843,10 @@ impl<T: JitValue> Compiler<'_, T> {
                 // sources' locations looked up once.
                 let b_pool = b_reg.is_none().then(|| Rm::Mem(c.splat(ins.b_const.bits())));
                 for g in 0..groups {
-                    let d = c.fixed_reg(g * w + dst as usize);
-                    let a = c.fixed_operand(ins.a, g, w);
+                    let d = fixed_reg::<HIGH>(g * w + dst as usize);
+                    let a = c.fixed_operand::<HIGH>(ins.a, g, w);
                     let b = match (b_reg, b_pool) {
-                        (Some(r), _) => c.fixed_operand(r, g, w),
+                        (Some(r), _) => c.fixed_operand::<HIGH>(r, g, w),
                         (None, Some(m)) => m,
                         (None, None) => unreachable!("a pool operand without a register"),
                     };
@@ -796,10 +872,10 @@ impl<T: JitValue> Compiler<'_, T> {
             // needs registers below 16; shifts, |x|, √ and aq have EVEX forms throughout.
             let vex_only = T::KIND == Kind::F32 && ins.op == Op::Div;
             for g in 0..groups {
-                let d = c.fixed_reg(g * w + dst as usize);
-                let a = c.fixed_operand(ins.a, g, w);
+                let d = fixed_reg::<HIGH>(g * w + dst as usize);
+                let a = c.fixed_operand::<HIGH>(ins.a, g, w);
                 let b = match b_reg {
-                    Some(r) => c.fixed_operand(r, g, w),
+                    Some(r) => c.fixed_operand::<HIGH>(r, g, w),
                     None => Rm::Mem(c.splat(ins.b_const.bits())),
                 };
                 let high = |rm: Rm| matches!(rm, Rm::Reg(x) if x.0 >= 16);
@@ -833,7 +909,7 @@ impl<T: JitValue> Compiler<'_, T> {
         // The outputs are read through `operand`: point their values at their registers.
         for r in machine.first_output()..w {
             for g in 0..groups {
-                let x = c.fixed_reg(g * w + r);
+                let x = fixed_reg::<HIGH>(g * w + r);
                 *c.val(r as u8, g) = Val { reg: Some(x.0), spilled: false, next_use: NEVER };
             }
         }
@@ -859,18 +935,11 @@ impl<T: JitValue> Compiler<'_, T> {
 
     /// Where register `r` of group `g` is read in [`Self::iteration_fixed`].
     #[inline(always)]
-    fn fixed_operand(&mut self, r: u8, g: usize, w: usize) -> Rm {
+    fn fixed_operand<const HIGH: bool>(&mut self, r: u8, g: usize, w: usize) -> Rm {
         match self.loc(r) {
-            Loc::Dyn => Rm::Reg(self.fixed_reg(g * w + r as usize)),
+            Loc::Dyn => Rm::Reg(fixed_reg::<HIGH>(g * w + r as usize)),
             _ => self.operand(r, g),
         }
-    }
-
-    /// Fixed register number `k`: xmm`k`, except from 13 on in [`Fixed::Evex`] code, xmm16..
-    /// (in VEX code `k` stays below 14).
-    #[inline(always)]
-    fn fixed_reg(&self, k: usize) -> Xmm {
-        Xmm(if self.high && k >= 13 { k + 3 } else { k } as u8)
     }
 
     /// Every register's initial location: writable ones hold 0, inputs their columns.
@@ -900,20 +969,77 @@ impl<T: JitValue> Compiler<'_, T> {
                     }
                 }
             }
-            Entry::Fused(terms) if masked => {
-                // TMP = bytes of cases left from this iteration on.
-                c.a.mov(TMP, N_BYTES);
-                c.a.sub(TMP, OFF);
-                c.a.cmp_imm(TMP, (c.vbytes * c.groups) as i32);
-                let partial = c.a.jcc_forward(asm::Cc::B);
-                fused_epilogue(c, first_output as u8, terms, false);
-                let done = c.a.jmp_forward();
-                c.a.bind(partial);
-                fused_epilogue(c, first_output as u8, terms, true);
-                c.a.bind(done);
+            Entry::Fused(terms) => {
+                let out = first_output as u8;
+                let key = c.epilogue_key(out, terms, masked);
+                if let Some(key) = key
+                    && c.replay_epilogue(&key)
+                {
+                    return;
+                }
+                let mark = c.a.mark();
+                if masked {
+                    // TMP = bytes of cases left from this iteration on.
+                    c.a.mov(TMP, N_BYTES);
+                    c.a.sub(TMP, OFF);
+                    c.a.cmp_imm(TMP, (c.vbytes * c.groups) as i32);
+                    let partial = c.a.jcc_forward(asm::Cc::B);
+                    fused_epilogue(c, out, terms, false);
+                    let done = c.a.jmp_forward();
+                    c.a.bind(partial);
+                    fused_epilogue(c, out, terms, true);
+                    c.a.bind(done);
+                } else {
+                    fused_epilogue(c, out, terms, false);
+                }
+                if let Some(key) = key {
+                    c.record_epilogue(key, mark);
+                }
             }
-            Entry::Fused(terms) => fused_epilogue(c, first_output as u8, terms, false),
         }
+    }
+
+    /// What the fused epilogue's code depends on, if it can be replayed: not when the output
+    /// is a constant (its pool entry's index is the program's own).
+    fn epilogue_key(&mut self, out: u8, terms: Terms, masked: bool) -> Option<EpilogueKey> {
+        let mut outs = [None; MAX_GROUPS];
+        for (g, o) in outs.iter_mut().enumerate().take(self.groups) {
+            let rm = self.operand(out, g);
+            if matches!(rm, Rm::Mem(Mem::Const(_))) {
+                return None;
+            }
+            *o = Some(rm);
+        }
+        Some(EpilogueKey {
+            kind: T::KIND,
+            terms,
+            groups: self.groups,
+            vbytes: self.vbytes,
+            masked,
+            frame_slots: self.frame_slots,
+            outs,
+        })
+    }
+
+    /// Appends the epilogue recorded under `key` on this thread, if there is one.
+    fn replay_epilogue(&mut self, key: &EpilogueKey) -> bool {
+        EPILOGUES.with_borrow(|cache| {
+            let Some((_, e)) = cache.iter().find(|(k, _)| k == key) else { return false };
+            let (a, pool) = (&mut self.a, &mut self.pool);
+            a.replay(&e.bytes, &e.fixups, |i| constant_index(pool, e.entries[i]) as u32);
+            true
+        })
+    }
+
+    fn record_epilogue(&mut self, key: EpilogueKey, mark: (usize, usize)) {
+        let (bytes, fixups) = self.a.recorded(mark);
+        let entries = fixups.iter().map(|&(_, _, k)| self.pool[k as usize]).collect();
+        EPILOGUES.with_borrow_mut(|cache| {
+            if cache.len() == EPILOGUE_CACHE {
+                cache.remove(0);
+            }
+            cache.push((key, Epilogue { bytes, fixups, entries }));
+        });
     }
 
     /// [`Self::iteration`] with Belady register allocation over all groups' values.
@@ -1032,7 +1158,9 @@ fn fused_epilogue<T: JitValue>(c: &mut Compiler<'_, T>, out: u8, terms: Terms, m
         Kind::F32 => VCVTPS2PD,
         Kind::I32 => VCVTDQ2PD,
     };
-    let abs64 = c.constant([u32::MAX, 0x7FFF_FFFF, u32::MAX, 0x7FFF_FFFF]);
+    // Only where it is read: an unused entry would be 32 bytes of pool in every program.
+    let abs64 = (terms == Terms::AbsError)
+        .then(|| c.constant([u32::MAX, 0x7FFF_FFFF, u32::MAX, 0x7FFF_FFFF]));
     let quarters_per_group = c.vbytes / 16;
     for q in 0..groups * quarters_per_group {
         // Quarter `q` holds cases 4q..4q+4 of this iteration.
@@ -1058,7 +1186,7 @@ fn fused_epilogue<T: JitValue>(c: &mut Compiler<'_, T>, out: u8, terms: Terms, m
             let t: &[Xmm] = match terms {
                 Terms::AbsError => {
                     c.a.v3(VSUBPD, Xmm(2), f, Rm::Reg(yv));
-                    c.a.v3(VANDPD, Xmm(2), Xmm(2), Rm::Mem(abs64));
+                    c.a.v3(VANDPD, Xmm(2), Xmm(2), Rm::Mem(abs64.expect("made for AbsError")));
                     &[Xmm(2)]
                 }
                 Terms::SquaredError => {
@@ -1127,5 +1255,45 @@ mod tests {
             assert_eq!(c.pool[k as usize], [v; 8]);
         }
         assert_eq!(c.pool.len(), 500, "no duplicates added");
+    }
+
+    /// A replayed epilogue is the code a fresh one would be, whatever ran before on the
+    /// thread: each shape compiled with an empty cache, then again after other shapes filled
+    /// it (and evicted some), gives the same bytes.
+    #[test]
+    fn replayed_epilogues_are_the_code_emitted_afresh() {
+        use crate::bench::{Xoshiro256PlusPlus, bench_machine, effective_program};
+        use rand::SeedableRng;
+        fn shapes<T: JitValue>(kind: Kind, out: &mut Vec<(Vec<u8>, Box<dyn Fn() -> Vec<u8>>)>) {
+            let m = bench_machine(kind);
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+            for len in [1, 5, 40] {
+                let code = effective_program(&m, len, &mut rng);
+                for terms in [Terms::Moments, Terms::AbsError, Terms::SquaredError] {
+                    for groups in 1..=MAX_GROUPS {
+                        for (wide, evex) in [(true, true), (false, true), (true, false)] {
+                            let (code, m) = (code.clone(), m.clone());
+                            let entry = Entry::Fused(terms);
+                            let emit = move || {
+                                compile::<T>(&code, &m, entry, groups, wide, evex)
+                                    .expect("supported")
+                                    .bytes
+                            };
+                            EPILOGUES.with_borrow_mut(Vec::clear);
+                            out.push((emit(), Box::new(emit)));
+                        }
+                    }
+                }
+            }
+        }
+        let mut all = Vec::new();
+        shapes::<f32>(Kind::F32, &mut all);
+        shapes::<i32>(Kind::I32, &mut all);
+        assert!(all.len() > 2 * EPILOGUE_CACHE);
+        for round in 0..2 {
+            for (k, (fresh, emit)) in all.iter().enumerate() {
+                assert_eq!(&emit(), fresh, "shape {k}, round {round}");
+            }
+        }
     }
 }
