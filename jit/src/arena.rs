@@ -55,9 +55,11 @@ pub struct CodeBytes {
 /// Returns the batch and one entry address per function, in order.
 ///
 /// The functions are laid out in one blob, defined as a single module function: one
-/// allocation and one `mprotect` per batch. (Defining them one by one costs three system calls
-/// per function with cranelift-jit's default provider, ≈10 µs each: more than the direct tier
-/// needs to compile a function.) This works because the code is position independent.
+/// allocation per batch, and no `mprotect` with [`crate::recycle`]'s dual views. (Defining
+/// them one by one costs three system calls per function with cranelift-jit's default
+/// provider, ≈10 µs each: more than the direct tier needs to compile a function.) This works
+/// because the code is position independent, which also lets it run from another address
+/// than the one the module wrote it at.
 pub fn load_batch(
     isa: &Isa,
     sig: &Signature,
@@ -96,8 +98,12 @@ fn load_blob(
     let error = |e: &dyn std::fmt::Display| {
         ModuleError::Backend(anyhow::anyhow!("reserving {reserve} bytes of code memory: {e}"))
     };
+    // Where the code runs relative to where the module wrote it (dual-view mappings).
+    let mut exec_offset = 0;
     let provider: Box<dyn JITMemoryProvider + Send> = if cfg!(target_arch = "x86_64") {
-        Box::new(RecyclingProvider::new(reserve).map_err(|e| error(&e))?)
+        let p = RecyclingProvider::new(reserve).map_err(|e| error(&e))?;
+        exec_offset = p.exec_offset();
+        Box::new(p)
     } else {
         Box::new(ArenaMemoryProvider::new_with_size(reserve).map_err(|e| error(&e))?)
     };
@@ -111,5 +117,6 @@ fn load_blob(
         Ok(module.get_finalized_function(id) as usize)
     })();
     let batch = CodeBatch { module: Mutex::new(Some(module)) };
-    result.map(|base| (batch, offsets.into_iter().map(|o| base + o).collect()))
+    let base = |written: usize| written.wrapping_add_signed(exec_offset);
+    result.map(|w| (batch, offsets.into_iter().map(|o| base(w) + o).collect()))
 }

@@ -1,20 +1,32 @@
-//! Executable memory recycled across batches (x86-64 only).
+//! Executable memory recycled across batches (x86-64 Linux only).
 //!
 //! GP compiles a batch of programs every generation and frees an older one. With
 //! cranelift-jit's `ArenaMemoryProvider` each batch is an `mmap`, two `mprotect`s and a
 //! `munmap`, and every page written first takes a page fault (≈1 µs each on these VMs, ≈20 %
 //! of the whole batch path at 1024 instructions; `--example compile_cost`). This provider
 //! takes its mapping from a process-wide pool of mappings that freed batches gave back,
-//! whose pages stay faulted in: a recycled batch costs two `mprotect`s. The pool is bounded,
-//! so resident memory stays flat however many generations run.
+//! whose pages stay faulted in. The pool is bounded, so resident memory stays flat however
+//! many generations run.
+//!
+//! A mapping is two views of one `memfd`: code is written through a read-write view and
+//! runs from a read-execute one, so neither finalizing nor recycling a batch changes a
+//! protection. (An `mprotect` pair per batch, with the TLB shootdowns it takes on a
+//! multi-threaded process, was ≈15 % of the batch path at 16 instructions.) Where the host
+//! refuses the second view, a mapping is one view whose protection `finalize` and `release`
+//! flip, as before.
 //!
 //! Only functions are placed here (the linear backend defines no data objects), and only on
-//! x86-64, whose instruction fetch is coherent with data writes: reusing a mapping for new
-//! code needs no cache maintenance there, unlike the architectures cranelift-jit's own
-//! providers also serve.
+//! x86-64, whose instruction fetch is coherent with data writes, also through another
+//! virtual address of the same page: reusing a mapping for new code needs no cache
+//! maintenance there, unlike the architectures cranelift-jit's own providers also serve. A
+//! recycled mapping only returns to the pool once no function in it can run
+//! ([`JITMemoryProvider::free_memory`]), and its new code reaches the threads that run it
+//! through the batch's `Arc`, so no thread can be executing the old bytes being replaced.
 
 use std::io;
+use std::ptr::NonNull;
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicU8, Ordering};
 
 use cranelift_jit::{BranchProtection, JITMemoryKind, JITMemoryProvider};
 use cranelift_module::{ModuleError, ModuleResult};
@@ -25,20 +37,125 @@ const MIN_MAPPING: usize = 64 << 10;
 /// The pool keeps at most this many bytes of free mappings; larger surpluses are unmapped.
 const POOL_BYTES: usize = 64 << 20;
 
-/// One mapping, read-write whenever it is in the pool.
-struct Mapping(region::Allocation);
+/// One mapping, writable (through `rw`) whenever it is in the pool.
+enum Mapping {
+    /// Two views of one `memfd`.
+    Dual(DualView),
+    /// One view, read-write in the pool and read-execute while its batch lives.
+    Single(region::Allocation),
+}
+
+/// A `memfd` mapped twice, read-write and read-execute, unmapped on drop.
+struct DualView {
+    rw: NonNull<u8>,
+    rx: NonNull<u8>,
+    len: usize,
+}
 
 // SAFETY: a mapping is plain memory owned by whoever holds this value (the pool or one
-// provider); the raw pointer inside `region::Allocation` is what makes it `!Send`.
+// provider); only its raw pointers make it `!Send`.
 unsafe impl Send for Mapping {}
 
+impl DualView {
+    #[cfg(target_os = "linux")]
+    fn new(len: usize) -> io::Result<DualView> {
+        use std::os::fd::{FromRawFd, OwnedFd};
+        // SAFETY: plain system calls on a file descriptor this function owns; every pointer
+        // passed is null or one `mmap` returned.
+        unsafe {
+            let fd = libc::memfd_create(c"evojit-code".as_ptr(), libc::MFD_CLOEXEC);
+            if fd < 0 {
+                return Err(io::Error::last_os_error());
+            }
+            // Closed on return: the mappings keep the memory.
+            let _owned = OwnedFd::from_raw_fd(fd);
+            let size = libc::off_t::try_from(len).map_err(io::Error::other)?;
+            if libc::ftruncate(fd, size) != 0 {
+                return Err(io::Error::last_os_error());
+            }
+            // Populated up front: a mapping lives in the pool for the whole run.
+            let map = |prot| {
+                let p = libc::mmap(
+                    std::ptr::null_mut(),
+                    len,
+                    prot,
+                    libc::MAP_SHARED | libc::MAP_POPULATE,
+                    fd,
+                    0,
+                );
+                if p == libc::MAP_FAILED { Err(io::Error::last_os_error()) } else { Ok(p) }
+            };
+            let rw = map(libc::PROT_READ | libc::PROT_WRITE)?;
+            let rx = match map(libc::PROT_READ | libc::PROT_EXEC) {
+                Ok(p) => p,
+                Err(e) => {
+                    libc::munmap(rw, len);
+                    return Err(e);
+                }
+            };
+            Ok(DualView {
+                rw: NonNull::new(rw.cast()).expect("mmap never returns null"),
+                rx: NonNull::new(rx.cast()).expect("mmap never returns null"),
+                len,
+            })
+        }
+    }
+
+    #[cfg(not(target_os = "linux"))]
+    fn new(_: usize) -> io::Result<DualView> {
+        Err(io::Error::new(io::ErrorKind::Unsupported, "memfd is Linux only"))
+    }
+}
+
+impl Drop for DualView {
+    fn drop(&mut self) {
+        #[cfg(target_os = "linux")]
+        // SAFETY: both views are this value's own mappings of `len` bytes, unused from now on.
+        unsafe {
+            libc::munmap(self.rw.as_ptr().cast(), self.len);
+            libc::munmap(self.rx.as_ptr().cast(), self.len);
+        }
+    }
+}
+
+/// Whether dual views work on this host: 0 untried, 1 yes, 2 no (then never tried again).
+static DUAL: AtomicU8 = AtomicU8::new(0);
+
 impl Mapping {
+    fn new(size: usize) -> io::Result<Mapping> {
+        if DUAL.load(Ordering::Relaxed) != 2 {
+            match DualView::new(size) {
+                Ok(v) => {
+                    DUAL.store(1, Ordering::Relaxed);
+                    return Ok(Mapping::Dual(v));
+                }
+                Err(_) => DUAL.store(2, Ordering::Relaxed),
+            }
+        }
+        Ok(Mapping::Single(region::alloc(size, Protection::READ_WRITE).map_err(io::Error::other)?))
+    }
+
+    /// Where code is written.
     fn ptr(&self) -> *mut u8 {
-        self.0.as_ptr::<u8>().cast_mut()
+        match self {
+            Mapping::Dual(v) => v.rw.as_ptr(),
+            Mapping::Single(a) => a.as_ptr::<u8>().cast_mut(),
+        }
+    }
+
+    /// Where code written at [`Self::ptr`] runs from, relative to it.
+    fn exec_offset(&self) -> isize {
+        match self {
+            Mapping::Dual(v) => (v.rx.as_ptr() as isize).wrapping_sub(v.rw.as_ptr() as isize),
+            Mapping::Single(_) => 0,
+        }
     }
 
     fn len(&self) -> usize {
-        self.0.len()
+        match self {
+            Mapping::Dual(v) => v.len,
+            Mapping::Single(a) => a.len(),
+        }
     }
 }
 
@@ -47,6 +164,15 @@ static POOL: Mutex<Vec<Mapping>> = Mutex::new(Vec::new());
 /// Free mappings in the pool (for tests and statistics).
 pub fn pooled_mappings() -> usize {
     POOL.lock().map_or(0, |p| p.len())
+}
+
+/// Whether mappings are dual views ([`None`] before the first one is made).
+pub fn dual_views() -> Option<bool> {
+    match DUAL.load(Ordering::Relaxed) {
+        1 => Some(true),
+        2 => Some(false),
+        _ => None,
+    }
 }
 
 /// A bump allocator over one recycled mapping: all of a batch's code, made executable at
@@ -70,18 +196,27 @@ impl RecyclingProvider {
         });
         let mapping = match pooled {
             Some(m) => m,
-            None => Mapping(region::alloc(size, Protection::READ_WRITE).map_err(io::Error::other)?),
+            None => Mapping::new(size)?,
         };
         Ok(RecyclingProvider { mapping: Some(mapping), used: 0, finalized: false })
     }
 
-    /// Gives the mapping back to the pool (read-write again), or unmaps it if the pool is
+    /// The address code written at `p` (a pointer `allocate` returned) runs from is
+    /// `p + exec_offset()`: 0 unless the mapping has dual views.
+    pub fn exec_offset(&self) -> isize {
+        self.mapping.as_ref().map_or(0, Mapping::exec_offset)
+    }
+
+    /// Gives the mapping back to the pool (writable again), or unmaps it if the pool is
     /// full or the protection cannot be changed.
     fn release(&mut self) {
         let Some(m) = self.mapping.take() else { return };
-        // SAFETY: the mapping is ours; nothing runs from it any more (see `free_memory`).
-        if unsafe { region::protect(m.ptr(), m.len(), Protection::READ_WRITE) }.is_err() {
-            return;
+        if let Mapping::Single(a) = &m {
+            let p = a.as_ptr::<u8>().cast_mut();
+            // SAFETY: the mapping is ours; nothing runs from it any more (see `free_memory`).
+            if unsafe { region::protect(p, a.len(), Protection::READ_WRITE) }.is_err() {
+                return;
+            }
         }
         if let Ok(mut pool) = POOL.lock()
             && pool.iter().map(Mapping::len).sum::<usize>() + m.len() <= POOL_BYTES
@@ -121,7 +256,7 @@ impl JITMemoryProvider for RecyclingProvider {
     }
 
     fn finalize(&mut self, _: BranchProtection) -> ModuleResult<()> {
-        if let (Some(m), false) = (&self.mapping, self.finalized) {
+        if let (Some(m @ Mapping::Single(_)), false) = (&self.mapping, self.finalized) {
             let len = self.used.next_multiple_of(region::page::size()).max(region::page::size());
             // SAFETY: the first `len` bytes are ours and hold the batch's finished code.
             unsafe { region::protect(m.ptr(), len.min(m.len()), Protection::READ_EXECUTE) }
@@ -173,5 +308,28 @@ mod tests {
         assert!(len >= MIN_MAPPING && len.is_power_of_two());
         assert!(b.allocate(len, 1, JITMemoryKind::Executable).is_err(), "bounded");
         assert!(b.allocate(1, 1, JITMemoryKind::Writable).is_err(), "functions only");
+    }
+
+    /// Code written where `allocate` points runs at `exec_offset` from there, also after its
+    /// mapping was recycled and rewritten (x86-64 Linux, where dual views are expected).
+    #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+    #[test]
+    fn code_written_through_one_view_runs_from_the_other() {
+        for value in [7u8, 42, 99] {
+            let mut p = RecyclingProvider::new(1000).expect("maps");
+            let w = p.allocate(16, 16, JITMemoryKind::Executable).expect("room");
+            // mov eax, imm32; ret
+            let code = [0xB8, value, 0, 0, 0, 0xC3];
+            // SAFETY: 16 writable bytes at w.
+            unsafe { std::ptr::copy_nonoverlapping(code.as_ptr(), w, code.len()) };
+            p.finalize(BranchProtection::None).expect("finalizes");
+            let at = (w as usize).wrapping_add_signed(p.exec_offset());
+            // SAFETY: `at` is the executable address of the function just written.
+            let f: extern "C" fn() -> u32 = unsafe { std::mem::transmute(at) };
+            assert_eq!(f(), value as u32);
+            // SAFETY: f is not called again.
+            unsafe { p.free_memory() };
+        }
+        assert_eq!(dual_views(), Some(true), "Linux allows two views of a memfd");
     }
 }

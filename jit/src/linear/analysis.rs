@@ -7,12 +7,7 @@ use evojit_engine::machine::{MachineSpec, Value};
 
 /// `used[k]`: the code reads input column `k`.
 pub fn used_inputs(code: &[Instr], machine: &MachineSpec) -> Vec<bool> {
-    let read = inputs_read(code, machine);
-    (0..machine.inputs.len()).map(|k| read >> k & 1 != 0).collect()
-}
-
-/// Bit `k` set: the code reads input column `k`.
-pub fn inputs_read(code: &[Instr], machine: &MachineSpec) -> u64 {
+    let first = machine.first_input();
     // A register bit set first: this runs for every program compiled, and a plain loop over
     // `operands` is several times cheaper than the `reads()` iterator chain.
     let mut read = 0u64;
@@ -21,8 +16,7 @@ pub fn inputs_read(code: &[Instr], machine: &MachineSpec) -> u64 {
             read |= 1 << r;
         }
     }
-    let n = machine.inputs.len();
-    read >> machine.first_input() & if n >= 64 { u64::MAX } else { (1 << n) - 1 }
+    (0..machine.inputs.len()).map(|k| read >> (first + k) & 1 != 0).collect()
 }
 
 /// The registers an instruction reads, as (first, second): [`Instr::reads`] as an array.

@@ -131,7 +131,6 @@ impl Compiler {
                 block,
                 masked_tail,
                 n_inputs: machine.inputs.len(),
-                reads: super::analysis::inputs_read(code, machine),
                 n_outputs: machine.outputs.len(),
                 entry,
                 eff_len: code.len(),
@@ -151,9 +150,6 @@ pub struct CompiledProgram<T> {
     /// The code takes any case count and masks a partial last block (`direct::masked_tail`).
     masked_tail: bool,
     n_inputs: usize,
-    /// Bit `k`: the code reads input column `k` (both tiers load no other column pointer),
-    /// so a padded tail copies only these.
-    reads: u64,
     n_outputs: usize,
     entry: Entry,
     eff_len: usize,
@@ -234,13 +230,8 @@ impl<T: JitValue> CompiledProgram<T> {
             // The tail as one partial block, zero-padded to a whole one, on the real sums: the
             // code adds +0.0 for the padding (see `direct::masked_tail`).
             let mut slot = MaybeUninit::uninit();
-            let tail = Tail::fill(
-                &mut slot,
-                &cases.inputs[..self.n_inputs],
-                self.reads,
-                Some(&cases.target),
-                main,
-            );
+            let tail =
+                Tail::fill(&mut slot, &cases.inputs[..self.n_inputs], Some(&cases.target), main);
             let cols = tail.ptrs();
             let args = Args {
                 inputs: cols.as_ptr(),
@@ -262,13 +253,8 @@ impl<T: JitValue> CompiledProgram<T> {
             // never -0.0.
             debug_assert!(self.block() <= LANES, "the padded tail needs a lane per case");
             let mut slot = MaybeUninit::uninit();
-            let tail = Tail::fill(
-                &mut slot,
-                &cases.inputs[..self.n_inputs],
-                self.reads,
-                Some(&cases.target),
-                main,
-            );
+            let tail =
+                Tail::fill(&mut slot, &cases.inputs[..self.n_inputs], Some(&cases.target), main);
             let cols = tail.ptrs();
             let mut scratch = [0.0f64; 3 * LANES];
             let args = Args {
@@ -321,8 +307,7 @@ impl<T: JitValue> CompiledProgram<T> {
         }
         if main < n {
             let mut slot = MaybeUninit::uninit();
-            let padded =
-                Tail::fill(&mut slot, &cases.inputs[..self.n_inputs], self.reads, None, main);
+            let padded = Tail::fill(&mut slot, &cases.inputs[..self.n_inputs], None, main);
             let cols = padded.ptrs();
             let mut tail = vec![vec![T::default(); self.block()]; self.n_outputs];
             let outs: Vec<*mut u8> = tail.iter_mut().map(|c| c.as_mut_ptr().cast()).collect();
@@ -354,8 +339,8 @@ const TAIL: usize = 32;
 /// an allocation per column.
 #[repr(C, align(32))]
 struct Tail<T> {
-    /// Only the rows of the columns the code reads are written: zeroing all 32 (4 KiB) cost
-    /// about as much as a small case set's whole call.
+    /// Only the first `n_cols` rows are written: zeroing all 32 (4 KiB) cost about as much
+    /// as a small case set's whole call.
     cols: [MaybeUninit<[T; TAIL]>; MAX_REGISTERS],
     target: [T; TAIL],
     n_cols: usize,
@@ -365,11 +350,9 @@ impl<T: JitValue> Tail<T> {
     /// Fills `slot` in place and returns it: returned by value, this 4 KiB struct was copied
     /// on every call (a third of a small case set's call time).
     #[inline(always)]
-    /// Only the columns in `reads` are copied: the code loads no other column's pointer.
     fn fill<'s>(
         slot: &'s mut MaybeUninit<Tail<T>>,
         cols: &[Vec<T>],
-        reads: u64,
         target: Option<&Vec<T>>,
         start: usize,
     ) -> &'s Tail<T> {
@@ -379,10 +362,7 @@ impl<T: JitValue> Tail<T> {
         unsafe {
             std::ptr::addr_of_mut!((*p).n_cols).write(cols.len());
             let rows = &mut *std::ptr::addr_of_mut!((*p).cols);
-            for (k, (dst, c)) in rows.iter_mut().zip(cols).enumerate() {
-                if reads >> k & 1 == 0 {
-                    continue;
-                }
+            for (dst, c) in rows.iter_mut().zip(cols) {
                 let row = dst.write([T::default(); TAIL]);
                 row[..c.len() - start].copy_from_slice(&c[start..]);
             }
@@ -395,8 +375,7 @@ impl<T: JitValue> Tail<T> {
         }
     }
 
-    /// Pointers to the rows of the machine's inputs (of which only the rows of columns the
-    /// code reads are written, and the code loads no other pointer).
+    /// Pointers to the written rows (the code reads only those: the machine's inputs).
     fn ptrs(&self) -> [*const u8; MAX_REGISTERS] {
         let mut ptrs = [std::ptr::null(); MAX_REGISTERS];
         for (p, c) in ptrs.iter_mut().zip(&self.cols[..self.n_cols]) {
