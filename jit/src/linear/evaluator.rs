@@ -408,17 +408,23 @@ impl Counters {
 pub const DEFAULT_TUNED_MIN_CASES: usize = 200_000;
 
 /// Case counts from which [`JitEvaluator::new`] compiles with 2 interleaved groups
-/// ([`JitSettings::interleaved`]), per machine: where the faster code repays the longer
-/// compilation, measured at 256 instructions on ymm (f32 `+ − × ÷`: 30.5 → 19.8 ns per case
-/// for 4 µs more compile time, ≈400 cases; i32: 10.4 → 7.8 ns for 3.3 µs, ≈1250 cases;
-/// `cargo run --release -p evojit-jit --example direct_groups`, two runs, 2026-12-16).
-pub const DEFAULT_TWO_GROUPS_MIN_CASES: (usize, usize) = (400, 1_250);
+/// ([`JitSettings::interleaved`]), per machine (f32, i32): where the faster code repays the
+/// longer compilation, measured at 256 instructions on ymm (f32 `+ − × ÷`: 30.7 → 19.6 ns
+/// per case for 4.7 µs more compile time, ≈420 cases; i32: 10.5 → 7.85 ns for 4 µs, ≈1500
+/// cases; `cargo run --release -p evojit-jit --example direct_groups`, two runs,
+/// 2026-12-16, after the compile-time work of that day).
+pub const DEFAULT_TWO_GROUPS_MIN_CASES: (usize, usize) = (420, 1_500);
 
-/// The same for 4 groups: f32 19.8 → 13.8 ns per case for 12.5 µs more, ≈2100 cases; i32
-/// 7.8 → 6.9 ns for 12 µs, ≈13 000 cases. These need registers 16..31 (AVX-512VL,
-/// `direct::evex_supported`), which give 4 groups of the default machines a register per
+/// The same for 3 groups: f32 19.6 → 15.1 ns per case for 4.9 µs more, ≈1100 cases; i32
+/// 7.85 → 7.07 ns for 3.9 µs, ≈5000 cases. Like 4 groups these need registers 16..31
+/// (AVX-512VL, `direct::evex_supported`); hosts without them skip this rung.
+pub const DEFAULT_THREE_GROUPS_MIN_CASES: (usize, usize) = (1_100, 5_000);
+
+/// The same for 4 groups: f32 15.1 → 13.5 ns per case for 4.6 µs more, ≈3000 cases; i32
+/// 7.2 → 6.95 ns (at 10k cases; no faster at 1000) for 4.2 µs, ≈13 000 cases. These need
+/// registers 16..31, which give 3 and 4 groups of the default machines a register per
 /// value.
-pub const DEFAULT_FOUR_GROUPS_MIN_CASES: (usize, usize) = (2_100, 13_000);
+pub const DEFAULT_FOUR_GROUPS_MIN_CASES: (usize, usize) = (3_000, 13_000);
 
 /// [`DEFAULT_FOUR_GROUPS_MIN_CASES`] on hosts with AVX2 only, where 4 groups are register
 /// allocated and spill: measured before registers 16..31 were used (f32 ≈7500 cases; i32
@@ -474,11 +480,21 @@ impl JitEvaluator {
             DEFAULT_FOUR_GROUPS_MIN_CASES_AVX2
         };
         let two = DEFAULT_TWO_GROUPS_MIN_CASES;
+        // Without registers 16..31, 3 groups are allocated and spill like 4: no rung.
+        let three = if super::direct::evex_supported() {
+            DEFAULT_THREE_GROUPS_MIN_CASES
+        } else {
+            (usize::MAX, usize::MAX)
+        };
         for (min, settings) in [
             (MinCases { f32: two.0, i32: two.1 }, JitSettings::interleaved(2)),
+            (MinCases { f32: three.0, i32: three.1 }, JitSettings::interleaved(3)),
             (MinCases { f32: four.0, i32: four.1 }, JitSettings::interleaved(4)),
             (MinCases { f32: tuned, i32: tuned }, JitSettings::tuned()),
         ] {
+            if min.f32 == usize::MAX && min.i32 == usize::MAX {
+                continue;
+            }
             if let Ok(c) = Compiler::new(settings) {
                 jit.by_cases.push((min, c));
             }
