@@ -113,15 +113,19 @@ fn auto_counts_deterministic_decisions() {
         !default.should_compile(Kind::I32, cl, 256, 10_000)
             && default.should_compile(Kind::I32, cl, 256, 20_000)
     );
-    // The direct tier compiles so much faster that it pays from a few hundred cases on.
+    // The direct tier compiles so much faster that it pays from a few dozen cases on.
     let d = Tier::Direct;
     assert!(
-        !default.should_compile(Kind::F32, d, 256, 100)
-            && default.should_compile(Kind::F32, d, 256, 1000)
+        !default.should_compile(Kind::F32, d, 256, 50)
+            && default.should_compile(Kind::F32, d, 256, 100)
     );
     assert!(
-        !default.should_compile(Kind::I32, d, 256, 50)
-            && default.should_compile(Kind::I32, d, 256, 1000)
+        !default.should_compile(Kind::I32, d, 256, 8)
+            && default.should_compile(Kind::I32, d, 256, 50)
+    );
+    assert!(
+        !default.should_compile(Kind::F32, d, 16, 60)
+            && default.should_compile(Kind::F32, d, 16, 100)
     );
 }
 

@@ -737,12 +737,12 @@ pub const DEFAULT_MODEL_F32: (u64, u64) = (5_000, 270_000);
 pub const DEFAULT_MODEL_I32: (u64, u64) = (12_000, 200_000);
 /// The same model for programs the direct tier compiles, fitted to `evojit bench`'s
 /// measured break-even against the batched interpreter on the Intel Xeon machine of
-/// 2026-12-16, after that day's fixed-register and EVEX work (three runs, f32: 201-460 /
-/// 124-130 / 114-261 / 65-201 cases at L = 16 / 64 / 256 / 1024; i32: 130 / 62-65 / 18-65
-/// / 5-65). The model's thresholds: f32 275 / 182 / 158 / 152, i32 132 / 71 / 56 / 52.
-pub const DIRECT_MODEL_F32: (u64, u64) = (150, 2_000);
+/// 2026-12-16, after that day's compile-time work (epilogue replay, dual-view code memory;
+/// two undisturbed runs, f32: 65 cases at every L = 16 / 64 / 256 / 1024; i32: 65 / 12 / 12
+/// / 4). The model's thresholds: f32 74 / 60 / 56 / 55, i32 64 / 22 / 12 / 9.
+pub const DIRECT_MODEL_F32: (u64, u64) = (55, 300);
 /// See [`DIRECT_MODEL_F32`].
-pub const DIRECT_MODEL_I32: (u64, u64) = (50, 1_300);
+pub const DIRECT_MODEL_I32: (u64, u64) = (8, 900);
 
 /// Per program: compiles when `effective_len × (cases − min_cases) ≥ min_work` (model per
 /// machine kind and tier), interprets (batched) otherwise. The decision depends only on the
