@@ -1,6 +1,8 @@
 //! Where the direct tier's compile time goes: `direct::compile` alone (bytes, no code
 //! memory) against the evaluator's whole batch path (compile + load + free), per program,
-//! for 16-1024 effective instructions on both machines, one thread.
+//! for 16-1024 effective instructions on both machines, one thread. Modes for profilers:
+//! `profile` (`direct::compile` only), `profile-batch` (the batch path) and `profile-call`
+//! (one fused call on N cases), each documented at its code below.
 //!
 //! `cargo run --release -p evojit-jit --example compile_cost`
 

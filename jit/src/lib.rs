@@ -31,10 +31,11 @@
 //! ## Measured (Intel Xeon with AVX-512, 2 cores shared; `evojit bench`, 2026-12-16)
 //!
 //! 256 instructions, fused scaled MSE, one thread: the direct tier compiles a program in
-//! ≈10-17 µs including loading (Cranelift: ≈0.5 ms f32, 1.2 ms i32) and runs at ≈18.5-19
-//! GPops/s on f32 `+ − × ÷` (the divider's ceiling here is ≈23) and ≈30-32 on i32 at 10k
-//! cases (the batched interpreter: ≈2.7-3.3 and ≈1.6-2.1), so compiling pays from ≈5-460
-//! cases on, depending on length and machine (see [`linear::evaluator::DIRECT_MODEL_F32`]).
+//! ≈7-12 µs including loading (0.6-0.7 µs at 16 instructions; Cranelift: ≈0.5-0.8 ms f32,
+//! 1.2-3 ms i32) and runs at ≈17-19 GPops/s on f32 `+ − × ÷` (the divider's ceiling here is
+//! ≈22) and ≈29-38 on i32 at 10k cases (the batched interpreter: ≈2.6-3.2 and ≈2.3-2.4), so
+//! compiling pays from ≈4-65 measured cases on, depending on length and machine (see
+//! [`linear::evaluator::DIRECT_MODEL_F32`]).
 //! The README's Performance section has the full table and the AMD EPYC figures.
 
 use std::sync::Arc;

@@ -22,6 +22,12 @@
 //! [`asm`]): the writable registers of 3 or 4 groups of the default machines then each get
 //! a register of their own too.
 //!
+//! Compile time is what decides whether compiling pays at small case counts, so the emitter
+//! avoids work per program as much as per instruction: the fused epilogue (the same for every
+//! program of a run) is recorded once per shape and replayed, the working vectors are kept
+//! per thread, and the fixed-register path is monomorphised per group count so that its
+//! per-group loops unroll.
+//!
 //! It covers the vector operations (`+ − × ÷ √ |x| aq` on f32, `+ − × ∧ ∨ ⊕ << >>` on i32),
 //! which are the default function sets of both machines. Programs with transcendental calls
 //! or integer division, too many input columns, or a host without AVX2 return `None` and go
