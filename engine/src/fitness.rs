@@ -91,11 +91,18 @@ pub const MAX_TERMS: usize = 3;
 
 /// The raw lane sums of a reduction: `sums[term][lane]` for the first `terms.count()` terms
 /// (the rest stay zero). A fixed array: one is made per program evaluation, and at small
-/// case counts an allocation is a noticeable part of the call.
-#[derive(Clone, Debug, PartialEq)]
+/// case counts an allocation is a noticeable part of the call. Equality compares the terms
+/// in use only.
+#[derive(Clone, Debug)]
 pub struct LaneSums {
     pub terms: Terms,
     pub sums: [[f64; LANES]; MAX_TERMS],
+}
+
+impl PartialEq for LaneSums {
+    fn eq(&self, other: &LaneSums) -> bool {
+        self.terms == other.terms && self.lanes() == other.lanes()
+    }
 }
 
 impl LaneSums {
@@ -187,6 +194,7 @@ impl Score {
 
 /// Turns lane sums into a score.
 pub fn finish(spec: &FitnessSpec, sums: &LaneSums, target: &TargetStats) -> Score {
+    debug_assert_eq!(sums.terms, spec.terms(), "sums of another fitness");
     let totals = sums.totals();
     let n = target.n.max(1) as f64;
     let sanitize = |e: f64| {

@@ -60,8 +60,8 @@ pub struct Throughput {
     pub interp_scalar_gops: f64,
     pub interp_batched_gops: f64,
     /// Fused-fitness kernel, compile time excluded: code compiled for many calls
-    /// ([`REUSE_CALLS`]; the compile time it costs is not counted, so the fastest rung of the
-    /// evaluator's ladder that fits the case count).
+    /// ([`REUSE_CALLS`]; the compile time it costs is not counted, so the highest rung of the
+    /// evaluator's ladder whose block fits the case count).
     pub jit_gops: f64,
     /// The code an evaluation compiles for one call (the ladder's choice at this case
     /// count), compile time excluded.

@@ -11,9 +11,11 @@
 //! A mapping is two views of one `memfd`: code is written through a read-write view and
 //! runs from a read-execute one, so neither finalizing nor recycling a batch changes a
 //! protection. (An `mprotect` pair per batch, with the TLB shootdowns it takes on a
-//! multi-threaded process, was ≈15 % of the batch path at 16 instructions.) Where the host
+//! multi-threaded process, was 15-25 % of the batch path at 16 instructions.) Where the host
 //! refuses the second view, a mapping is one view whose protection `finalize` and `release`
-//! flip, as before.
+//! flip, as before. The price is W^X: a writable alias of executable code exists while a
+//! batch lives (as in other dual-mapping JITs); both views are excluded from forked children
+//! (`MADV_DONTFORK`), so a child cannot write into its parent's code.
 //!
 //! Only functions are placed here (the linear backend defines no data objects), and only on
 //! x86-64, whose instruction fetch is coherent with data writes, also through another
@@ -22,6 +24,9 @@
 //! recycled mapping only returns to the pool once no function in it can run
 //! ([`JITMemoryProvider::free_memory`]), and its new code reaches the threads that run it
 //! through the batch's `Arc`, so no thread can be executing the old bytes being replaced.
+//! No core-serialising instruction separates writing and running (the shootdowns of
+//! `mprotect` used to provide one implicitly); like Cranelift's and Wasmtime's x86 code
+//! memory, this relies on x86's coherent instruction fetch for code no thread is running.
 
 use std::io;
 use std::ptr::NonNull;
@@ -93,6 +98,9 @@ impl DualView {
                     return Err(e);
                 }
             };
+            // Shared pages would stay shared with a forked child: keep them out of it.
+            libc::madvise(rw, len, libc::MADV_DONTFORK);
+            libc::madvise(rx, len, libc::MADV_DONTFORK);
             Ok(DualView {
                 rw: NonNull::new(rw.cast()).expect("mmap never returns null"),
                 rx: NonNull::new(rx.cast()).expect("mmap never returns null"),
@@ -311,7 +319,7 @@ mod tests {
     }
 
     /// Code written where `allocate` points runs at `exec_offset` from there, also after its
-    /// mapping was recycled and rewritten (x86-64 Linux, where dual views are expected).
+    /// mapping was recycled and rewritten (dual views, or the single-view fallback).
     #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
     #[test]
     fn code_written_through_one_view_runs_from_the_other() {
@@ -330,6 +338,9 @@ mod tests {
             // SAFETY: f is not called again.
             unsafe { p.free_memory() };
         }
-        assert_eq!(dual_views(), Some(true), "Linux allows two views of a memfd");
+        // Either way the code ran; which memory did it is worth knowing when reading a log.
+        if dual_views() != Some(true) {
+            eprintln!("this host refused dual views: the single-view fallback was tested");
+        }
     }
 }

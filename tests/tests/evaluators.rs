@@ -120,8 +120,8 @@ fn auto_counts_deterministic_decisions() {
             && default.should_compile(Kind::F32, d, 256, 100)
     );
     assert!(
-        !default.should_compile(Kind::I32, d, 256, 8)
-            && default.should_compile(Kind::I32, d, 256, 50)
+        !default.should_compile(Kind::I32, d, 256, 60)
+            && default.should_compile(Kind::I32, d, 256, 100)
     );
     assert!(
         !default.should_compile(Kind::F32, d, 16, 60)

@@ -421,7 +421,8 @@ pub const DEFAULT_TWO_GROUPS_MIN_CASES: (usize, usize) = (420, 1_500);
 pub const DEFAULT_THREE_GROUPS_MIN_CASES: (usize, usize) = (1_100, 5_000);
 
 /// The same for 4 groups: f32 15.1 → 13.5 ns per case for 4.6 µs more, ≈3000 cases; i32
-/// 7.2 → 6.95 ns (at 10k cases; no faster at 1000) for 4.2 µs, ≈13 000 cases. These need
+/// 7.27 → 6.95 ns (one run at 10k cases; no faster at 1000) for 4.1 µs, ≈12 800 cases,
+/// rounded to 13 000. These need
 /// registers 16..31, which give 3 and 4 groups of the default machines a register per
 /// value.
 pub const DEFAULT_FOUR_GROUPS_MIN_CASES: (usize, usize) = (3_000, 13_000);
@@ -574,7 +575,10 @@ impl JitEvaluator {
             .rev()
             .find(|(min, c)| {
                 let s = c.settings();
-                total >= min.of(kind)
+                // `usize::MAX` is "never", which a saturated total must not reach.
+                let min = min.of(kind);
+                min != usize::MAX
+                    && total >= min
                     && super::direct::block(s.direct_groups, s.direct_wide) <= cases
             })
             .map_or(&self.compiler, |(_, c)| c)
@@ -738,11 +742,14 @@ pub const DEFAULT_MODEL_I32: (u64, u64) = (12_000, 200_000);
 /// The same model for programs the direct tier compiles, fitted to `evojit bench`'s
 /// measured break-even against the batched interpreter on the Intel Xeon machine of
 /// 2026-12-16, after that day's compile-time work (epilogue replay, dual-view code memory;
-/// two undisturbed runs, f32: 65 cases at every L = 16 / 64 / 256 / 1024; i32: 65 / 12 / 12
-/// / 4). The model's thresholds: f32 74 / 60 / 56 / 55, i32 64 / 22 / 12 / 9.
-pub const DIRECT_MODEL_F32: (u64, u64) = (55, 300);
+/// three runs, f32: 65 / 50-65 / 65 / 65 cases at L = 16 / 64 / 256 / 1024; i32: 50-59 /
+/// 12 / 34-65 / 4-59). Most crossings sit at 65 because the batched interpreter works in
+/// blocks of 64 cases: its cost is flat up to 64 and steps up at 65, so compiling below 65
+/// only pays where it already paid at a dozen cases. The model compiles from 65 cases on
+/// (f32 from 74 at L = 16), giving up the few lengths that pay earlier (i32 at L = 64).
+pub const DIRECT_MODEL_F32: (u64, u64) = (64, 160);
 /// See [`DIRECT_MODEL_F32`].
-pub const DIRECT_MODEL_I32: (u64, u64) = (8, 900);
+pub const DIRECT_MODEL_I32: (u64, u64) = (64, 16);
 
 /// Per program: compiles when `effective_len × (cases − min_cases) ≥ min_work` (model per
 /// machine kind and tier), interprets (batched) otherwise. The decision depends only on the
