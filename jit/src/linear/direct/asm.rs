@@ -164,6 +164,19 @@ pub enum Cc {
     A = 0x7,
 }
 
+/// ModRM.mod for `[base + disp]` (base register number's low 3 bits `low`): no displacement
+/// (except for rbp/r13, whose mod 00 form means RIP-relative or no base), disp8, or disp32.
+#[inline(always)]
+fn disp_mode(low: u8, disp: i32) -> u8 {
+    if disp == 0 && low != 5 {
+        0
+    } else if (-128..=127).contains(&disp) {
+        1
+    } else {
+        2
+    }
+}
+
 /// A forward jump whose target is bound later.
 pub struct Label(usize);
 
@@ -285,13 +298,7 @@ impl Asm {
                     // [base (+ index) + disp]: input columns, spill slots, the epilogue's sums.
                     let (bb, xb) = (base.0 >> 3, index.map_or(0, |i| i.0 >> 3));
                     let low = base.0 & 7;
-                    let mode = if disp == 0 && low != 5 {
-                        0
-                    } else if (-128..=127).contains(&disp) {
-                        1
-                    } else {
-                        2
-                    };
+                    let mode = disp_mode(low, disp);
                     let sib = index.is_some() || low == 4;
                     // Built in registers, not in a stack array: a 16-byte reload of bytes
                     // just stored one by one stalls on store forwarding.
@@ -541,13 +548,7 @@ impl Asm {
             }
             RmAny::Mem(Mem::Base { base, index, disp }) => {
                 let low = base.0 & 7;
-                let mode = if disp == 0 && low != 5 {
-                    0
-                } else if (-128..=127).contains(&disp) {
-                    1
-                } else {
-                    2
-                };
+                let mode = disp_mode(low, disp);
                 if index.is_some() || low == 4 {
                     debug_assert!(index != Some(RSP), "rsp cannot be an index");
                     let sib = index.map_or(0b100, |i| i.0 & 7) << 3 | low;
@@ -836,13 +837,7 @@ impl Enc {
             }
             RmAny::Mem(Mem::Base { base, index, disp }) => {
                 let b = base.0 & 7;
-                let mode = if disp == 0 && b != 5 {
-                    0
-                } else if (-128..=127).contains(&disp) {
-                    1
-                } else {
-                    2
-                };
+                let mode = disp_mode(b, disp);
                 if index.is_some() || b == 4 {
                     self.byte((mode << 6) | reg | 0b100);
                     let i = index.map_or(0b100, |i| {
