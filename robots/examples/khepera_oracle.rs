@@ -3,7 +3,11 @@
 //! world, held for `HORIZON` periods, scored by the summed eq. (3) fitness, and the best is
 //! executed for one period (receding horizon). HORIZON 1 is the paper's one-step planner.
 //!
-//! `cargo run --release -p evojit-robots --example khepera_oracle -- FILE.toml [HORIZON] [MINUTES] [SEEDS]`
+//! `cargo run --release -p evojit-robots --example khepera_oracle -- FILE.toml [HORIZON] [MINUTES] [SEEDS] [EPSILON]`
+//!
+//! EPSILON (default 0) is the probability of a uniformly random action instead of the best
+//! one in each period, to see whether exploration noise alone unfreezes a perfect-model
+//! planner (it does not: 0.16-0.29 of top speed at ε = 0.1-0.3, one-step horizon).
 //!
 //! Prints, per seed, collisions per minute, the mean forward speed as a fraction of top
 //! speed, and the periods spent standing still. With the shipped experiment (8 mm/s per
@@ -13,6 +17,8 @@
 
 use evojit_robots::khepera::{self, config::ExperimentConfig};
 use evojit_sim::khepera as kh;
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 fn arg<T: std::str::FromStr>(args: &[String], i: usize, default: T) -> anyhow::Result<T> {
     match args.get(i) {
@@ -33,16 +39,26 @@ fn main() -> anyhow::Result<()> {
     let horizon: usize = arg(&args, 2, 1)?;
     let minutes: f64 = arg(&args, 3, 1.0)?;
     let seeds: u64 = arg(&args, 4, 10)?;
+    let epsilon: f64 = arg(&args, 5, 0.0)?;
     anyhow::ensure!(
         horizon >= 1 && minutes > 0.0 && seeds >= 1,
         "HORIZON, MINUTES, SEEDS must be positive"
     );
+    anyhow::ensure!((0.0..=1.0).contains(&epsilon), "EPSILON must be in 0..=1");
     let periods = (minutes * 60.0 / kh::CONTROL_PERIOD).round() as usize;
     let (mut total_c, mut total_f) = (0.0, 0.0);
     for seed in 1..=seeds {
         let (mut world, id) = khepera::new_world(cfg.arena(), cfg.robot(), seed)?;
         let (mut forward, mut still) = (0.0, 0);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         for _ in 0..periods {
+            if epsilon > 0.0 && rng.random_bool(epsilon) {
+                let (l, r) =
+                    kh::action_to_levels(rng.random_range(0..kh::NUM_ACTIONS)).expect("in range");
+                forward += (l as f64 + r as f64) / (2.0 * kh::MAX_LEVEL as f64);
+                world.control_step(id, l, r, kh::CONTROL_PERIOD);
+                continue;
+            }
             let mut best = (i64::MIN, 0i8, 0i8);
             for a in 0..kh::NUM_ACTIONS {
                 let (l, r) = kh::action_to_levels(a).expect("in range");

@@ -65,6 +65,20 @@ fn out_of_range_values_are_rejected() {
         &with(MEMORY, &[("childhood_noise", "1.5")]),
         &["memory.childhood_noise"],
     );
+    rejected("range-ir", &with(MEMORY, &[("ir_range", "0.5")]), &["robot.ir_range", "0.01"]);
+}
+
+#[test]
+fn ir_range_cuts_the_sensor_curve() {
+    let spec = |range: &str| {
+        let cfg = ExperimentConfig::parse(&with(MEMORY, &[("ir_range", range)]), "memory")
+            .unwrap_or_else(|e| panic!("{e}"));
+        evojit_robots::khepera::robot_spec(cfg.robot())
+    };
+    // A wall 4 cm away: seen within the shipped 5.5 cm range, unseen with a 3 cm one.
+    assert!(spec("0.055").ir_model.response(Some(0.04)) > 50.0);
+    assert_eq!(spec("0.03").ir_model.response(Some(0.04)), 0.0);
+    assert!(spec("0.03").ir_model.response(Some(0.02)) > 0.0);
 }
 
 #[test]

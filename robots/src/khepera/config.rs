@@ -70,6 +70,14 @@ pub struct RobotConfig {
     /// speed unit). The seed does not say which commands its 16 levels were sent as.
     #[serde(default = "default_speed_per_level")]
     pub speed_per_level: f64,
+    /// Metres beyond which an IR sensor reads 0 (the cut of the sim's Enki-based curve; the
+    /// seed's Khepera measures "in a short range: 2-5 cm"). Default 0.055.
+    #[serde(default = "default_ir_range")]
+    pub ir_range: f64,
+}
+
+fn default_ir_range() -> f64 {
+    evojit_sim::sensors::IrModel::default().max_range
 }
 
 fn default_speed_per_level() -> f64 {
@@ -223,7 +231,8 @@ impl RobotConfig {
         range_f("robot.ir_noise", self.ir_noise, 0.0, 500.0)?;
         range_f("robot.motor_noise", self.motor_noise, 0.0, 1.0)?;
         range_f("robot.start_clearance", self.start_clearance, 0.0, 0.2)?;
-        range_f("robot.speed_per_level", self.speed_per_level, 0.001, 0.1)
+        range_f("robot.speed_per_level", self.speed_per_level, 0.001, 0.1)?;
+        range_f("robot.ir_range", self.ir_range, 0.01, 0.2)
     }
 }
 

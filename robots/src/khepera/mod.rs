@@ -75,6 +75,7 @@ pub fn robot_spec(r: &RobotConfig) -> RobotSpec {
     spec.ir_model.noise_sigma = r.ir_noise;
     spec.motor_noise = r.motor_noise;
     spec.speed_per_level = r.speed_per_level;
+    spec.ir_model.max_range = r.ir_range;
     spec
 }
 
