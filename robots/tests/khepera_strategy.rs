@@ -104,10 +104,28 @@ fn emergence_needs_a_collision_free_minute_at_speed() {
     for x in s.iter_mut() {
         x.collisions = (x.t.min(60.0) / 10.0) as u64;
     }
-    let t = time_to_avoidance(&s, 60.0, 0.3).expect("emerges");
+    let t = time_to_avoidance(&s, 60.0, 0.3, 0.0).expect("emerges");
     assert!((59.0..=61.0).contains(&t), "{t}");
     let spin = kinematic(|_, _| ([5, -5], [0; 8]), 400);
-    assert_eq!(time_to_avoidance(&spin, 60.0, 0.3), None, "spinning in place is not avoidance");
+    assert_eq!(
+        time_to_avoidance(&spin, 60.0, 0.3, 0.0),
+        None,
+        "spinning in place is not avoidance"
+    );
     let short = kinematic(|_, _| ([8, 8], [0; 8]), 100);
-    assert_eq!(time_to_avoidance(&short, 60.0, 0.3), None, "a 30 s track has no full window");
+    assert_eq!(time_to_avoidance(&short, 60.0, 0.3, 0.0), None, "a 30 s track has no full window");
+}
+
+#[test]
+fn emergence_is_looked_for_after_childhood_only() {
+    // Collision-free at full speed throughout: the first window starts where looking starts.
+    let s = kinematic(|_, _| ([8, 8], [0; 8]), 420);
+    let t = time_to_avoidance(&s, 60.0, 0.3, 20.0).expect("emerges");
+    assert!((20.0..20.4).contains(&t), "{t}");
+    // Still in childhood at the end of the track: nothing counts.
+    assert_eq!(time_to_avoidance(&s, 60.0, 0.3, f64::INFINITY), None);
+    // The track ends at 126 s: a childhood ending at 80 s leaves no full minute, one
+    // ending at 65 s leaves one.
+    assert_eq!(time_to_avoidance(&s, 60.0, 0.3, 80.0), None);
+    assert!(time_to_avoidance(&s, 60.0, 0.3, 65.0).is_some());
 }

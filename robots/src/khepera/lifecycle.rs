@@ -43,6 +43,11 @@ pub trait Experiment {
     fn model(&self) -> Model;
     fn track(&self) -> &[Sample];
     fn world(&self) -> &World;
+    /// Simulated seconds from which the behaviour is the learned one (after the memory
+    /// experiment's childhood; infinite while it lasts). Avoidance is only looked for there.
+    fn learning_from(&self) -> f64 {
+        0.0
+    }
 }
 
 /// Set by Ctrl-C: finish the current step, checkpoint, exit.
@@ -312,6 +317,7 @@ fn finish(
             &tf.samples,
             run.avoidance_window_s,
             run.avoidance_min_speed,
+            exp.learning_from(),
         )
         .map(|t| t / 60.0),
         collisions_per_min_last: measures.collisions_per_min,

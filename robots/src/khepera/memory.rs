@@ -68,6 +68,9 @@ pub struct PlanState {
     pub planned: u64,
     #[serde(default)]
     pub tied_sum: u64,
+    /// Simulated seconds at which the buffer first filled: the end of childhood.
+    #[serde(default)]
+    pub childhood_end_t: Option<f64>,
 }
 
 /// An event whose target is still being accumulated (`[memory] horizon` > 1).
@@ -148,6 +151,16 @@ impl PlanSide {
     }
 }
 
+impl PlanSide {
+    /// Stores a completed event, noting when childhood ends.
+    fn store(&mut self, event: Event) {
+        self.s.buffer.push(event);
+        if !self.s.buffer.in_childhood() && self.s.childhood_end_t.is_none() {
+            self.s.childhood_end_t = Some(self.world.time());
+        }
+    }
+}
+
 /// Adds `new.fitness` to every pending event and queues `new`; returns the oldest event once
 /// it has `horizon` values, its target then being their mean (rounded down). With horizon 1
 /// this returns `new` unchanged: the paper's event.
@@ -209,6 +222,7 @@ impl MemoryExperiment {
             pending: VecDeque::new(),
             planned: 0,
             tied_sum: 0,
+            childhood_end_t: None,
         };
         let ls = LearnState { learner, best, best_error: f64::INFINITY };
         Ok(Self::assemble(cfg, world, id, s, ls))
@@ -265,7 +279,7 @@ impl MemoryExperiment {
                 // Handshake: the learner has finished this period's tournaments.
                 let _ = done_rx.recv();
                 if let Some(event) = event {
-                    plan.s.buffer.push(event);
+                    plan.store(event);
                     shared.store(Arc::new(plan.s.buffer.clone()));
                 }
             }
@@ -302,7 +316,7 @@ impl MemoryExperiment {
                     std::thread::sleep(rest);
                 }
                 if let Some(event) = event {
-                    plan.s.buffer.push(event);
+                    plan.store(event);
                     shared.store(Arc::new(plan.s.buffer.clone()));
                 }
             }
@@ -368,6 +382,10 @@ impl Experiment for MemoryExperiment {
 
     fn world(&self) -> &World {
         &self.plan.world
+    }
+
+    fn learning_from(&self) -> f64 {
+        self.plan.s.childhood_end_t.unwrap_or(f64::INFINITY)
     }
 }
 
