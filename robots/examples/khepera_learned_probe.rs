@@ -22,6 +22,8 @@ use nalgebra::{DMatrix, DVector};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+mod probe;
+
 const FEATURES: usize = 46;
 
 /// The regressors: signed motor levels, raw sensor readings.
@@ -107,8 +109,7 @@ fn events(cfg: &ExperimentConfig, n: usize, hold: usize) -> anyhow::Result<Vec<E
 }
 
 fn learn(cfg: &ExperimentConfig, mode: &str, arg: f64, n: usize) -> anyhow::Result<Learned> {
-    let acts: Vec<(i8, i8)> =
-        (0..kh::NUM_ACTIONS).map(|a| kh::action_to_levels(a).expect("in range")).collect();
+    let acts = probe::actions();
     match mode {
         "value" => {
             anyhow::ensure!(arg >= 1.0, "value H: H must be at least 1");
@@ -190,28 +191,8 @@ fn main() -> anyhow::Result<()> {
     let minutes: f64 = args.get(5).map_or(Ok(1.0), |s| s.parse())?;
     anyhow::ensure!(n >= FEATURES && minutes > 0.0, "EVENTS >= {FEATURES}, MINUTES > 0");
     let model = learn(&cfg, &args[2], arg, n)?;
-    let acts: Vec<(i8, i8)> =
-        (0..kh::NUM_ACTIONS).map(|a| kh::action_to_levels(a).expect("in range")).collect();
-    let periods = (minutes * 60.0 / kh::CONTROL_PERIOD).round() as usize;
-    let (mut tc, mut tf) = (0.0, 0.0);
-    for seed in 1..=10u64 {
-        let (mut world, id) = khepera::new_world(cfg.arena(), cfg.robot(), seed)?;
-        let mut forward = 0.0;
-        for _ in 0..periods {
-            let s = world.read_ir(id);
-            let scores: Vec<f64> = acts.iter().map(|&a| score(&cfg, &model, &s, a)).collect();
-            let best = (0..acts.len())
-                .max_by(|&a, &b| scores[a].total_cmp(&scores[b]).then(b.cmp(&a)))
-                .unwrap_or(0);
-            let (l, r) = acts[best];
-            forward += (l as f64 + r as f64) / (2.0 * kh::MAX_LEVEL as f64);
-            world.control_step(id, l, r, kh::CONTROL_PERIOD);
-        }
-        let c = world.collisions(id) as f64 / minutes;
-        let f = forward / periods as f64;
-        (tc, tf) = (tc + c, tf + f);
-        println!("seed {seed}: collisions/min {c:.1}  forward {f:.2}");
-    }
-    println!("mean collisions/min {:.2}, forward {:.2} of top speed", tc / 10.0, tf / 10.0);
-    Ok(())
+    let acts = probe::actions();
+    probe::drive_greedy(&cfg, minutes, |s| {
+        Ok(acts.iter().map(|&a| score(&cfg, &model, s, a)).collect())
+    })
 }
