@@ -165,3 +165,27 @@ fn memory_resume_with_horizon_equals_uninterrupted() {
 fn direct_resume_equals_uninterrupted() {
     resume_equals_straight("resume-direct", &with(DIRECT, &[("duration_min", "2.5")]), "1.0");
 }
+
+#[test]
+fn childhood_ends_when_the_buffer_first_fills() {
+    use evojit_robots::khepera::config::ExperimentConfig;
+    use evojit_robots::khepera::lifecycle::Experiment;
+    use evojit_robots::khepera::memory::MemoryExperiment;
+    for (horizon, periods) in [("1", 50.0), ("3", 52.0)] {
+        let text = with(&small_memory("0.5"), &[("horizon", horizon)]);
+        let ExperimentConfig::Memory(cfg) =
+            ExperimentConfig::parse(&text, "m.toml").unwrap_or_else(|e| panic!("{e}"))
+        else {
+            panic!("not the memory experiment")
+        };
+        let mut exp = MemoryExperiment::new(cfg).unwrap();
+        // 20 periods (6 s) per log record: still in childhood after two.
+        exp.advance().unwrap();
+        exp.advance().unwrap();
+        assert_eq!(exp.learning_from(), f64::INFINITY, "horizon {horizon}");
+        exp.advance().unwrap();
+        // 50 events, the first completed after `horizon` periods of 0.3 s each.
+        let end = exp.learning_from();
+        assert!((end - periods * 0.3).abs() < 1e-6, "horizon {horizon}: {end}");
+    }
+}

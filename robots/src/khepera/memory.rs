@@ -113,6 +113,14 @@ pub fn machine() -> MachineSpec {
 }
 
 impl PlanSide {
+    /// Stores a completed event, noting when childhood ends.
+    fn store(&mut self, event: Event) {
+        self.s.buffer.push(event);
+        if !self.s.buffer.in_childhood() && self.s.childhood_end_t.is_none() {
+            self.s.childhood_end_t = Some(self.world.time());
+        }
+    }
+
     /// One control period with `model`; returns the event completed by it, if any.
     fn period(&mut self, cfg: &MemoryExpConfig, model: &Program) -> Option<Event> {
         let s = self.s.ir;
@@ -148,16 +156,6 @@ impl PlanSide {
             cfg.memory.horizon,
             Event { s, m: [m.0, m.1], fitness, state },
         )
-    }
-}
-
-impl PlanSide {
-    /// Stores a completed event, noting when childhood ends.
-    fn store(&mut self, event: Event) {
-        self.s.buffer.push(event);
-        if !self.s.buffer.in_childhood() && self.s.childhood_end_t.is_none() {
-            self.s.childhood_end_t = Some(self.world.time());
-        }
     }
 }
 
