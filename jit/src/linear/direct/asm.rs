@@ -177,6 +177,34 @@ fn disp_mode(low: u8, disp: i32) -> u8 {
     }
 }
 
+/// The ModRM byte (with a SIB byte when there is an index or the base is rsp/r12) and the
+/// displacement of `[base (+ index) + disp]`, for a ModRM.mod `mode` already chosen; `disp8`
+/// is the byte a mod-01 form stores (EVEX stores `disp` scaled by the vector size).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn push_mem_operand(
+    push: &mut impl FnMut(&mut u128, u64, usize),
+    v: &mut u128,
+    mode: u8,
+    reg3: u8,
+    low: u8,
+    index: Option<Gpr>,
+    disp8: i8,
+    disp32: i32,
+) {
+    if index.is_some() || low == 4 {
+        let sib = index.map_or(0b100, |i| i.0 & 7) << 3 | low;
+        push(v, (mode << 6 | reg3 | 0b100) as u64 | (sib as u64) << 8, 2);
+    } else {
+        push(v, (mode << 6 | reg3 | low) as u64, 1);
+    }
+    match mode {
+        1 => push(v, disp8 as u8 as u64, 1),
+        2 => push(v, disp32 as u32 as u64, 4),
+        _ => {}
+    }
+}
+
 /// A forward jump whose target is bound later.
 pub struct Label(usize);
 
@@ -388,17 +416,7 @@ impl Asm {
                 } else {
                     2
                 };
-                if index.is_some() || low == 4 {
-                    let sib = index.map_or(0b100, |i| i.0 & 7) << 3 | low;
-                    push(&mut v, (mode << 6 | reg3 | 0b100) as u64 | (sib as u64) << 8, 2);
-                } else {
-                    push(&mut v, (mode << 6 | reg3 | low) as u64, 1);
-                }
-                match mode {
-                    1 => push(&mut v, scaled as i8 as u8 as u64, 1),
-                    2 => push(&mut v, disp as u32 as u64, 4),
-                    _ => {}
-                }
+                push_mem_operand(&mut push, &mut v, mode, reg3, low, index, scaled as i8, disp);
             }
         }
         if let Some(i) = imm {
@@ -549,18 +567,8 @@ impl Asm {
             RmAny::Mem(Mem::Base { base, index, disp }) => {
                 let low = base.0 & 7;
                 let mode = disp_mode(low, disp);
-                if index.is_some() || low == 4 {
-                    debug_assert!(index != Some(RSP), "rsp cannot be an index");
-                    let sib = index.map_or(0b100, |i| i.0 & 7) << 3 | low;
-                    push(&mut v, (mode << 6 | reg3 | 0b100) as u64 | (sib as u64) << 8, 2);
-                } else {
-                    push(&mut v, (mode << 6 | reg3 | low) as u64, 1);
-                }
-                match mode {
-                    1 => push(&mut v, disp as i8 as u8 as u64, 1),
-                    2 => push(&mut v, disp as u32 as u64, 4),
-                    _ => {}
-                }
+                debug_assert!(index != Some(RSP), "rsp cannot be an index");
+                push_mem_operand(&mut push, &mut v, mode, reg3, low, index, disp as i8, disp);
             }
         }
         match imm {
