@@ -124,18 +124,19 @@ fn learn(cfg: &ExperimentConfig, mode: &str, arg: f64, n: usize) -> anyhow::Resu
             anyhow::ensure!((0.0..1.0).contains(&arg), "fqi GAMMA: GAMMA must be in 0..1");
             let ev = events(cfg, n, 1)?;
             let rows: Vec<_> = ev.iter().map(|e| features(&e.s, e.a.0, e.a.1)).collect();
-            let next: Vec<Vec<[f64; FEATURES]>> = ev
-                .iter()
-                .map(|e| acts.iter().map(|a| features(&e.next, a.0, a.1)).collect())
-                .collect();
             let mut w = vec![0.0; FEATURES];
             let mut r2 = 0.0;
             for _ in 0..30 {
+                // Features of (s', a') are recomputed each sweep: stored, they would take
+                // 256 × 46 doubles per event (1.9 GB at 20 000 events).
                 let y: Vec<f64> = ev
                     .iter()
-                    .zip(&next)
-                    .map(|(e, xs)| {
-                        e.f + arg * xs.iter().map(|x| dot(&w, x)).fold(f64::MIN, f64::max)
+                    .map(|e| {
+                        let best = acts
+                            .iter()
+                            .map(|a| dot(&w, &features(&e.next, a.0, a.1)))
+                            .fold(f64::MIN, f64::max);
+                        e.f + arg * best
                     })
                     .collect();
                 (w, r2) = fit(&rows, &y);
