@@ -4,6 +4,18 @@
 //! comparison) over a population of linear programs. One [`Evolution::step`] is one
 //! *generation equivalent*: as many offspring evaluations as there are members.
 //!
+//! Sequential and batched steady state. Nordin's algorithm is sequential: draw 4 distinct
+//! members, the better two breed, their two offspring are scored and replace the worse two,
+//! then the next tournament sees the changed population. That is `gp.batch = 1`, exactly
+//! (the test `engine/tests/steady_state.rs` checks it against the loop written out). With
+//! `batch = b > 1` (the *batched variant*), b disjoint tournaments are drawn at once and
+//! their 2b offspring scored in one call, which an evaluator can spread over threads or
+//! compile together; the variant differs from the sequential algorithm only in that a
+//! tournament cannot pick an offspring of another tournament of its own batch. `batch`
+//! unset means automatic (population / 8, at most 512): the throughput default of symbolic
+//! regression. The Khepera experiments set it in their files (Experiment 1: 1, the paper's
+//! loop, because every evaluation drives the robot).
+//!
 //! Determinism whatever the thread count: every random choice is drawn sequentially from one
 //! xoshiro256++ stream; parallelism happens only inside `Objective::score`, which gets whole
 //! batches (`batch` disjoint tournaments at once, or a whole generation) and returns errors in
@@ -81,7 +93,9 @@ pub struct GpParams {
     pub tournament_size: usize,
     /// Generational selection only: members copied unchanged into the next generation.
     pub elitism: usize,
-    /// Steady-state only: disjoint tournaments per batch; `None`: population/8 in 1..=512.
+    /// Steady-state only: disjoint tournaments drawn and scored together. 1 is Nordin's
+    /// sequential algorithm; more is the batched variant (see the module doc); `None`:
+    /// automatic, population/8 in 1..=512.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub batch: Option<usize>,
 }

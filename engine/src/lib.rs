@@ -3,7 +3,10 @@
 //! Programs are variable-length strings of 32-bit instruction words ([`isa`]) for a register
 //! machine ([`machine`]); the interpreter ([`interp`]) defines their exact semantics, and any
 //! backend behind the [`evaluator::Evaluator`] trait must match it bit for bit. This crate
-//! knows nothing of robots or of code generation.
+//! knows nothing of robots or of code generation. [`regress`] is symbolic regression as a
+//! library: problem loading, configuration, the run loop and its result.
+
+#![forbid(unsafe_code)]
 
 pub mod cases;
 pub mod data;
@@ -20,6 +23,7 @@ pub mod machine;
 pub mod model;
 pub mod objective;
 pub mod program;
+pub mod regress;
 pub mod selection;
 pub mod variation;
 

@@ -8,7 +8,8 @@
 //!   last function compiled into it is dropped); [`recycle`]: the pool of code mappings
 //!   that freed batches hand on to new ones.
 //! * [`settings`]: code-generation settings and the host ISA.
-//! * [`bench`](mod@bench): throughput / compile-time / break-even measurements for `evojit bench`.
+//! * [`bench`](mod@bench): synthetic workloads (effective programs, random cases) for the
+//!   benches, tests and `evojit bench`, whose measurements live with the command.
 //!
 //! Later backends (tree GP, CTRNN step functions) sit beside `linear` as their own modules.
 //!

@@ -1,75 +1,77 @@
-//! Errors as the command line reports them: one line on stderr and an exit code.
+//! The library's error type: what went wrong, and whose it is to fix.
 //!
-//! A [`CliError::User`] is the user's to fix (a bad file, flag or value): exit code 2, as
-//! clap uses for bad flags. Anything else is ours: exit code 1.
+//! [`Error::User`] is the user's (a bad file, flag or value; the message names the file and
+//! field), [`Error::Interrupted`] means a run stopped on request after writing its
+//! checkpoint, anything else is [`Error::Internal`]. The `evojit` binary maps these to exit
+//! codes; the library never exits or prints.
 
 use std::fmt;
 
-pub enum CliError {
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
     /// Bad input: a malformed file, an unknown name, an out-of-range value.
+    #[error("{0}")]
     User(String),
     /// A failure that is not the user's doing (I/O on our own output, a bug).
+    #[error("{0:#}")]
     Internal(anyhow::Error),
-    /// An experiment stopped by Ctrl-C after writing its checkpoint: exit code 130.
+    /// An experiment stopped by its interrupt flag after writing its checkpoint.
+    #[error("interrupted (checkpoint written)")]
     Interrupted,
 }
 
-pub type CliResult<T> = Result<T, CliError>;
+pub type Result<T> = std::result::Result<T, Error>;
 
-impl CliError {
-    pub fn user(message: impl fmt::Display) -> CliError {
-        CliError::User(message.to_string())
+impl Error {
+    pub fn user(message: impl fmt::Display) -> Error {
+        Error::User(message.to_string())
     }
 
     /// True when stdout was closed under us (a pipe into `head`, say).
     pub fn is_broken_pipe(&self) -> bool {
         match self {
-            CliError::Internal(e) => e
+            Error::Internal(e) => e
                 .downcast_ref::<std::io::Error>()
                 .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe),
             _ => false,
         }
     }
+}
 
-    pub fn exit_code(&self) -> u8 {
-        match self {
-            CliError::User(_) => 2,
-            CliError::Internal(_) => 1,
-            CliError::Interrupted => 130,
+impl From<anyhow::Error> for Error {
+    fn from(e: anyhow::Error) -> Error {
+        Error::Internal(e)
+    }
+}
+
+impl From<std::io::Error> for Error {
+    fn from(e: std::io::Error) -> Error {
+        Error::Internal(e.into())
+    }
+}
+
+impl From<serde_json::Error> for Error {
+    fn from(e: serde_json::Error) -> Error {
+        Error::Internal(e.into())
+    }
+}
+
+impl From<evojit_engine::regress::RegressError> for Error {
+    fn from(e: evojit_engine::regress::RegressError) -> Error {
+        match e {
+            evojit_engine::regress::RegressError::Input(m) => Error::User(m),
+            other => Error::Internal(anyhow::anyhow!("{other}")),
         }
-    }
-}
-
-impl fmt::Display for CliError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            CliError::User(m) => f.write_str(m),
-            // `{:#}` prints the whole context chain on one line.
-            CliError::Internal(e) => write!(f, "{e:#}"),
-            CliError::Interrupted => f.write_str("interrupted (checkpoint written)"),
-        }
-    }
-}
-
-impl From<anyhow::Error> for CliError {
-    fn from(e: anyhow::Error) -> CliError {
-        CliError::Internal(e)
-    }
-}
-
-impl From<std::io::Error> for CliError {
-    fn from(e: std::io::Error) -> CliError {
-        CliError::Internal(e.into())
     }
 }
 
 /// Marks an error as the user's: `result.user_err()?`.
 pub trait UserErr<T> {
-    fn user_err(self) -> CliResult<T>;
+    fn user_err(self) -> Result<T>;
 }
 
-impl<T, E: fmt::Display> UserErr<T> for Result<T, E> {
-    fn user_err(self) -> CliResult<T> {
-        self.map_err(CliError::user)
+impl<T, E: fmt::Display> UserErr<T> for std::result::Result<T, E> {
+    fn user_err(self) -> Result<T> {
+        self.map_err(Error::user)
     }
 }

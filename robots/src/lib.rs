@@ -1,12 +1,25 @@
-//! evojit's experiments and command-line tool.
+//! evojit's experiments, as a library under the `evojit` binary.
 //!
 //! This crate composes the others: the GP engine (`evojit-engine`), the native-code backends
-//! (`evojit-jit`) and the robot simulator (`evojit-sim`), and owns the `evojit` binary.
+//! (`evojit-jit`) and the robot simulator (`evojit-sim`). The binary (`src/bin/evojit/`:
+//! argument parsing, printing, progress bars, Ctrl-C) is a thin layer over it; nothing here
+//! prints, exits or installs signal handlers: runs take an interrupt flag and return
+//! [`error::Error`].
+//!
+//! * [`lifecycle`]: run, checkpoint, resume, view, plot and batch for every experiment
+//!   family, dispatched on the experiment file's `experiment` key.
+//! * [`khepera`]: Nordin & Banzhaf's two Khepera experiments, as two such families;
+//!   [`families`]: the registry of the shipped families.
+//! * [`regress`]: symbolic-regression runs into a results folder (the driver itself is
+//!   `evojit_engine::regress`).
+//! * [`backend`]: the one place where a configured backend name becomes an evaluator.
+
+#![forbid(unsafe_code)]
 
 pub mod backend;
-pub mod bench;
-pub mod cli;
 pub mod error;
+pub mod families;
 pub mod khepera;
+pub mod lifecycle;
 pub mod output;
 pub mod regress;

@@ -169,7 +169,7 @@ fn direct_resume_equals_uninterrupted() {
 #[test]
 fn childhood_ends_when_the_buffer_first_fills() {
     use evojit_robots::khepera::config::ExperimentConfig;
-    use evojit_robots::khepera::lifecycle::Experiment;
+    use evojit_robots::khepera::run::KheperaRun;
     use evojit_robots::khepera::memory::MemoryExperiment;
     for (horizon, periods) in [("1", 50.0), ("3", 52.0)] {
         let text = with(&small_memory("0.5"), &[("horizon", horizon)]);
@@ -188,4 +188,41 @@ fn childhood_ends_when_the_buffer_first_fills() {
         let end = exp.learning_from();
         assert!((end - periods * 0.3).abs() < 1e-6, "horizon {horizon}: {end}");
     }
+}
+
+/// A checkpoint whose population does not fit the experiment is a user error naming the
+/// file and the field, not a run that continues from nonsense.
+#[test]
+fn memory_checkpoint_is_validated_on_resume() {
+    let dir = tmp("resume-validated");
+    let file = write(&dir, "m.toml", &small_memory("0.4"));
+    let res = dir.join("res");
+    let out = run(&file, &res, &["--interrupt-at", "0.2"]);
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    let path = res.join("checkpoint.json");
+    let good: serde_json::Value = serde_json::from_str(&read(&path)).unwrap();
+    let cases: [(&str, fn(&mut serde_json::Value)); 3] = [
+        ("population", |ck| {
+            ck["state"]["learn"]["learner"]["evolution"]["population"]
+                .as_array_mut()
+                .unwrap()
+                .pop();
+        }),
+        ("state.learn.best", |ck| {
+            ck["state"]["learn"]["best"]["code"] = serde_json::json!([0u32, 0xFFFF_FFFFu32])
+        }),
+        ("state.plan.buffer", |ck| ck["state"]["plan"]["buffer"]["capacity"] = 7.into()),
+    ];
+    for (needle, corrupt) in cases {
+        let mut ck = good.clone();
+        corrupt(&mut ck);
+        std::fs::write(&path, ck.to_string()).unwrap();
+        let out = evojit(&["resume", res.to_str().unwrap(), "--json"]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{needle}: {err}");
+        assert!(err.contains("checkpoint.json") && err.contains(needle), "{needle}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    std::fs::write(&path, good.to_string()).unwrap();
+    ok(&evojit(&["resume", res.to_str().unwrap(), "--json"]));
 }

@@ -1,13 +1,12 @@
-//! `evojit batch FILE --seeds A..B`: the seed's Table 3 — one run per seed, each reported
-//! as (run, result, time in simulated minutes), printed beside the paper's ten runs.
+//! The Khepera batch table: the seed's Table 3 — one run per seed, each reported as (run,
+//! result, time in simulated minutes), beside the paper's ten runs. The 8-of-10 figure is a
+//! benchmark reported here, not a gate (docs/khepera-memory.md).
 
 use std::path::Path;
 
-use serde::Serialize;
+use serde_json::json;
 
-use super::config::ExperimentConfig;
-use super::lifecycle::{self, Outcome, RunOptions, Summary};
-use crate::error::{CliError, CliResult};
+use crate::lifecycle::{Report, Summary};
 
 /// Nordin & Banzhaf's Table 3: (result, time in minutes).
 pub const PAPER: [(&str, f64); 10] = [
@@ -23,103 +22,50 @@ pub const PAPER: [(&str, f64); 10] = [
     ("dancing", 0.5),
 ];
 
-/// `A..B` (inclusive) or a comma list.
-pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
-    if let Some((a, b)) = s.split_once("..") {
-        let a: u64 = a.trim().parse().map_err(|_| format!("'{s}': expected A..B"))?;
-        let b: u64 = b
-            .trim_start_matches('=')
-            .trim()
-            .parse()
-            .map_err(|_| format!("'{s}': expected A..B"))?;
-        if a > b || b - a >= 10_000 {
-            return Err(format!("'{s}': need A <= B and at most 10000 seeds"));
-        }
-        return Ok((a..=b).collect());
-    }
-    s.split(',')
-        .map(|x| x.trim().parse::<u64>().map_err(|_| format!("'{s}': not a seed list")))
-        .collect()
+fn minutes(v: Option<f64>) -> String {
+    v.map_or("-".into(), |t| format!("{t:.2}"))
 }
 
-#[derive(Serialize)]
-pub struct BatchResult {
-    pub runs: Vec<Summary>,
-    pub avoided_within_1_5_min: usize,
-    pub mean_time_to_avoidance_min: Option<f64>,
-    pub mean_wall_seconds: f64,
-}
-
-pub fn batch(file: &Path, seeds: &[u64], out: &Path, json: bool) -> CliResult<()> {
-    let base = ExperimentConfig::load(file)?;
-    let mut runs = Vec::new();
-    for &seed in seeds {
-        let mut config = base.clone();
-        config.run_mut().seed = seed;
-        let opts = RunOptions {
-            out: Some(out.join(format!("seed{seed}"))),
-            json: true,
-            quiet: true,
-            interrupt_at_min: None,
-        };
-        match lifecycle::launch(config, &opts)? {
-            Outcome::Finished(s) => {
-                if !json {
-                    eprintln!(
-                        "seed {seed}: {} avoidance at {} min, {:.1} wall s",
-                        s.strategy,
-                        s.time_to_avoidance_min.map_or("-".into(), |t| format!("{t:.2}")),
-                        s.wall_seconds
-                    );
-                }
-                runs.push(s)
-            }
-            Outcome::Interrupted(dir) => {
-                return Err(CliError::user(format!(
-                    "batch interrupted; finished runs are in {}",
-                    dir.display()
-                )));
-            }
-        }
-    }
-    let times: Vec<f64> = runs.iter().filter_map(|r| r.time_to_avoidance_min).collect();
-    let result = BatchResult {
-        avoided_within_1_5_min: times.iter().filter(|&&t| t <= 1.5).count(),
-        mean_time_to_avoidance_min: (!times.is_empty())
-            .then(|| times.iter().sum::<f64>() / times.len() as f64),
-        mean_wall_seconds: runs.iter().map(|r| r.wall_seconds).sum::<f64>()
-            / runs.len().max(1) as f64,
-        runs,
-    };
-    crate::output::write_json(&out.join("batch.json"), &result)?;
-    if json {
-        println!("{}", serde_json::to_string(&result).map_err(anyhow::Error::from)?);
-        return Ok(());
-    }
-    println!("Table 3: {} runs of {}", result.runs.len(), file.display());
-    println!(
-        "{:>5}  {:<18} {:>10} {:>10} {:>8}   | paper: {:>3} {:<8} {:>5}",
-        "seed", "result", "since/min", "avoid/min", "wall/s", "run", "result", "time"
-    );
-    for (k, r) in result.runs.iter().enumerate() {
+/// The table over `runs` (their summaries' Khepera fields).
+pub fn table(runs: &[Summary], out: &Path) -> Report {
+    let get = |r: &Summary, k: &str| r.details.get(k).and_then(|v| v.as_f64());
+    let times: Vec<f64> = runs.iter().filter_map(|r| get(r, "time_to_avoidance_min")).collect();
+    let within = times.iter().filter(|&&t| t <= 1.5).count();
+    let mean_time = (!times.is_empty()).then(|| times.iter().sum::<f64>() / times.len() as f64);
+    let mean_wall = runs.iter().map(|r| r.wall_seconds).sum::<f64>() / runs.len().max(1) as f64;
+    let mut lines = vec![
+        format!("Table 3: {} runs", runs.len()),
+        format!(
+            "{:>5}  {:<18} {:>10} {:>10} {:>8}   | paper: {:>3} {:<8} {:>5}",
+            "seed", "result", "since/min", "avoid/min", "wall/s", "run", "result", "time"
+        ),
+    ];
+    for (k, r) in runs.iter().enumerate() {
         let paper = PAPER.get(k).map_or(String::new(), |(s, t)| format!("{s:<8} {t:>5.1}"));
-        println!(
+        lines.push(format!(
             "{:>5}  {:<18} {:>10} {:>10} {:>8.2}   | {:>10} {paper}",
             r.seed,
-            r.strategy,
-            r.strategy_since_min.map_or("-".into(), |t| format!("{t:.2}")),
-            r.time_to_avoidance_min.map_or("-".into(), |t| format!("{t:.2}")),
+            r.details.get("strategy").and_then(|v| v.as_str()).unwrap_or("-"),
+            minutes(get(r, "strategy_since_min")),
+            minutes(get(r, "time_to_avoidance_min")),
             r.wall_seconds,
             k + 1,
-        );
+        ));
     }
-    println!(
-        "avoidance within 1.5 simulated min: {}/{} runs; mean time to avoidance {}; mean wall {:.2} s (paper: 8/10 perfect, ~1.75 min)",
-        result.avoided_within_1_5_min,
-        result.runs.len(),
-        result.mean_time_to_avoidance_min.map_or("-".into(), |t| format!("{t:.2} min")),
-        result.mean_wall_seconds
-    );
-    println!("results: {}", out.display());
-    Ok(())
+    lines.push(format!(
+        "avoidance within 1.5 simulated min: {within}/{} runs; mean time to avoidance {}; mean wall {mean_wall:.2} s (paper: 8/10 perfect, ~1.75 min)",
+        runs.len(),
+        mean_time.map_or("-".into(), |t| format!("{t:.2} min")),
+    ));
+    lines.push(format!("results: {}", out.display()));
+    Report {
+        json: json!({
+            "runs": runs,
+            "avoided_within_1_5_min": within,
+            "mean_time_to_avoidance_min": mean_time,
+            "mean_wall_seconds": mean_wall,
+            "paper": PAPER.iter().map(|(s, t)| json!({"result": s, "time_min": t})).collect::<Vec<_>>(),
+        }),
+        lines,
+    }
 }

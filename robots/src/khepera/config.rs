@@ -1,7 +1,7 @@
 //! The experiment files: one serde struct per experiment *is* its TOML file.
 //!
 //! A file starts with `experiment = "khepera-direct"` or `experiment = "khepera-memory"`,
-//! which selects the struct; every table rejects unknown keys, and [`validate`](DirectConfig::validate)
+//! which selects the struct; every table rejects unknown keys, and [`validate`](ControlConfig::validate)
 //! checks ranges. Errors are one line: `FILE:LINE: [section] message` for syntax and unknown
 //! keys, `FILE: section.field = value: allowed range` for values. The resolved struct (defaults
 //! filled in) is echoed into `header.json`, so a results folder always records its experiment.
@@ -12,7 +12,8 @@ use evojit_engine::{BackendKind, GpParams};
 use evojit_sim::ArenaConfig;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{CliError, CliResult};
+use crate::error::{self, Error};
+use crate::lifecycle::file;
 
 pub const DIRECT: &str = "khepera-direct";
 pub const MEMORY: &str = "khepera-memory";
@@ -162,7 +163,7 @@ fn one() -> u32 {
 /// `experiment = "khepera-direct"`: Experiment 1 (seed §7, Table 1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct DirectConfig {
+pub struct ControlConfig {
     pub experiment: String,
     pub run: RunConfig,
     pub robot: RobotConfig,
@@ -190,7 +191,7 @@ pub struct MemoryExpConfig {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum ExperimentConfig {
-    Direct(DirectConfig),
+    Direct(ControlConfig),
     Memory(MemoryExpConfig),
 }
 
@@ -273,7 +274,7 @@ fn check_gp(gp: &GpParams, max_population: usize) -> Result<(), String> {
     range_u("gp.population", gp.population as u64, 4, max_population as u64)
 }
 
-impl DirectConfig {
+impl ControlConfig {
     pub fn validate(&self) -> Result<(), String> {
         self.run.validate()?;
         self.robot.validate()?;
@@ -339,43 +340,25 @@ impl ExperimentConfig {
         }
     }
 
-    /// Parses and validates an experiment file's text; `origin` names it in errors.
-    pub fn parse(text: &str, origin: &str) -> CliResult<ExperimentConfig> {
-        let table: toml::Table = toml::from_str(text).map_err(|e| toml_error(text, origin, &e))?;
-        let kind = match table.get("experiment") {
-            Some(toml::Value::String(s)) => s.clone(),
-            Some(v) => {
-                return Err(CliError::user(format!(
-                    "{origin}: experiment = {v}: must be a string (\"{DIRECT}\" or \"{MEMORY}\")"
-                )));
-            }
-            None => {
-                return Err(CliError::user(format!(
-                    "{origin}: missing `experiment = \"{DIRECT}\"` or `\"{MEMORY}\"`"
-                )));
-            }
-        };
-        let config = match kind.as_str() {
-            DIRECT => ExperimentConfig::Direct(
-                toml::from_str(text).map_err(|e| toml_error(text, origin, &e))?,
-            ),
-            MEMORY => ExperimentConfig::Memory(
-                toml::from_str(text).map_err(|e| toml_error(text, origin, &e))?,
-            ),
+    /// Parses and validates a Khepera experiment file's text; `origin` names it in errors.
+    pub fn parse(text: &str, origin: &str) -> error::Result<ExperimentConfig> {
+        let config = match file::experiment_key(text, origin, &[DIRECT, MEMORY])?.as_str() {
+            DIRECT => ExperimentConfig::Direct(file::parse_toml(text, origin)?),
+            MEMORY => ExperimentConfig::Memory(file::parse_toml(text, origin)?),
             other => {
-                return Err(CliError::user(format!(
+                return Err(Error::user(format!(
                     "{origin}: experiment = \"{other}\": unknown experiment (allowed: {DIRECT}, {MEMORY})"
                 )));
             }
         };
-        config.validate().map_err(|m| CliError::user(format!("{origin}: {m}")))?;
+        config.validate().map_err(|m| Error::user(format!("{origin}: {m}")))?;
         Ok(config)
     }
 
     /// Reads an experiment file.
-    pub fn load(path: &Path) -> CliResult<ExperimentConfig> {
+    pub fn load(path: &Path) -> error::Result<ExperimentConfig> {
         let text = std::fs::read_to_string(path)
-            .map_err(|e| CliError::user(format!("{}: {e}", path.display())))?;
+            .map_err(|e| Error::user(format!("{}: {e}", path.display())))?;
         ExperimentConfig::parse(&text, &path.display().to_string())
     }
 
@@ -388,21 +371,4 @@ impl ExperimentConfig {
             other => anyhow::bail!("unknown experiment '{other}' in header"),
         })
     }
-}
-
-/// One line: `FILE:LINE: [section] message` (toml's own messages span several lines).
-fn toml_error(text: &str, origin: &str, e: &toml::de::Error) -> CliError {
-    let message = e.message().trim().replace('\n', " ");
-    let Some(span) = e.span() else { return CliError::user(format!("{origin}: {message}")) };
-    let before = &text[..span.start.min(text.len())];
-    let line = before.matches('\n').count() + 1;
-    // The enclosing [table] header names the section the key belongs to.
-    let section = before
-        .lines()
-        .rev()
-        .map(str::trim)
-        .find(|l| l.starts_with('['))
-        .map(|l| format!("{l} "))
-        .unwrap_or_default();
-    CliError::user(format!("{origin}:{line}: {section}{message}"))
 }

@@ -36,6 +36,16 @@ impl Learner {
         Ok(Learner { evolution: Evolution::new(params, machine, seed)?, tournaments: 0 })
     }
 
+    pub fn params(&self) -> &GpParams {
+        self.evolution.params()
+    }
+
+    /// Consistency of a deserialised learner: every member decodes on its machine and fits
+    /// its parameters (see `Evolution::check`).
+    pub fn check(&self) -> Result<(), EvolutionError> {
+        self.evolution.check()
+    }
+
     pub fn machine(&self) -> &MachineSpec {
         self.evolution.machine()
     }

@@ -38,7 +38,7 @@ use serde_json::{Value as Json, json};
 use super::buffer::{Buffer, Event, model_inputs, model_outputs};
 use super::config::{MemoryExpConfig, TimeMode};
 use super::learner::Learner;
-use super::lifecycle::Experiment;
+use super::run::KheperaRun;
 use super::planner::{Planner, TieBreak};
 use super::strategy;
 use super::track::{self, Sample};
@@ -245,6 +245,7 @@ impl MemoryExperiment {
     pub fn restore(cfg: MemoryExpConfig, state: &Json) -> anyhow::Result<MemoryExperiment> {
         let plan: PlanState = serde_json::from_value(state["plan"].clone())?;
         let learn: LearnState = serde_json::from_value(state["learn"].clone())?;
+        check_restored(&cfg, &plan, &learn)?;
         let world = World::restore(&cfg.arena, &plan.world)?;
         Ok(Self::assemble(cfg, world, RobotId(0), plan, learn))
     }
@@ -323,7 +324,61 @@ impl MemoryExperiment {
     }
 }
 
-impl Experiment for MemoryExperiment {
+/// A checkpoint's state must fit its experiment: a population of valid programs for the
+/// world-model machine under the file's `[gp]`, a buffer of the file's `[memory]` shape,
+/// and a best model that decodes.
+fn check_restored(cfg: &MemoryExpConfig, plan: &PlanState, learn: &LearnState) -> anyhow::Result<()> {
+    learn.learner.check().map_err(|e| anyhow::anyhow!("state.learn.learner: {e}"))?;
+    anyhow::ensure!(
+        learn.learner.params() == &cfg.gp,
+        "state.learn.learner: its parameters differ from the experiment's [gp] table"
+    );
+    anyhow::ensure!(
+        learn.learner.machine() == &machine(),
+        "state.learn.learner: not the world-model machine (11 inputs -> fitness, next_state)"
+    );
+    learn
+        .best
+        .decode(&machine())
+        .map_err(|e| anyhow::anyhow!("state.learn.best: {e}"))?;
+    anyhow::ensure!(
+        !learn.best.is_empty() && learn.best.len() <= cfg.gp.max_len,
+        "state.learn.best has {} instructions, allowed 1..={}",
+        learn.best.len(),
+        cfg.gp.max_len
+    );
+    let b = &plan.buffer;
+    anyhow::ensure!(
+        b.capacity == cfg.memory.size
+            && b.policy == cfg.memory.policy
+            && b.protected == cfg.memory.protected
+            && b.events.len() <= b.capacity,
+        "state.plan.buffer: {} events of capacity {} ({:?}, {} protected) do not fit [memory] size = {}, policy = {:?}, protected = {}",
+        b.events.len(),
+        b.capacity,
+        b.policy,
+        b.protected,
+        cfg.memory.size,
+        cfg.memory.policy,
+        cfg.memory.protected
+    );
+    anyhow::ensure!(
+        plan.pending.len() < cfg.memory.horizon.max(1) as usize,
+        "state.plan.pending has {} events, [memory] horizon = {} allows at most {}",
+        plan.pending.len(),
+        cfg.memory.horizon,
+        cfg.memory.horizon.saturating_sub(1)
+    );
+    anyhow::ensure!(
+        plan.noise_action < khepera::NUM_ACTIONS,
+        "state.plan.noise_action = {}: must be in 0..{}",
+        plan.noise_action,
+        khepera::NUM_ACTIONS
+    );
+    Ok(())
+}
+
+impl KheperaRun for MemoryExperiment {
     fn sim_seconds(&self) -> f64 {
         self.plan.world.time()
     }

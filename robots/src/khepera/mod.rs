@@ -1,13 +1,15 @@
 //! Nordin & Banzhaf's two Khepera obstacle-avoidance experiments, run from experiment files.
 //!
-//! * [`direct`]: Experiment 1 (seed §7, Table 1) — 50 controllers f(s0..s7) = (m1, m2), each
+//! * [`control`]: Experiment 1, direct control (seed §7, Table 1; files keep the key
+//!   `khepera-direct`) — 50 controllers f(s0..s7) = (m1, m2), each
 //!   driving the real (simulated) robot for one 300 ms period when it is evaluated.
 //! * [`memory`]: Experiment 2 (seed §8-9, Table 2) — a planning thread drives the robot with
 //!   the best world model g(s, m1, m2, state) = (fitness, state'), a learning thread evolves
 //!   that model by symbolic regression over a 50-event memory buffer.
 //!
 //! Shared here: the fitness of eq. (3), the Khepera's [`Sensor`] and [`Controller`] seams, the
-//! per-period [`track::Sample`]s from which [`strategy`] and [`emergence`] read behaviour.
+//! per-period [`track::Sample`]s from which [`strategy`] and [`emergence`] read behaviour,
+//! and [`family`]: both experiments as families of the generic lifecycle.
 //!
 //! Motor encoding: the robot is commanded in signed speed levels −7..=8 (7 backward, zero,
 //! 8 forward), as the sim's `khepera` module defines them, and eq. (3) uses these signed
@@ -17,15 +19,15 @@
 
 pub mod batch;
 pub mod buffer;
-pub mod cli;
 pub mod config;
-pub mod direct;
+pub mod control;
 pub mod emergence;
+pub mod family;
 pub mod learner;
-pub mod lifecycle;
 pub mod memory;
 pub mod planner;
 pub mod render;
+pub mod run;
 pub mod strategy;
 pub mod track;
 pub mod view;

@@ -9,14 +9,14 @@ use evojit_sim::khepera;
 use serde::Serialize;
 
 use super::config::ExperimentConfig;
-use super::direct::ProgramController;
+use super::control::ProgramController;
 use super::planner::{ModelController, Planner};
 use super::render::{self, Scene};
 use super::strategy::{self, Measures};
 use super::track::Sample;
 use super::{Controller, Khepera, Sensor};
 use crate::backend;
-use crate::error::{CliError, CliResult};
+use crate::error::{self, Error};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -31,7 +31,7 @@ pub struct ViewResult {
 
 /// The model file for `--at MINUTE` (the latest per-minute model at or before it), or the
 /// final model.
-pub fn model_path(dir: &Path, at: Option<f64>) -> CliResult<PathBuf> {
+pub fn model_path(dir: &Path, at: Option<f64>) -> error::Result<PathBuf> {
     let Some(at) = at else { return Ok(dir.join("model.json")) };
     let wanted = at.floor().max(1.0) as u64;
     (1..=wanted)
@@ -39,17 +39,16 @@ pub fn model_path(dir: &Path, at: Option<f64>) -> CliResult<PathBuf> {
         .map(|m| dir.join("models").join(format!("min-{m:04}.json")))
         .find(|p| p.exists())
         .ok_or_else(|| {
-            CliError::user(format!("{}: no model saved at or before minute {at}", dir.display()))
+            Error::user(format!("{}: no model saved at or before minute {at}", dir.display()))
         })
 }
 
-pub fn view(dir: &Path, at: Option<f64>) -> CliResult<ViewResult> {
-    let config = super::lifecycle::read_header(dir)?;
+pub fn view(config: &ExperimentConfig, dir: &Path, at: Option<f64>) -> error::Result<ViewResult> {
     let path = model_path(dir, at)?;
-    let model = Model::load(&path).map_err(|e| CliError::user(e.to_string()))?;
+    let model = Model::load(&path).map_err(|e| Error::user(e.to_string()))?;
     let run = config.run();
     let evaluator = backend::evaluator::<i32>(run.backend);
-    let mut controller: Box<dyn Controller> = match &config {
+    let mut controller: Box<dyn Controller> = match config {
         ExperimentConfig::Direct(_) => Box::new(ProgramController {
             machine: model.machine.clone(),
             evaluator,

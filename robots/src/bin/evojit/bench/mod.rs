@@ -1,13 +1,16 @@
 //! `evojit bench`: interpreter against JIT on this machine, in about 30 seconds.
 //!
-//! The measurements themselves live in `evojit_jit::bench` (and, with statistics, in the
-//! criterion benches under `benches/`); this is the command-line front.
+//! The measurements are in [`measure`] (with statistics, the criterion benches under
+//! `benches/` measure the same workloads); this is the command-line front.
+
+pub mod measure;
 
 use clap::Args;
 use evojit_engine::Kind;
-use evojit_jit::bench::{self, BenchConfig};
+use evojit_robots::error;
 
-use crate::error::{CliError, CliResult};
+use crate::Out;
+use measure::BenchConfig;
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -29,7 +32,7 @@ fn parse_kind(s: &str) -> Result<Kind, String> {
     s.parse()
 }
 
-pub fn run(args: &BenchArgs) -> CliResult<()> {
+pub fn run(args: &BenchArgs, out: &mut Out) -> error::Result<()> {
     let mut config = BenchConfig::default();
     if args.quick {
         config.lengths = vec![16, 256];
@@ -45,14 +48,10 @@ pub fn run(args: &BenchArgs) -> CliResult<()> {
     if !args.json {
         eprintln!("evojit bench: measuring (about {} s) ...", if args.quick { 3 } else { 15 });
     }
-    let report = bench::run(&config);
-    use std::io::Write as _;
-    let mut out = std::io::stdout().lock();
+    let report = measure::run(&config);
     if args.json {
-        let text = serde_json::to_string(&report).map_err(|e| CliError::Internal(e.into()))?;
-        writeln!(out, "{text}")?;
+        out.line(&serde_json::to_string(&report)?)
     } else {
-        writeln!(out, "{report}")?;
+        out.line(&report.to_string())
     }
-    Ok(())
 }

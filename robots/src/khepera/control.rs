@@ -21,8 +21,8 @@ use evojit_sim::{RobotId, World, WorldState, khepera};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value as Json, json};
 
-use super::config::{DirectConfig, FitnessConfig};
-use super::lifecycle::Experiment;
+use super::config::{ControlConfig, FitnessConfig};
+use super::run::KheperaRun;
 use super::track::{self, Sample};
 use super::{Controller, level_of, strategy};
 use crate::backend;
@@ -62,7 +62,7 @@ pub struct SimState {
     pub logged_t: f64,
 }
 
-pub struct DirectSim {
+pub struct ControlSim {
     pub world: World,
     pub id: RobotId,
     pub s: SimState,
@@ -71,7 +71,7 @@ pub struct DirectSim {
     pub controller: ProgramController,
 }
 
-impl DirectSim {
+impl ControlSim {
     /// Lets `program` drive for one control period; returns its error (−fitness).
     fn drive(&mut self, program: &Program) -> f64 {
         self.controller.program = program.clone();
@@ -87,14 +87,14 @@ impl DirectSim {
     }
 }
 
-pub struct DirectExperiment {
-    pub cfg: DirectConfig,
+pub struct ControlExperiment {
+    pub cfg: ControlConfig,
     pub evo: Evolution,
-    pub sim: DirectSim,
+    pub sim: ControlSim,
 }
 
-impl DirectExperiment {
-    pub fn new(cfg: DirectConfig) -> anyhow::Result<DirectExperiment> {
+impl ControlExperiment {
+    pub fn new(cfg: ControlConfig) -> anyhow::Result<ControlExperiment> {
         let seed = cfg.run.seed;
         let (mut world, id) = super::new_world(&cfg.arena, &cfg.robot, seed)?;
         let ir = world.read_ir(id);
@@ -111,18 +111,18 @@ impl DirectExperiment {
     }
 
     fn assemble(
-        cfg: DirectConfig,
+        cfg: ControlConfig,
         evo: Evolution,
         world: World,
         id: RobotId,
         s: SimState,
-    ) -> DirectExperiment {
+    ) -> ControlExperiment {
         let controller = ProgramController {
             machine: machine(),
             evaluator: backend::evaluator::<i32>(cfg.run.backend),
             program: Program::default(),
         };
-        let sim = DirectSim {
+        let sim = ControlSim {
             world,
             id,
             s,
@@ -130,18 +130,27 @@ impl DirectExperiment {
             record_every: cfg.run.record_every_periods as u64,
             controller,
         };
-        DirectExperiment { cfg, evo, sim }
+        ControlExperiment { cfg, evo, sim }
     }
 
-    pub fn restore(cfg: DirectConfig, state: &Json) -> anyhow::Result<DirectExperiment> {
+    pub fn restore(cfg: ControlConfig, state: &Json) -> anyhow::Result<ControlExperiment> {
         let evo = Evolution::from_json(&state["evolution"].to_string())?;
+        // A checkpoint of another configuration would continue a different experiment.
+        anyhow::ensure!(
+            evo.params() == &cfg.gp,
+            "state.evolution.params differ from the experiment's [gp] table"
+        );
+        anyhow::ensure!(
+            evo.machine() == &machine(),
+            "state.evolution.machine is not the controller machine (8 sensors -> 2 motors)"
+        );
         let s: SimState = serde_json::from_value(state["sim"].clone())?;
         let world = World::restore(&cfg.arena, &s.world)?;
         Ok(Self::assemble(cfg, evo, world, RobotId(0), s))
     }
 }
 
-impl Experiment for DirectExperiment {
+impl KheperaRun for ControlExperiment {
     fn sim_seconds(&self) -> f64 {
         self.sim.world.time()
     }

@@ -1,0 +1,217 @@
+//! A regression run's configuration: the caller's choices, resolved against the data.
+//!
+//! [`RegressOptions`] holds what a user may choose (every field optional where a default
+//! exists); [`RegressConfig::resolve`] fills in the defaults that depend on the data (the
+//! machine follows the data's integrality, the metric and scaling follow the machine) and
+//! validates the result. The resolved config is what a results header echoes.
+
+use serde::Serialize;
+
+use crate::data::Dataset;
+use crate::evaluator::BackendKind;
+use crate::evolve::GpParams;
+use crate::fitness::{FitnessSpec, Metric};
+use crate::isa::Op;
+use crate::machine::{ConstantTable, Kind, MachineSpec};
+
+use super::RegressError;
+use super::problem::Problem;
+
+/// Default: training stops when R² reaches this (float machine) or the error is zero (i32).
+pub const TARGET_R2: f64 = 0.9999;
+/// Generation budget when no generation, evaluation or time budget is given.
+pub const DEFAULT_GENERATIONS: u64 = 200;
+/// Default population of a regression run. Measured over seeds: smaller populations converge
+/// prematurely (the i32 machine sticks at x*x on nordin-square-plus; koza-1 stalls below R²
+/// 0.9999).
+pub const DEFAULT_POPULATION: usize = 2000;
+/// The float machine's default function set. Plain protected division lets small training
+/// sets be fitted through its poles, which generalises badly (koza-1: test R² < 0), so it is
+/// left out; `ops` brings it back.
+pub const DEFAULT_FLOAT_OPS: [Op; 4] = [Op::Add, Op::Sub, Op::Mul, Op::Aq];
+/// Constant-table size and range of the float machine.
+pub const CONSTANTS: usize = 64;
+pub const CONSTANT_RANGE: f32 = 10.0;
+
+/// What the caller chooses. `Default` gives the documented defaults.
+///
+/// Steady-state batching: regression runs use the engine's automatic batch (population / 8
+/// disjoint tournaments scored together, see [`GpParams::batch`]) for throughput; `batch =
+/// Some(1)` gives Nordin's sequential algorithm exactly.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RegressOptions {
+    /// Register machine; default i32 for integer-valued data, else f32.
+    pub machine: Option<Kind>,
+    /// Function set by name (e.g. `add`, `sin`); default [`DEFAULT_FLOAT_OPS`] on f32, the
+    /// machine's own on i32.
+    pub ops: Option<Vec<String>>,
+    /// Default: sum of absolute errors on i32, mean squared error on f32.
+    pub metric: Option<Metric>,
+    /// Linear scaling (f32 with mse only); on by default.
+    pub scaling: bool,
+    pub population: Option<usize>,
+    pub max_len: Option<usize>,
+    /// Disjoint steady-state tournaments scored together (`None`: automatic).
+    pub batch: Option<usize>,
+    pub backend: BackendKind,
+    pub seed: u64,
+    /// Budgets; with none of the three, [`DEFAULT_GENERATIONS`].
+    pub generations: Option<u64>,
+    pub evaluations: Option<u64>,
+    pub time_limit: Option<f64>,
+    /// Stop when the training R² reaches this (float machine with scaling).
+    pub target_r2: f64,
+}
+
+impl Default for RegressOptions {
+    fn default() -> Self {
+        RegressOptions {
+            machine: None,
+            ops: None,
+            metric: None,
+            scaling: true,
+            population: None,
+            max_len: None,
+            batch: None,
+            backend: BackendKind::Auto,
+            seed: 1,
+            generations: None,
+            evaluations: None,
+            time_limit: None,
+            target_r2: TARGET_R2,
+        }
+    }
+}
+
+/// Everything that defines a regression run; written into `header.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct RegressConfig {
+    pub problem: String,
+    pub train_source: String,
+    pub test_source: Option<String>,
+    pub machine: MachineSpec,
+    pub fitness: FitnessSpec,
+    pub gp: GpParams,
+    pub backend: BackendKind,
+    pub seed: u64,
+    pub generations: Option<u64>,
+    pub evaluations: Option<u64>,
+    pub time_limit: Option<f64>,
+    pub target_r2: f64,
+    pub train_rows: usize,
+    pub test_rows: usize,
+}
+
+fn output_name(inputs: &[String]) -> String {
+    let mut name = "y_out".to_string();
+    while inputs.contains(&name) {
+        name.push('_');
+    }
+    name
+}
+
+/// Operation names → ops; an unknown name lists the ones allowed on `kind`.
+pub fn parse_ops(names: &[String], kind: Kind) -> Result<Vec<Op>, RegressError> {
+    let mut ops = Vec::new();
+    for n in names {
+        let op = Op::ALL.into_iter().find(|op| op.name() == n.trim()).ok_or_else(|| {
+            let allowed: Vec<&str> =
+                Op::ALL
+                    .into_iter()
+                    .filter(|op| {
+                        if kind.is_float() { !op.is_integer_only() } else { !op.is_float_only() }
+                    })
+                    .map(Op::name)
+                    .collect();
+            RegressError::input(format!(
+                "ops: unknown operation '{n}' (allowed on {}: {})",
+                kind.name(),
+                allowed.join(", ")
+            ))
+        })?;
+        ops.push(op);
+    }
+    Ok(ops)
+}
+
+impl RegressConfig {
+    /// Resolves `options` against `problem`'s data and validates the result.
+    pub fn resolve(
+        options: &RegressOptions,
+        problem: &Problem,
+    ) -> Result<RegressConfig, RegressError> {
+        let train: &Dataset = &problem.train;
+        let kind = options.machine.unwrap_or(if train.integer { Kind::I32 } else { Kind::F32 });
+        if kind == Kind::I32 && !train.is_integer_valued() {
+            return Err(RegressError::input(format!(
+                "machine i32: {} has non-integer values; use machine f32",
+                problem.train_source
+            )));
+        }
+        let inputs = train.names.clone();
+        let outputs = vec![output_name(&inputs)];
+        let mut machine = match kind {
+            Kind::I32 => MachineSpec::nordin(inputs, outputs),
+            Kind::F32 => MachineSpec::float(
+                inputs,
+                outputs,
+                ConstantTable::draw(CONSTANTS, CONSTANT_RANGE, options.seed),
+            ),
+        };
+        match &options.ops {
+            Some(names) => machine.ops = parse_ops(names, kind)?,
+            None if kind.is_float() => machine.ops = DEFAULT_FLOAT_OPS.to_vec(),
+            None => {}
+        }
+        machine.validate().map_err(|e| {
+            RegressError::input(format!("{e} (the data has {} inputs)", train.names.len()))
+        })?;
+        let metric =
+            options.metric.unwrap_or(if kind.is_float() { Metric::Mse } else { Metric::Sae });
+        let fitness = FitnessSpec {
+            metric,
+            linear_scaling: kind.is_float() && metric == Metric::Mse && options.scaling,
+        };
+        let mut gp = GpParams { population: DEFAULT_POPULATION, ..GpParams::default() };
+        if let Some(p) = options.population {
+            gp.population = p;
+        }
+        if let Some(m) = options.max_len {
+            gp.max_len = m;
+        }
+        gp.batch = options.batch;
+        gp.validate().map_err(RegressError::input)?;
+        if !(options.target_r2.is_finite() && options.target_r2 <= 1.0) {
+            return Err(RegressError::input(format!(
+                "target_r2 = {}: must be a number up to 1",
+                options.target_r2
+            )));
+        }
+        if let Some(t) = options.time_limit
+            && !(t.is_finite() && t > 0.0)
+        {
+            return Err(RegressError::input(format!(
+                "time_limit = {t}: must be a positive number of seconds"
+            )));
+        }
+        let no_budget = options.generations.is_none()
+            && options.evaluations.is_none()
+            && options.time_limit.is_none();
+        Ok(RegressConfig {
+            problem: problem.name.clone(),
+            train_source: problem.train_source.clone(),
+            test_source: problem.test_source.clone(),
+            machine,
+            fitness,
+            gp,
+            backend: options.backend,
+            seed: options.seed,
+            generations: if no_budget { Some(DEFAULT_GENERATIONS) } else { options.generations },
+            evaluations: options.evaluations,
+            time_limit: options.time_limit,
+            target_r2: options.target_r2,
+            train_rows: train.rows(),
+            test_rows: problem.test.as_ref().map_or(0, Dataset::rows),
+        })
+    }
+}

@@ -1,0 +1,134 @@
+//! The regression loop: step a [`Search`] until a stopping rule fires, then report.
+//!
+//! Stopping rules, checked before every generation equivalent in this order: the target is
+//! met ([`Search::solved`]), the generation budget, the evaluation budget, the wall-clock
+//! limit, the caller's interrupt flag. Budgets are checked between steps, so a run may end
+//! up to one generation past an evaluation or time budget. The observer sees every step's
+//! report (to log it, draw a progress bar) and may abort the run with an error.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::evaluator::Evaluator;
+use crate::evolve::StepReport;
+use crate::machine::Value;
+
+use super::RegressError;
+use super::config::RegressConfig;
+use super::problem::Problem;
+use super::search::{Fitted, LinearSearch, Search};
+
+/// Why a run stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Stop {
+    Solved,
+    Generations,
+    Evaluations,
+    TimeLimit,
+    Interrupted,
+}
+
+/// Called with every step's report.
+pub type Observer<'a> = dyn FnMut(&StepReport) -> Result<(), RegressError> + 'a;
+
+/// The outcome of a run (`evojit regress --json` prints this and where the files went).
+#[derive(Clone, Debug, Serialize)]
+pub struct RegressResult {
+    pub problem: String,
+    pub seed: u64,
+    pub representation: &'static str,
+    pub machine: &'static str,
+    pub backend: &'static str,
+    pub r2_train: Option<f64>,
+    pub r2_test: Option<f64>,
+    /// Training error of the best program under the run's fitness.
+    pub error: f64,
+    pub solved: bool,
+    pub stop: Stop,
+    pub generations: u64,
+    pub evaluations: u64,
+    pub seconds: f64,
+    pub evaluations_per_second: f64,
+    pub length: usize,
+    pub effective_length: usize,
+    pub program: String,
+    pub expression: Option<String>,
+    pub interpreted: u64,
+    pub compiled: u64,
+}
+
+/// Steps `search` until a stopping rule of `config` fires or `interrupt` is set.
+pub fn drive(
+    search: &mut dyn Search,
+    config: &RegressConfig,
+    interrupt: Option<&AtomicBool>,
+    observer: &mut Observer<'_>,
+) -> Result<(RegressResult, Fitted), RegressError> {
+    let started = Instant::now();
+    let budget = config.generations.unwrap_or(u64::MAX);
+    let mut generation = 0;
+    let stop = loop {
+        if search.solved() {
+            break Stop::Solved;
+        }
+        if generation >= budget {
+            break Stop::Generations;
+        }
+        if config.evaluations.is_some_and(|e| search.evaluations() >= e) {
+            break Stop::Evaluations;
+        }
+        if config.time_limit.is_some_and(|t| started.elapsed().as_secs_f64() >= t) {
+            break Stop::TimeLimit;
+        }
+        if interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
+            break Stop::Interrupted;
+        }
+        let report = search.step();
+        generation += 1;
+        observer(&report)?;
+    };
+    let seconds = started.elapsed().as_secs_f64();
+    let fitted = search.fitted();
+    let stats = search.eval_stats();
+    let evaluations = search.evaluations();
+    let result = RegressResult {
+        problem: config.problem.clone(),
+        seed: config.seed,
+        representation: search.representation(),
+        machine: config.machine.kind.name(),
+        backend: config.backend.name(),
+        r2_train: fitted.r2_train,
+        r2_test: fitted.r2_test,
+        error: fitted.error,
+        solved: search.solved(),
+        stop,
+        generations: generation,
+        evaluations,
+        seconds,
+        evaluations_per_second: evaluations as f64 / seconds.max(1e-9),
+        length: fitted.length,
+        effective_length: fitted.effective_length,
+        program: fitted.program.clone(),
+        expression: fitted.expression.clone(),
+        interpreted: stats.interpreted,
+        compiled: stats.compiled,
+    };
+    Ok((result, fitted))
+}
+
+/// Linear GP on `problem` with `evaluator` (the backend of `config.backend`, chosen by the
+/// caller): [`LinearSearch::new`] then [`drive`].
+pub fn run_linear<T: Value>(
+    config: &RegressConfig,
+    problem: &Problem,
+    evaluator: Arc<dyn Evaluator<T>>,
+    interrupt: Option<&AtomicBool>,
+    observer: &mut Observer<'_>,
+) -> Result<(RegressResult, Fitted), RegressError> {
+    let mut search = LinearSearch::new(config, problem, evaluator)?;
+    drive(&mut search, config, interrupt, observer)
+}

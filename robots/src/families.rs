@@ -1,0 +1,9 @@
+//! The experiment families this build ships, as the registry `evojit run` dispatches on.
+//! A new family (tree-GP box pushing, CTRNN s-bots, subsumption) adds one `.with` line.
+
+use crate::khepera::family::{ControlFamily, MemoryFamily};
+use crate::lifecycle::Registry;
+
+pub fn registry() -> Registry {
+    Registry::new().with::<ControlFamily>().with::<MemoryFamily>()
+}

@@ -1,0 +1,242 @@
+//! `run`, `resume`, `view`, `plot` over any [`Setup`]: the results folder, the log, the
+//! checkpoints (periodic, on interrupt, final) and the summary.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::time::Instant;
+
+use anyhow::Context;
+use serde::{Deserialize, Serialize};
+use serde_json::{Value as Json, json};
+
+use super::registry::{Registry, Setup};
+use super::{Experiment, Report, RunOptions, Summary};
+use crate::error::{self, Error};
+use crate::output;
+
+/// Slack for comparing accumulated progress against schedule points.
+const EPS: f64 = 1e-9;
+
+/// What `run`/`resume` end with.
+pub enum Outcome {
+    Finished(Summary),
+    /// Stopped by the interrupt flag (or `interrupt_at`); the checkpoint is written.
+    Interrupted { dir: PathBuf, progress: f64, unit: &'static str },
+}
+
+#[derive(Serialize, Deserialize)]
+struct Checkpoint {
+    format: String,
+    experiment: String,
+    progress: f64,
+    log_bytes: u64,
+    log_records: u64,
+    next_checkpoint: f64,
+    next_snapshot: u64,
+    wall_seconds: f64,
+    finished: bool,
+    state: Json,
+}
+
+/// Bookkeeping that a checkpoint carries besides the experiment's state.
+struct Books {
+    log_bytes: u64,
+    log_records: u64,
+    next_checkpoint: f64,
+    next_snapshot: u64,
+    wall_before: f64,
+    started: Instant,
+}
+
+impl Books {
+    fn wall(&self) -> f64 {
+        self.wall_before + self.started.elapsed().as_secs_f64()
+    }
+}
+
+/// `evojit run`: a new results folder, then the run.
+pub fn launch(setup: &dyn Setup, opts: &RunOptions) -> error::Result<Outcome> {
+    let schedule = setup.schedule();
+    let dir = output::results_dir(opts.out.as_deref(), setup.key(), schedule.seed)?;
+    let header = json!({
+        "format": "evojit-run",
+        "version": env!("CARGO_PKG_VERSION"),
+        "experiment": setup.key(),
+        "seed": schedule.seed,
+        "config": setup.config_json(),
+    });
+    output::write_json(&dir.join("header.json"), &header)?;
+    for stale in ["checkpoint.json", "summary.json"] {
+        let _ = std::fs::remove_file(dir.join(stale));
+    }
+    std::fs::write(dir.join("log.ndjson"), b"").context("cannot create log.ndjson")?;
+    let exp = setup.build()?;
+    let books = Books {
+        log_bytes: 0,
+        log_records: 0,
+        next_checkpoint: schedule.checkpoint_every,
+        next_snapshot: 1,
+        wall_before: 0.0,
+        started: Instant::now(),
+    };
+    drive(exp, setup, &dir, books, opts)
+}
+
+/// `evojit resume`: continue from `checkpoint.json`, the log cut back to its length.
+pub fn resume(registry: &Registry, dir: &Path, opts: &RunOptions) -> error::Result<Outcome> {
+    let setup = registry.read_header(dir)?;
+    let path = dir.join("checkpoint.json");
+    let bad = |e: &dyn std::fmt::Display| Error::user(format!("{}: {e}", path.display()));
+    let text = std::fs::read_to_string(&path).map_err(|e| bad(&e))?;
+    let ck: Checkpoint = serde_json::from_str(&text).map_err(|e| bad(&e))?;
+    if ck.experiment != setup.key() {
+        return Err(bad(&format!(
+            "experiment = \"{}\", but header.json says \"{}\"",
+            ck.experiment,
+            setup.key()
+        )));
+    }
+    let exp = setup.restore(&ck.state).map_err(|e| bad(&format!("{e:#}")))?;
+    let log = dir.join("log.ndjson");
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .open(&log)
+        .with_context(|| format!("{}", log.display()))?;
+    let len = file.metadata().context("log.ndjson")?.len();
+    if len < ck.log_bytes {
+        return Err(bad(&format!(
+            "log_bytes = {}, but log.ndjson has only {len} bytes",
+            ck.log_bytes
+        )));
+    }
+    file.set_len(ck.log_bytes).context("cannot truncate log.ndjson")?;
+    let books = Books {
+        log_bytes: ck.log_bytes,
+        log_records: ck.log_records,
+        next_checkpoint: ck.next_checkpoint,
+        next_snapshot: ck.next_snapshot,
+        wall_before: ck.wall_seconds,
+        started: Instant::now(),
+    };
+    drive(exp, setup.as_ref(), dir, books, opts)
+}
+
+fn checkpoint(
+    exp: &mut dyn Experiment,
+    setup: &dyn Setup,
+    dir: &Path,
+    b: &Books,
+    finished: bool,
+) -> anyhow::Result<()> {
+    let ck = Checkpoint {
+        format: "evojit-checkpoint".into(),
+        experiment: setup.key().into(),
+        progress: exp.progress(),
+        log_bytes: b.log_bytes,
+        log_records: b.log_records,
+        next_checkpoint: b.next_checkpoint,
+        next_snapshot: b.next_snapshot,
+        wall_seconds: b.wall(),
+        finished,
+        state: exp.state()?,
+    };
+    output::write_atomic(&dir.join("checkpoint.json"), serde_json::to_string(&ck)?.as_bytes())
+}
+
+fn drive(
+    mut exp: Box<dyn Experiment>,
+    setup: &dyn Setup,
+    dir: &Path,
+    mut b: Books,
+    opts: &RunOptions,
+) -> error::Result<Outcome> {
+    let schedule = setup.schedule();
+    if let Some(p) = &opts.progress {
+        p.start(schedule.total, schedule.unit);
+        p.update(exp.progress(), "");
+    }
+    let log_path = dir.join("log.ndjson");
+    let mut log = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&log_path)
+        .context("cannot open log.ndjson")?;
+    if schedule.snapshot_every.is_some() {
+        std::fs::create_dir_all(dir.join("models")).context("cannot create models/")?;
+    }
+    while exp.progress() < schedule.total - EPS {
+        let rec = exp.advance()?;
+        let mut line = serde_json::to_string(&rec).context("log record")?;
+        line.push('\n');
+        log.write_all(line.as_bytes()).context("cannot write log.ndjson")?;
+        b.log_bytes += line.len() as u64;
+        b.log_records += 1;
+        let at = exp.progress();
+        if let Some((every, prefix)) = schedule.snapshot_every {
+            while at + EPS >= b.next_snapshot as f64 * every {
+                let path = dir.join("models").join(format!("{prefix}-{:04}.json", b.next_snapshot));
+                output::write_json(&path, &exp.snapshot()?)?;
+                b.next_snapshot += 1;
+            }
+        }
+        if let Some(p) = &opts.progress {
+            p.update(at, &exp.status(&rec));
+        }
+        let interrupt = opts.interrupt.as_ref().is_some_and(|f| f.load(Ordering::SeqCst))
+            || opts.interrupt_at.is_some_and(|m| at + EPS >= m);
+        let due = at + EPS >= b.next_checkpoint;
+        if interrupt || due {
+            while b.next_checkpoint <= at + EPS {
+                b.next_checkpoint += schedule.checkpoint_every;
+            }
+            checkpoint(exp.as_mut(), setup, dir, &b, false)?;
+        }
+        if interrupt {
+            exp.on_interrupt(dir)?;
+            if let Some(p) = &opts.progress {
+                p.finish();
+            }
+            return Ok(Outcome::Interrupted {
+                dir: dir.to_path_buf(),
+                progress: at,
+                unit: schedule.unit,
+            });
+        }
+    }
+    if let Some(p) = &opts.progress {
+        p.finish();
+    }
+    checkpoint(exp.as_mut(), setup, dir, &b, true)?;
+    let finished = exp.finish(dir)?;
+    let details = match finished.details {
+        Json::Object(map) => map,
+        other => {
+            let mut map = serde_json::Map::new();
+            map.insert("details".into(), other);
+            map
+        }
+    };
+    let summary = Summary {
+        experiment: setup.key().into(),
+        seed: schedule.seed,
+        progress: exp.progress(),
+        unit: schedule.unit.into(),
+        wall_seconds: b.wall(),
+        results: dir.to_path_buf(),
+        pictures: finished.pictures,
+        details,
+        lines: finished.lines,
+    };
+    output::write_json(&dir.join("summary.json"), &summary)?;
+    Ok(Outcome::Finished(summary))
+}
+
+/// `evojit view DIR [--at X]`.
+pub fn view(registry: &Registry, dir: &Path, at: Option<f64>) -> error::Result<Report> {
+    registry.read_header(dir)?.view(dir, at)
+}
+
+/// `evojit plot DIR`.
+pub fn plot(registry: &Registry, dir: &Path) -> error::Result<Vec<PathBuf>> {
+    registry.read_header(dir)?.plot(dir)
+}
