@@ -40,13 +40,8 @@ fn batch_one_is_the_hand_rolled_sequential_loop() {
     };
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let n = params.population;
-    let mut pop = init::random_population(
-        &machine,
-        n,
-        params.init_len_min,
-        params.init_len_max,
-        &mut rng,
-    );
+    let mut pop =
+        init::random_population(&machine, n, params.init_len_min, params.init_len_max, &mut rng);
     let mut errors: Vec<f64> = pop.iter().map(score).collect();
     let variation = params.variation();
     for _ in 0..steps * n / 2 {

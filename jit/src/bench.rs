@@ -99,4 +99,3 @@ pub fn time_per_call(budget: Duration, mut f: impl FnMut()) -> f64 {
     }
     start.elapsed().as_secs_f64() / calls as f64
 }
-

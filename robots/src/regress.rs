@@ -156,8 +156,8 @@ fn predict_with<T: MachineValue>(
     backend: BackendKind,
 ) -> error::Result<Vec<f64>> {
     let evaluator = backend::evaluator::<T>(backend);
-    let cases = Cases::<T>::from_f64(columns, &[])
-        .map_err(|e| Error::Internal(anyhow::anyhow!("{e}")))?;
+    let cases =
+        Cases::<T>::from_f64(columns, &[]).map_err(|e| Error::Internal(anyhow::anyhow!("{e}")))?;
     let program = Program::new(model.code.clone());
     let raw = evaluator.predict(&model.machine, &program, &cases);
     let col = raw.into_iter().next().unwrap_or_default();

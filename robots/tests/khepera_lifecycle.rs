@@ -169,8 +169,8 @@ fn direct_resume_equals_uninterrupted() {
 #[test]
 fn childhood_ends_when_the_buffer_first_fills() {
     use evojit_robots::khepera::config::ExperimentConfig;
-    use evojit_robots::khepera::run::KheperaRun;
     use evojit_robots::khepera::memory::MemoryExperiment;
+    use evojit_robots::khepera::run::KheperaRun;
     for (horizon, periods) in [("1", 50.0), ("3", 52.0)] {
         let text = with(&small_memory("0.5"), &[("horizon", horizon)]);
         let ExperimentConfig::Memory(cfg) =

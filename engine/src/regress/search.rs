@@ -79,8 +79,13 @@ impl<T: Value> LinearSearch<T> {
         evaluator: Arc<dyn Evaluator<T>>,
     ) -> Result<LinearSearch<T>, RegressError> {
         let objective = |d: &Dataset| {
-            Regression::new(config.machine.clone(), evaluator.clone(), cases::<T>(d)?, config.fitness)
-                .map_err(RegressError::input)
+            Regression::new(
+                config.machine.clone(),
+                evaluator.clone(),
+                cases::<T>(d)?,
+                config.fitness,
+            )
+            .map_err(RegressError::input)
         };
         let train = objective(&problem.train)?;
         let test = problem.test.as_ref().map(objective).transpose()?;
@@ -98,8 +103,7 @@ impl<T: Value> LinearSearch<T> {
         match (self.config.machine.kind, self.config.fitness.linear_scaling) {
             (Kind::I32, _) => error == 0.0,
             (_, true) => {
-                sst > 0.0
-                    && 1.0 - error * self.train.target.n as f64 / sst >= self.config.target_r2
+                sst > 0.0 && 1.0 - error * self.train.target.n as f64 / sst >= self.config.target_r2
             }
             _ => false,
         }

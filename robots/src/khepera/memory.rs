@@ -38,8 +38,8 @@ use serde_json::{Value as Json, json};
 use super::buffer::{Buffer, Event, model_inputs, model_outputs};
 use super::config::{MemoryExpConfig, TimeMode};
 use super::learner::Learner;
-use super::run::KheperaRun;
 use super::planner::{Planner, TieBreak};
+use super::run::KheperaRun;
 use super::strategy;
 use super::track::{self, Sample};
 use crate::backend;
@@ -327,7 +327,11 @@ impl MemoryExperiment {
 /// A checkpoint's state must fit its experiment: a population of valid programs for the
 /// world-model machine under the file's `[gp]`, a buffer of the file's `[memory]` shape,
 /// and a best model that decodes.
-fn check_restored(cfg: &MemoryExpConfig, plan: &PlanState, learn: &LearnState) -> anyhow::Result<()> {
+fn check_restored(
+    cfg: &MemoryExpConfig,
+    plan: &PlanState,
+    learn: &LearnState,
+) -> anyhow::Result<()> {
     learn.learner.check().map_err(|e| anyhow::anyhow!("state.learn.learner: {e}"))?;
     anyhow::ensure!(
         learn.learner.params() == &cfg.gp,
@@ -337,10 +341,7 @@ fn check_restored(cfg: &MemoryExpConfig, plan: &PlanState, learn: &LearnState) -
         learn.learner.machine() == &machine(),
         "state.learn.learner: not the world-model machine (11 inputs -> fitness, next_state)"
     );
-    learn
-        .best
-        .decode(&machine())
-        .map_err(|e| anyhow::anyhow!("state.learn.best: {e}"))?;
+    learn.best.decode(&machine()).map_err(|e| anyhow::anyhow!("state.learn.best: {e}"))?;
     anyhow::ensure!(
         !learn.best.is_empty() && learn.best.len() <= cfg.gp.max_len,
         "state.learn.best has {} instructions, allowed 1..={}",

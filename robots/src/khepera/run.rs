@@ -109,7 +109,9 @@ impl Experiment for Adapter {
             format!("strategy (last minute): {}", strategy.name()),
         ];
         match avoidance {
-            Some(t) => lines.push(format!("obstacle avoidance emerged at {t:.2} simulated minutes")),
+            Some(t) => {
+                lines.push(format!("obstacle avoidance emerged at {t:.2} simulated minutes"))
+            }
             None => {
                 lines.push(
                     "obstacle avoidance did not emerge (no collision-free minute at speed)".into(),
@@ -229,7 +231,7 @@ pub fn plot(config: &ExperimentConfig, dir: &Path) -> error::Result<Vec<PathBuf>
     let path = dir.join("track.json");
     let text = std::fs::read_to_string(&path)
         .map_err(|e| Error::user(format!("{}: {e} (has the run finished?)", path.display())))?;
-    let tf: TrackFile = serde_json::from_str(&text)
-        .map_err(|e| Error::user(format!("{}: {e}", path.display())))?;
+    let tf: TrackFile =
+        serde_json::from_str(&text).map_err(|e| Error::user(format!("{}: {e}", path.display())))?;
     Ok(draw_plots(dir, config, &tf)?)
 }

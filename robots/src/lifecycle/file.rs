@@ -11,7 +11,9 @@ pub fn experiment_key(text: &str, origin: &str, allowed: &[&str]) -> error::Resu
     let list = allowed.iter().map(|k| format!("\"{k}\"")).collect::<Vec<_>>().join(", ");
     match table.get("experiment") {
         Some(toml::Value::String(s)) => Ok(s.clone()),
-        Some(v) => Err(Error::user(format!("{origin}: experiment = {v}: must be a string ({list})"))),
+        Some(v) => {
+            Err(Error::user(format!("{origin}: experiment = {v}: must be a string ({list})")))
+        }
         None => Err(Error::user(format!("{origin}: missing `experiment = ...` (allowed: {list})"))),
     }
 }

@@ -22,7 +22,11 @@ const EPS: f64 = 1e-9;
 pub enum Outcome {
     Finished(Summary),
     /// Stopped by the interrupt flag (or `interrupt_at`); the checkpoint is written.
-    Interrupted { dir: PathBuf, progress: f64, unit: &'static str },
+    Interrupted {
+        dir: PathBuf,
+        progress: f64,
+        unit: &'static str,
+    },
 }
 
 #[derive(Serialize, Deserialize)]

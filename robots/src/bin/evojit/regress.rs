@@ -197,8 +197,7 @@ pub fn demo(interrupt: &Arc<AtomicBool>, out: &mut Out) -> error::Result<()> {
         target_r2: DEMO_R2,
         ..RegressOptions::default()
     };
-    let source =
-        ProblemSource::Builtin { name: DEMO_PROBLEM.into(), train_rows: Some(DEMO_ROWS) };
+    let source = ProblemSource::Builtin { name: DEMO_PROBLEM.into(), train_rows: Some(DEMO_ROWS) };
     let run = execute(&source, &options, None, interrupt, false)?;
     let r = &run.result;
     let ok = r.r2_train.is_some_and(|v| v >= DEMO_R2);

@@ -158,11 +158,9 @@ fn one_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {
 pub fn run(config: &BenchConfig) -> BenchReport {
     let start = Instant::now();
     let jit = JitEvaluator::new();
-    let cranelift = JitEvaluator::with_settings(JitSettings {
-        direct: false,
-        ..JitSettings::default()
-    })
-    .expect("host ISA");
+    let cranelift =
+        JitEvaluator::with_settings(JitSettings { direct: false, ..JitSettings::default() })
+            .expect("host ISA");
     let mut report = BenchReport {
         config: config.clone(),
         throughput: Vec::new(),
