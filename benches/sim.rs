@@ -1,14 +1,23 @@
-//! Simulator throughput: one Khepera in the default (seed) arena, reading its 8 IR sensors and
-//! choosing new motor levels every 300 ms control period (30 substeps of 10 ms).
-//! Throughput is counted in robot-substeps.
+//! Simulator throughput.
+//!
+//! * `sim/khepera_default_arena_100_periods`: one Khepera in the default (seed) arena, reading
+//!   its 8 IR sensors and choosing new motor levels every 300 ms control period (30 substeps of
+//!   10 ms); counted in robot-substeps.
+//! * `sim_crowded/*`: a 3 m × 3 m arena with 100 obstacles (circles and boxes, a third glued to
+//!   the floor) and 10 Kheperas, the case the broad phase and the wall BVH are for. `step` counts
+//!   world substeps (all 10 robots driving, turning away when they touch something), `read_ir`
+//!   counts single-robot 8-sensor reads.
+//!
+//! Run with `cargo bench -p evojit-benches --bench sim`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use evojit_sim::{ArenaConfig, RobotSpec, World, khepera};
+use evojit_sim::{ArenaConfig, BodyConfig, RobotId, RobotSpec, ShapeConfig, World, khepera};
+use rand::{RngExt, SeedableRng, rngs::StdRng};
 use std::hint::black_box;
 
 const PERIODS: u64 = 100;
 
-fn drive(world: &mut World, id: evojit_sim::RobotId) {
+fn drive(world: &mut World, id: RobotId) {
     for _ in 0..PERIODS {
         let ir = world.read_ir(id);
         // A crude avoider so the robot visits walls, corners and obstacles (contact code runs).
@@ -23,6 +32,51 @@ fn drive(world: &mut World, id: evojit_sim::RobotId) {
         };
         world.control_step(id, l, r, khepera::CONTROL_PERIOD);
     }
+}
+
+/// 3 m square, 100 obstacles on a jittered 10 × 10 grid, 10 robots at random free poses.
+fn crowded_world() -> (World, Vec<RobotId>) {
+    let mut arena = ArenaConfig::rectangle(3.0, 3.0);
+    let mut rng = StdRng::seed_from_u64(7);
+    for i in 0..100 {
+        let (gx, gy) = ((i % 10) as f64, (i / 10) as f64);
+        let x = 0.15 + gx * 0.3 + rng.random_range(-0.05..0.05);
+        let y = 0.15 + gy * 0.3 + rng.random_range(-0.05..0.05);
+        let shape = if i % 2 == 0 {
+            ShapeConfig::Circle { radius: rng.random_range(0.02..0.04) }
+        } else {
+            ShapeConfig::Rect {
+                width: rng.random_range(0.03..0.08),
+                height: rng.random_range(0.03..0.08),
+            }
+        };
+        arena.obstacles.push(BodyConfig {
+            shape,
+            position: [x, y],
+            angle_deg: rng.random_range(0.0..90.0),
+            mass: 0.05,
+            floor_friction: 0.4,
+            fixed: i % 3 == 0,
+        });
+    }
+    let mut world = World::new(&arena, 3).expect("bench arena is valid");
+    let ids = (0..10)
+        .map(|_| world.add_robot_random(RobotSpec::khepera(), 0.01).expect("free pose"))
+        .collect();
+    (world, ids)
+}
+
+/// One control period of 30 substeps; robots that touch something spin, the others cruise.
+fn crowded_period(world: &mut World, ids: &[RobotId], period: u64) {
+    for (k, &id) in ids.iter().enumerate() {
+        let (l, r) = if world.in_contact(id) {
+            if (k as u64 + period) % 2 == 0 { (-6, 6) } else { (6, -6) }
+        } else {
+            (8, 6 + ((k as u64 + period) % 3) as i8)
+        };
+        world.set_motors(id, l, r);
+    }
+    world.advance(khepera::CONTROL_PERIOD);
 }
 
 fn bench_sim(c: &mut Criterion) {
@@ -41,6 +95,33 @@ fn bench_sim(c: &mut Criterion) {
     // IR reads alone, to separate sensing cost from physics.
     group.throughput(Throughput::Elements(1));
     group.bench_function("read_ir", |b| b.iter(|| black_box(world.read_ir(id))));
+    group.finish();
+
+    let (mut crowded, ids) = crowded_world();
+    // Warm up so robots are spread out and some are pressed against obstacles.
+    for p in 0..20 {
+        crowded_period(&mut crowded, &ids, p);
+    }
+    let mut group = c.benchmark_group("sim_crowded");
+    const CROWDED_PERIODS: u64 = 10;
+    group.throughput(Throughput::Elements(CROWDED_PERIODS * steps_per_period));
+    group.bench_function("step", |b| {
+        b.iter(|| {
+            let mut w = crowded.clone();
+            for p in 0..CROWDED_PERIODS {
+                crowded_period(&mut w, &ids, p);
+            }
+            black_box(w.robot(ids[0]).pose())
+        })
+    });
+    group.throughput(Throughput::Elements(ids.len() as u64));
+    group.bench_function("read_ir", |b| {
+        b.iter(|| {
+            for &id in &ids {
+                black_box(crowded.read_ir(id));
+            }
+        })
+    });
     group.finish();
 }
 

@@ -5,8 +5,7 @@
 //! Units: metres, kilograms, seconds; angles in config files are degrees (easier to edit).
 
 use crate::error::{ConfigError, check};
-use crate::geometry::DVec2;
-use crate::geometry::dv;
+use crate::geometry::{Bounds, DVec2, dv, polygon_hull};
 use serde::{Deserialize, Serialize};
 
 /// Complete description of a world without robots.
@@ -178,7 +177,7 @@ impl ArenaConfig {
     }
 
     /// Bounding box of all walls.
-    pub fn bounds(&self) -> crate::Bounds {
+    pub fn bounds(&self) -> Bounds {
         let mut min = [f64::INFINITY; 2];
         let mut max = [f64::NEG_INFINITY; 2];
         for p in self.walls.iter().flat_map(|w| w.points.iter()) {
@@ -187,7 +186,7 @@ impl ArenaConfig {
                 max[k] = max[k].max(p[k]);
             }
         }
-        crate::Bounds { min, max }
+        Bounds { min, max }
     }
 
     /// The seed paper's training environment (Nordin & Banzhaf, §5 / Fig. 6): about 90 × 70 cm,
@@ -292,7 +291,7 @@ impl BodyConfig {
                 for (j, q) in points.iter().enumerate() {
                     check::point(&format!("{field}.shape.points[{j}]"), *q)?;
                 }
-                if crate::world::polygon_hull(points).is_none() {
+                if polygon_hull(points).is_none() {
                     return Err(ConfigError::new(
                         format!("{field}.shape.points"),
                         points,

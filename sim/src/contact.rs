@@ -1,32 +1,39 @@
-//! Quasi-static contact model and the substep integrator.
-//!
-//! Robots are velocity-driven (their wheels set the body velocity), bodies have no momentum
-//! (floor friction stops a box within a millisecond at these speeds). Each substep:
-//! 1. contacts found at the end of the previous step (with a speculative margin) constrain the
-//!    robot's desired velocity: the part that would close more than the gap is removed
-//!    (the slippery floor lets the wheels slip), and Coulomb friction with coefficient
-//!    `wall_friction` — budget proportional to the removed normal velocity — eats into the
-//!    tangential slip of the rim, split between sliding and spinning as for a uniform disc;
-//!    touching a wall additionally damps spinning;
-//! 2. a movable body is pushed when the robots' summed traction (`wheel_friction · m · g`) beats
-//!    its floor friction (`floor_friction · m · g`): the pushers keep the fraction
-//!    `1 − F_floor / F_traction` of their approach speed and the body's contact point moves with
-//!    them (an impulse-like split between translation and rotation);
-//! 3. poses are integrated, then remaining penetrations are removed by position projection
-//!    (bodies out of walls and each other, robots out of everything);
-//! 4. contacts are detected again and collision onsets counted.
+//! Contacts between a robot and what it touches: the contact record the solver works on, the
+//! touch/release tolerances that define a collision, and the exact narrow-phase distance tests
+//! (robot disc against a wall segment or a body) built on parry2d point projections.
 
-use crate::geometry::DVec2;
-use crate::geometry::{cross, perp, v32, v64, wrap_angle};
-use crate::world::{Body, RContact, RELEASE_TOL, TOUCH_TOL, Target, WallSeg, World};
+use crate::body::Body;
+use crate::geometry::{DVec2, perp, v32, v64};
+use crate::ids::Target;
+use crate::walls::WallSeg;
 use parry2d::query::PointQuery;
+
+/// A robot's contact (or near-contact) with something, `n` pointing from the robot to it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RContact {
+    pub target: Target,
+    /// Segment index for wall contacts (a wall has many segments).
+    pub seg: u32,
+    pub n: DVec2,
+    /// Signed gap, negative when penetrating.
+    pub dist: f64,
+    /// Point on the robot's rim.
+    pub point: DVec2,
+}
+
+/// Gap below which a robot counts as touching (m).
+pub(crate) const TOUCH_TOL: f64 = 0.3e-3;
+/// Gap above which a touching robot counts as released; the hysteresis stops a robot
+/// grinding along a wall from registering a fresh collision every few steps.
+pub(crate) const RELEASE_TOL: f64 = 1.5e-3;
 
 /// Penetration (m) below which another correction pass is not worth it; f32 queries leave
 /// residues of ~1e-8 m that would otherwise force every pass to run.
-const SLOP: f64 = 1e-6;
+pub(crate) const SLOP: f64 = 1e-6;
 
+/// Unit normal from a disc at `c` with radius `r` towards segment `s`, and the signed gap.
 #[inline]
-fn robot_seg(c: DVec2, r: f64, s: &WallSeg) -> (DVec2, f64) {
+pub(crate) fn robot_seg(c: DVec2, r: f64, s: &WallSeg) -> (DVec2, f64) {
     let p = v64(s.seg.project_local_point(v32(c), true).point);
     let d = p - c;
     let len = d.length();
@@ -39,331 +46,12 @@ fn robot_seg(c: DVec2, r: f64, s: &WallSeg) -> (DVec2, f64) {
     }
 }
 
+/// Unit normal from a disc at `c` with radius `r` towards body `b`, and the signed gap.
 #[inline]
-fn robot_body(c: DVec2, r: f64, b: &Body) -> (DVec2, f64) {
+pub(crate) fn robot_body(c: DVec2, r: f64, b: &Body) -> (DVec2, f64) {
     let proj = b.geom.shape().project_point(&b.pose.to_parry(), v32(c), false);
     let d = v64(proj.point) - c;
     let len = d.length();
     let n = if len > 1e-12 { d / len } else { (b.pose.position() - c).normalize_or(DVec2::X) };
     if proj.is_inside { (-n, -(len + r)) } else { (n, len - r) }
-}
-
-impl World {
-    /// Advances the world by one physics substep.
-    pub fn step(&mut self) {
-        if self.contacts_dirty {
-            self.detect_contacts(false);
-        }
-        let dt = self.phys.time_step;
-        let g = self.phys.gravity;
-        let mu = self.phys.wall_friction;
-        let damp = self.phys.contact_spin_damping;
-
-        for b in &mut self.bodies {
-            b.push_force = 0.0;
-            b.vel = DVec2::ZERO;
-            b.omega = 0.0;
-            b.moved = b.moved && self.steps == 0;
-        }
-        self.scratch_vel.clear();
-        for r in &self.robots {
-            let v = 0.5 * (r.wheel[0] + r.wheel[1]);
-            let w = (r.wheel[1] - r.wheel[0]) / r.spec.axle;
-            self.scratch_vel.push((r.pose.heading() * v, w));
-        }
-
-        // Which bodies are being pushed, and how hard (cooperative pushing adds up).
-        for (ri, r) in self.robots.iter().enumerate() {
-            let (a, z) = (r.contacts.0 as usize, r.contacts.1 as usize);
-            for c in &self.contacts[a..z] {
-                if let Target::Body(bi) = c.target {
-                    let b = &mut self.bodies[bi as usize];
-                    if !b.fixed && self.scratch_vel[ri].0.dot(c.n) - c.dist.max(0.0) / dt > 0.0 {
-                        b.push_force += r.spec.wheel_friction * r.spec.mass * g;
-                    }
-                }
-            }
-        }
-        for b in &mut self.bodies {
-            b.push_factor = if b.fixed || b.push_force <= 0.0 {
-                0.0
-            } else {
-                (1.0 - b.floor_friction * b.mass * g / b.push_force).max(0.0)
-            };
-        }
-
-        for ri in 0..self.robots.len() {
-            let (mut vel, mut w) = self.scratch_vel[ri];
-            let r = &self.robots[ri];
-            let rad = r.spec.radius;
-            let (a, z) = (r.contacts.0 as usize, r.contacts.1 as usize);
-            self.scratch_lim.clear();
-            let mut spin_blocked = false;
-            for c in &self.contacts[a..z] {
-                let allowed = c.dist.max(0.0) / dt;
-                let excess = vel.dot(c.n) - allowed;
-                let mut lim = allowed;
-                let mut yields = false;
-                if let Target::Body(bi) = c.target {
-                    let b = &mut self.bodies[bi as usize];
-                    if excess > 0.0 && b.push_factor > 0.0 {
-                        let vp = b.push_factor * excess;
-                        lim += vp;
-                        yields = true;
-                        // Contact point moves at vp along n; share it between translation and
-                        // rotation as a frictionless impulse on a free body would.
-                        let arm = c.point - b.pose.position();
-                        let rn = cross(arm, c.n);
-                        let lambda = vp / (1.0 + rn * rn / b.rg2);
-                        b.vel += c.n * lambda;
-                        b.omega += lambda * rn / b.rg2;
-                    }
-                }
-                if c.dist <= TOUCH_TOL && !yields {
-                    spin_blocked = true;
-                }
-                self.scratch_lim.push(lim);
-            }
-            // Two Gauss–Seidel sweeps settle corners (two walls at once).
-            for _ in 0..2 {
-                for (c, &lim) in self.contacts[a..z].iter().zip(&self.scratch_lim) {
-                    let excess = vel.dot(c.n) - lim;
-                    if excess <= 0.0 {
-                        continue;
-                    }
-                    vel -= c.n * excess;
-                    let t = perp(c.n);
-                    let slip = vel.dot(t) + w * rad;
-                    let du = slip.clamp(-mu * excess, mu * excess);
-                    vel -= t * (du / 3.0);
-                    w -= 2.0 * du / (3.0 * rad);
-                }
-            }
-            if spin_blocked {
-                w *= 1.0 - damp;
-            }
-            self.scratch_vel[ri] = (vel, w);
-        }
-
-        for (r, &(vel, w)) in self.robots.iter_mut().zip(&self.scratch_vel) {
-            r.pose.x += vel.x * dt;
-            r.pose.y += vel.y * dt;
-            r.pose.theta = wrap_angle(r.pose.theta + w * dt);
-        }
-        for b in &mut self.bodies {
-            if b.vel != DVec2::ZERO || b.omega != 0.0 {
-                b.pose.x += b.vel.x * dt;
-                b.pose.y += b.vel.y * dt;
-                b.pose.theta = wrap_angle(b.pose.theta + b.omega * dt);
-                b.moved = true;
-            }
-        }
-
-        self.resolve_penetrations();
-        self.steps += 1;
-        self.detect_contacts(true);
-        if let Some(rec) = &self.recorder
-            && self.steps.is_multiple_of(rec.every)
-        {
-            self.record_frame();
-        }
-    }
-
-    /// Rebuilds every robot's contact list and touching set; counts onsets if `count`.
-    pub(crate) fn detect_contacts(&mut self, count: bool) {
-        self.contacts_dirty = false;
-        self.contacts.clear();
-        let margin = self.margin;
-        for ri in 0..self.robots.len() {
-            let start = self.contacts.len();
-            let c = self.robots[ri].pose.position();
-            let rad = self.robots[ri].spec.radius;
-            let reach = rad + margin;
-            for (si, s) in self.segs.iter().enumerate() {
-                if !s.near(c, reach) {
-                    continue;
-                }
-                let (n, dist) = robot_seg(c, rad, s);
-                if dist <= margin {
-                    self.contacts.push(RContact {
-                        target: Target::Wall(s.wall),
-                        seg: si as u32,
-                        n,
-                        dist,
-                        point: c + n * rad,
-                    });
-                }
-            }
-            for (bi, b) in self.bodies.iter().enumerate() {
-                if b.pose.position().distance(c) > reach + b.bound_r {
-                    continue;
-                }
-                let (n, dist) = robot_body(c, rad, b);
-                if dist <= margin {
-                    self.contacts.push(RContact {
-                        target: Target::Body(bi as u32),
-                        seg: 0,
-                        n,
-                        dist,
-                        point: c + n * rad,
-                    });
-                }
-            }
-            for (rj, o) in self.robots.iter().enumerate() {
-                if rj == ri {
-                    continue;
-                }
-                let d = o.pose.position() - c;
-                let len = d.length();
-                let dist = len - rad - o.spec.radius;
-                if dist <= margin {
-                    let n = if len > 1e-12 { d / len } else { DVec2::X };
-                    self.contacts.push(RContact {
-                        target: Target::Robot(rj as u32),
-                        seg: 0,
-                        n,
-                        dist,
-                        point: c + n * rad,
-                    });
-                }
-            }
-            let end = self.contacts.len();
-            // Touching set with hysteresis; a polyline counts once however many segments touch.
-            let mut now = std::mem::take(&mut self.scratch_targets);
-            now.clear();
-            let robot = &self.robots[ri];
-            for ct in &self.contacts[start..end] {
-                let was = robot.touching.contains(&ct.target);
-                if (ct.dist <= TOUCH_TOL || (was && ct.dist <= RELEASE_TOL))
-                    && !now.contains(&ct.target)
-                {
-                    now.push(ct.target);
-                }
-            }
-            now.sort_unstable();
-            let robot = &mut self.robots[ri];
-            if count {
-                robot.collisions +=
-                    now.iter().filter(|t| !robot.touching.contains(t)).count() as u64;
-            }
-            std::mem::swap(&mut robot.touching, &mut now);
-            self.scratch_targets = now;
-            robot.contacts = (start as u32, end as u32);
-        }
-    }
-
-    /// Projects penetrating shapes apart. Bodies yield to walls; robots yield to everything
-    /// (their approach was already limited by the velocity pass, so this only mops up residue).
-    fn resolve_penetrations(&mut self) {
-        let iters = self.phys.solver_iterations;
-        let identity = parry2d::math::Pose::identity();
-        for _ in 0..iters {
-            let mut moved = false;
-            for b in &mut self.bodies {
-                if b.fixed || !b.moved {
-                    continue;
-                }
-                for s in &self.segs {
-                    if !s.near(b.pose.position(), b.bound_r) {
-                        continue;
-                    }
-                    if let Ok(Some(ct)) = parry2d::query::contact(
-                        &b.pose.to_parry(),
-                        b.geom.shape(),
-                        &identity,
-                        &s.seg,
-                        0.0,
-                    ) && ct.dist < 0.0
-                    {
-                        let shift = v64(ct.normal1) * ct.dist as f64;
-                        b.pose.x += shift.x;
-                        b.pose.y += shift.y;
-                        moved |= (ct.dist as f64) < -SLOP;
-                    }
-                }
-            }
-            let nb = self.bodies.len();
-            for i in 0..nb {
-                for j in i + 1..nb {
-                    let (lo, hi) = self.bodies.split_at_mut(j);
-                    let (bi, bj) = (&mut lo[i], &mut hi[0]);
-                    if !(bi.moved || bj.moved)
-                        || bi.pose.position().distance(bj.pose.position()) > bi.bound_r + bj.bound_r
-                    {
-                        continue;
-                    }
-                    let wi = if bi.fixed { 0.0 } else { 1.0 / bi.mass };
-                    let wj = if bj.fixed { 0.0 } else { 1.0 / bj.mass };
-                    if wi + wj == 0.0 {
-                        continue;
-                    }
-                    if let Ok(Some(ct)) = parry2d::query::contact(
-                        &bi.pose.to_parry(),
-                        bi.geom.shape(),
-                        &bj.pose.to_parry(),
-                        bj.geom.shape(),
-                        0.0,
-                    ) && ct.dist < 0.0
-                    {
-                        let n = v64(ct.normal1) * ct.dist as f64;
-                        let (fi, fj) = (wi / (wi + wj), wj / (wi + wj));
-                        bi.pose.x += n.x * fi;
-                        bi.pose.y += n.y * fi;
-                        bj.pose.x -= n.x * fj;
-                        bj.pose.y -= n.y * fj;
-                        bi.moved |= fi > 0.0;
-                        bj.moved |= fj > 0.0;
-                        moved |= (ct.dist as f64) < -SLOP;
-                    }
-                }
-            }
-            for ri in 0..self.robots.len() {
-                let rad = self.robots[ri].spec.radius;
-                let mut c = self.robots[ri].pose.position();
-                for b in &self.bodies {
-                    if b.pose.position().distance(c) > rad + b.bound_r {
-                        continue;
-                    }
-                    let (n, dist) = robot_body(c, rad, b);
-                    if dist < 0.0 {
-                        c += n * dist;
-                        moved |= dist < -SLOP;
-                    }
-                }
-                for (rj, o) in self.robots.iter().enumerate() {
-                    if rj == ri {
-                        continue;
-                    }
-                    let d = o.pose.position() - c;
-                    let len = d.length();
-                    let dist = len - rad - o.spec.radius;
-                    if dist < 0.0 {
-                        // Each robot takes half; the other one moves its half on its own turn.
-                        let n = if len > 1e-12 { d / len } else { DVec2::X };
-                        c += n * (dist * 0.5 - 1e-9);
-                        moved |= dist < -SLOP;
-                    }
-                }
-                // The detection margin exceeds one substep of travel, so any wall this robot can
-                // have reached is already in its contact list.
-                let (a, z) = self.robots[ri].contacts;
-                for ct in &self.contacts[a as usize..z as usize] {
-                    if !matches!(ct.target, Target::Wall(_)) {
-                        continue;
-                    }
-                    let (n, dist) = robot_seg(c, rad, &self.segs[ct.seg as usize]);
-                    if dist < 0.0 {
-                        c += n * dist;
-                        moved |= dist < -SLOP;
-                    }
-                }
-                let r = &mut self.robots[ri];
-                r.pose.x = c.x;
-                r.pose.y = c.y;
-            }
-            if !moved {
-                break;
-            }
-        }
-    }
 }

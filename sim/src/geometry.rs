@@ -2,6 +2,7 @@
 //! state and parry2d's f32 query types, and polygon tests used by placement.
 
 use parry2d::math::Vec2;
+use parry2d::shape::{ConvexPolygon, Shape};
 use serde::{Deserialize, Serialize};
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
@@ -177,6 +178,15 @@ pub fn point_in_polygon(p: DVec2, poly: &[[f64; 2]]) -> bool {
         j = i;
     }
     inside
+}
+
+/// Convex hull of `points` as a parry2d polygon, or `None` when it has fewer than 3 vertices
+/// or (numerically) no area.
+pub(crate) fn polygon_hull(points: &[[f64; 2]]) -> Option<ConvexPolygon> {
+    let pts: Vec<Vec2> = points.iter().map(|p| v32(dv(*p))).collect();
+    let hull = ConvexPolygon::from_convex_hull(&pts)?;
+    let area = hull.mass_properties(1.0).mass();
+    (hull.points().len() >= 3 && area > 1e-10).then_some(hull)
 }
 
 /// Axis-aligned bounding box in world coordinates (metres).

@@ -18,23 +18,39 @@
 //! ```
 //!
 //! Units: metres, seconds, radians (config files use degrees for angles).
+//!
+//! Files depend on each other in one direction only, lowest first: `error`, `geometry`, `ids`,
+//! `kinematics`, `sensors` ← `arena`, `robot` ← `khepera`, `body`, `walls` ← `broad`,
+//! `contact`, `record` ← `world` ← `step`, `snapshot`.
+
+#![forbid(unsafe_code)]
 
 pub mod arena;
+mod body;
+mod broad;
 mod contact;
 pub mod error;
+#[cfg(test)]
+mod exhaustive_tests;
 pub mod geometry;
+mod ids;
 pub mod khepera;
+pub mod kinematics;
 pub mod record;
 pub mod robot;
 pub mod sensors;
 pub mod snapshot;
+mod step;
+mod walls;
 pub mod world;
 
 pub use arena::{ArenaConfig, BodyConfig, LightConfig, PhysicsConfig, ShapeConfig, WallConfig};
+pub use body::BodyView;
 pub use error::{ConfigError, SimError};
 pub use geometry::{Bounds, DVec2, Pose, wrap_angle};
+pub use ids::{BodyKind, ContactTarget, RobotId};
 pub use record::{Frame, RecordEvery, RobotFrame, Trajectory};
 pub use robot::{IrSensorSpec, Robot, RobotSpec};
 pub use sensors::{IrModel, LightModel};
 pub use snapshot::{BodyState, RobotState, WorldState};
-pub use world::{BodyKind, BodyView, ContactTarget, RobotId, World};
+pub use world::World;

@@ -2,6 +2,7 @@
 //! serde struct that the CLI writes out and renders. Recording never draws random numbers, so
 //! switching it on does not change a run.
 
+use crate::arena::ArenaConfig;
 use crate::geometry::Pose;
 use serde::{Deserialize, Serialize};
 
@@ -41,7 +42,7 @@ pub struct Frame {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Trajectory {
     /// The arena the run happened in, so a trajectory file renders on its own.
-    pub arena: crate::ArenaConfig,
+    pub arena: ArenaConfig,
     /// Substeps between frames.
     pub every_steps: u32,
     pub time_step: f64,

@@ -3,6 +3,7 @@
 
 use crate::error::{ConfigError, check};
 use crate::geometry::Pose;
+use crate::ids::Target;
 use crate::sensors::{IrModel, LightModel};
 use serde::{Deserialize, Serialize};
 
@@ -98,7 +99,7 @@ pub struct Robot {
     pub(crate) levels: [i8; 2],
     /// Actual wheel speeds (m/s) after noise.
     pub(crate) wheel: [f64; 2],
-    pub(crate) touching: Vec<crate::world::Target>,
+    pub(crate) touching: Vec<Target>,
     pub(crate) collisions: u64,
     pub(crate) added_at: f64,
     pub(crate) last_ir: Vec<u16>,

@@ -120,12 +120,10 @@ impl LightModel {
     }
 }
 
-/// Standard normal sample (Box–Muller), consuming two uniform draws.
+/// Standard normal sample (rand_distr's ziggurat `StandardNormal`; its libm arithmetic gives the
+/// same numbers on every platform, which seeded runs rely on).
 pub(crate) fn gaussian<R: rand::Rng + ?Sized>(rng: &mut R) -> f64 {
-    use rand::RngExt;
-    let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1], avoids ln(0)
-    let u2: f64 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    rand_distr::Distribution::<f64>::sample(&rand_distr::StandardNormal, rng)
 }
 
 #[cfg(test)]

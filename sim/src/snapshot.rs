@@ -9,8 +9,9 @@
 use crate::arena::ArenaConfig;
 use crate::error::{ConfigError, SimError};
 use crate::geometry::{Pose, wrap_angle};
+use crate::ids::{ContactTarget, RobotId, Target};
 use crate::robot::RobotSpec;
-use crate::world::{ContactTarget, RobotId, Target, World};
+use crate::world::World;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
@@ -149,6 +150,7 @@ impl World {
         }
         world.rng = Xoshiro256PlusPlus::from_seed(seed);
         world.steps = state.steps;
+        world.broad.rebuild(&world.bodies, &world.robots);
         world.contacts_dirty = true;
         Ok(world)
     }

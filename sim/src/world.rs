@@ -2,165 +2,35 @@
 //! substep. Every world owns its seeded RNG, so a run is a pure function of (arena, seed,
 //! commands): no thread, clock or global state is consulted.
 
-use crate::arena::{
-    ArenaConfig, BodyConfig, LightConfig, PhysicsConfig, ShapeConfig, WallConfig, wall_segments,
-};
+use crate::arena::{ArenaConfig, LightConfig, PhysicsConfig, WallConfig};
+use crate::body::{Body, BodyView};
+use crate::broad::BroadPhase;
+use crate::contact::{RContact, RELEASE_TOL};
 use crate::error::{ConfigError, SimError};
-use crate::geometry::DVec2;
-use crate::geometry::{Bounds, Pose, dv, point_in_polygon, rotate, v32, v64, wrap_angle};
+use crate::geometry::{Bounds, DVec2, Pose, dv, point_in_polygon, rotate, v32, wrap_angle};
+use crate::ids::Target;
+pub use crate::ids::{BodyKind, ContactTarget, RobotId};
 use crate::record::{Frame, RecordEvery, Recorder, RobotFrame, Trajectory};
 use crate::robot::{Robot, RobotSpec};
 use crate::sensors::{IR_MAX, gaussian};
-use parry2d::math::Vec2;
+use crate::walls::Walls;
 use parry2d::query::{PointQuery, Ray, RayCast};
-use parry2d::shape::{Ball, ConvexPolygon, Cuboid, Segment, Shape};
+use parry2d::shape::Ball;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use serde::{Deserialize, Serialize};
 
-/// Handle of a robot in a [`World`] (its insertion index). Methods taking a `RobotId` panic if
-/// it was not returned by the same world (a programming error, not a data error).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-pub struct RobotId(pub u32);
-
-impl RobotId {
-    pub fn index(self) -> usize {
-        self.0 as usize
-    }
-}
-
-/// Kind of a movable body.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum BodyKind {
-    Obstacle,
-    Box,
-}
-
-/// What a robot is touching.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum ContactTarget {
-    /// Index into `ArenaConfig::walls` (a whole polyline counts as one wall).
-    Wall(usize),
-    Obstacle(usize),
-    Box(usize),
-    Robot(RobotId),
-}
-
-/// Internal contact target; bodies are obstacles followed by boxes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub(crate) enum Target {
-    Wall(u32),
-    Body(u32),
-    Robot(u32),
-}
-
-#[derive(Clone, Debug)]
-pub(crate) enum Geom {
-    Ball(Ball),
-    Cuboid(Cuboid),
-    Poly(ConvexPolygon),
-}
-
-impl Geom {
-    pub(crate) fn shape(&self) -> &dyn Shape {
-        match self {
-            Geom::Ball(s) => s,
-            Geom::Cuboid(s) => s,
-            Geom::Poly(s) => s,
-        }
-    }
-}
-
-#[derive(Clone, Debug)]
-pub(crate) struct Body {
-    pub kind: BodyKind,
-    pub index: usize,
-    pub geom: Geom,
-    pub pose: Pose,
-    pub mass: f64,
-    pub floor_friction: f64,
-    pub fixed: bool,
-    /// Squared radius of gyration about the centre of mass.
-    pub rg2: f64,
-    /// Radius of a circle around the pose origin containing the shape (broad phase).
-    pub bound_r: f64,
-    /// Outline in the local frame, for rendering.
-    pub outline: Vec<DVec2>,
-    // Per-substep scratch.
-    pub push_force: f64,
-    pub push_factor: f64,
-    pub vel: DVec2,
-    pub omega: f64,
-    /// Moved during this substep (only moved bodies need wall/body overlap checks).
-    pub moved: bool,
-}
-
-#[derive(Clone, Debug)]
-pub(crate) struct WallSeg {
-    pub seg: Segment,
-    pub min: DVec2,
-    pub max: DVec2,
-    pub wall: u32,
-}
-
-impl WallSeg {
-    #[inline]
-    pub fn near(&self, c: DVec2, reach: f64) -> bool {
-        c.x + reach >= self.min.x
-            && c.x - reach <= self.max.x
-            && c.y + reach >= self.min.y
-            && c.y - reach <= self.max.y
-    }
-}
-
-/// A robot's contact (or near-contact) with something, `n` pointing from the robot to it.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct RContact {
-    pub target: Target,
-    /// Segment index for wall contacts (a wall has many segments).
-    pub seg: u32,
-    pub n: DVec2,
-    /// Signed gap, negative when penetrating.
-    pub dist: f64,
-    /// Point on the robot's rim.
-    pub point: DVec2,
-}
-
-/// Gap below which a robot counts as touching (m).
-pub(crate) const TOUCH_TOL: f64 = 0.3e-3;
-/// Gap above which a touching robot counts as released; the hysteresis stops a robot
-/// grinding along a wall from registering a fresh collision every few steps.
-pub(crate) const RELEASE_TOL: f64 = 1.5e-3;
 const PLACEMENT_ATTEMPTS: u32 = 10_000;
-
-/// A view of one obstacle or box, for rendering and task logic.
-#[derive(Clone, Copy, Debug)]
-pub struct BodyView<'a> {
-    pub kind: BodyKind,
-    /// Index within its kind's list in the arena config.
-    pub index: usize,
-    /// Pose of the body's centre of mass (for rects and circles: the configured centre).
-    pub pose: Pose,
-    pub config: &'a BodyConfig,
-    outline: &'a [DVec2],
-}
-
-impl BodyView<'_> {
-    /// Outline polygon in world coordinates (circles as 24-gons).
-    pub fn outline(&self) -> Vec<[f64; 2]> {
-        self.outline.iter().map(|p| self.pose.transform_point(*p)).map(|p| [p.x, p.y]).collect()
-    }
-}
 
 /// The simulated world. `Clone` gives an independent copy (including the RNG state).
 #[derive(Clone, Debug)]
 pub struct World {
     pub(crate) arena: ArenaConfig,
     pub(crate) phys: PhysicsConfig,
-    pub(crate) segs: Vec<WallSeg>,
+    pub(crate) walls: Walls,
     pub(crate) bodies: Vec<Body>,
     pub(crate) robots: Vec<Robot>,
+    /// Kept valid (every object inside its leaf box) by every public `&mut self` method.
+    pub(crate) broad: BroadPhase,
     pub(crate) rng: Xoshiro256PlusPlus,
     pub(crate) steps: u64,
     pub(crate) contacts: Vec<RContact>,
@@ -171,105 +41,30 @@ pub struct World {
     pub(crate) scratch_vel: Vec<(DVec2, f64)>,
     pub(crate) scratch_lim: Vec<f64>,
     pub(crate) scratch_targets: Vec<Target>,
-}
-
-pub(crate) fn polygon_hull(points: &[[f64; 2]]) -> Option<ConvexPolygon> {
-    let pts: Vec<Vec2> = points.iter().map(|p| v32(dv(*p))).collect();
-    let hull = ConvexPolygon::from_convex_hull(&pts)?;
-    let area = hull.mass_properties(1.0).mass();
-    (hull.points().len() >= 3 && area > 1e-10).then_some(hull)
-}
-
-fn make_body(kind: BodyKind, index: usize, cfg: &BodyConfig) -> Body {
-    let angle = cfg.angle_deg.to_radians();
-    let mut pose = Pose::new(cfg.position[0], cfg.position[1], angle);
-    let (geom, rg2, outline) = match &cfg.shape {
-        ShapeConfig::Circle { radius } => {
-            let outline = (0..24)
-                .map(|i| rotate(DVec2::new(*radius, 0.0), i as f64 * std::f64::consts::TAU / 24.0))
-                .collect();
-            (Geom::Ball(Ball::new(*radius as f32)), radius * radius / 2.0, outline)
-        }
-        ShapeConfig::Rect { width, height } => {
-            let (hx, hy) = (width / 2.0, height / 2.0);
-            let outline = vec![
-                DVec2::new(-hx, -hy),
-                DVec2::new(hx, -hy),
-                DVec2::new(hx, hy),
-                DVec2::new(-hx, hy),
-            ];
-            (
-                Geom::Cuboid(Cuboid::new(Vec2::new(hx as f32, hy as f32))),
-                (width * width + height * height) / 12.0,
-                outline,
-            )
-        }
-        ShapeConfig::Polygon { points } => {
-            // validate() guarantees a hull; re-centre it on its centre of mass so pushing torques
-            // and rotations are about the right point.
-            let hull = polygon_hull(points).expect("validated polygon");
-            let mp = hull.mass_properties(1.0);
-            let com = v64(mp.local_com);
-            let local: Vec<DVec2> = hull.points().iter().map(|p| v64(*p) - com).collect();
-            let centred =
-                ConvexPolygon::from_convex_polyline(local.iter().map(|p| v32(*p)).collect())
-                    .unwrap_or(hull);
-            let rg2 = (1.0 / mp.inv_principal_inertia as f64) * mp.inv_mass as f64;
-            let p = pose.transform_point(com);
-            pose.x = p.x;
-            pose.y = p.y;
-            (Geom::Poly(centred), rg2, local)
-        }
-    };
-    let bound_r = outline.iter().map(|p: &DVec2| p.length()).fold(0.0, f64::max) + 1e-6;
-    Body {
-        kind,
-        index,
-        geom,
-        pose,
-        mass: cfg.mass,
-        floor_friction: cfg.floor_friction,
-        fixed: cfg.fixed,
-        rg2,
-        bound_r,
-        outline,
-        push_force: 0.0,
-        push_factor: 0.0,
-        vel: DVec2::ZERO,
-        omega: 0.0,
-        // Configs may place bodies overlapping walls; let the first step resolve that.
-        moved: true,
-    }
+    pub(crate) scratch_walls: Vec<u32>,
+    pub(crate) scratch_near: Vec<u32>,
 }
 
 impl World {
     /// Builds a world from a validated copy of `arena`, with its RNG seeded from `seed`.
     pub fn new(arena: &ArenaConfig, seed: u64) -> Result<World, ConfigError> {
         arena.validate()?;
-        let mut segs = Vec::new();
-        for (wi, w) in arena.walls.iter().enumerate() {
-            for (a, b) in wall_segments(w) {
-                segs.push(WallSeg {
-                    seg: Segment::new(v32(a), v32(b)),
-                    min: a.min(b),
-                    max: a.max(b),
-                    wall: wi as u32,
-                });
-            }
-        }
         let mut bodies: Vec<Body> = Vec::new();
         for (i, b) in arena.obstacles.iter().enumerate() {
-            bodies.push(make_body(BodyKind::Obstacle, i, b));
+            bodies.push(Body::new(BodyKind::Obstacle, i, b));
         }
         for (i, b) in arena.boxes.iter().enumerate() {
-            bodies.push(make_body(BodyKind::Box, i, b));
+            bodies.push(Body::new(BodyKind::Box, i, b));
         }
+        let mut broad = BroadPhase::default();
+        broad.rebuild(&bodies, &[]);
         Ok(World {
             arena: arena.clone(),
             phys: arena.physics.clone(),
-            segs,
+            walls: Walls::new(&arena.walls),
             bodies,
             robots: Vec::new(),
+            broad,
             rng: Xoshiro256PlusPlus::seed_from_u64(seed),
             steps: 0,
             contacts: Vec::new(),
@@ -279,6 +74,8 @@ impl World {
             scratch_vel: Vec::new(),
             scratch_lim: Vec::new(),
             scratch_targets: Vec::new(),
+            scratch_walls: Vec::new(),
+            scratch_near: Vec::new(),
         })
     }
 
@@ -319,6 +116,7 @@ impl World {
             contacts: (0, 0),
             ir_geom,
         });
+        self.broad.rebuild(&self.bodies, &self.robots);
         self.contacts_dirty = true;
         Ok(RobotId(self.robots.len() as u32 - 1))
     }
@@ -367,22 +165,36 @@ impl World {
                 }
             }
         }
-        for s in &self.segs {
+        let mut near = Vec::new();
+        self.walls.candidates(pos, radius, &mut near);
+        for &si in &near {
+            let s = &self.walls.segs[si as usize];
             if s.near(pos, radius)
                 && (s.seg.distance_to_local_point(v32(pos), true) as f64) < radius
             {
                 return false;
             }
         }
-        for b in &self.bodies {
-            if b.pose.position().distance(pos) < radius + b.bound_r
-                && (b.geom.shape().distance_to_point(&b.pose.to_parry(), v32(pos), true) as f64)
-                    < radius
-            {
-                return false;
+        self.broad.candidates(pos, radius, &mut near);
+        let nb = self.broad.n_bodies();
+        for &leaf in &near {
+            let leaf = leaf as usize;
+            if leaf < nb {
+                let b = &self.bodies[leaf];
+                if b.pose.position().distance(pos) < radius + b.bound_r
+                    && (b.geom.shape().distance_to_point(&b.pose.to_parry(), v32(pos), true) as f64)
+                        < radius
+                {
+                    return false;
+                }
+            } else {
+                let r = &self.robots[leaf - nb];
+                if r.pose.position().distance(pos) < radius + r.spec.radius {
+                    return false;
+                }
             }
         }
-        self.robots.iter().all(|r| r.pose.position().distance(pos) >= radius + r.spec.radius)
+        true
     }
 
     /// Commands motor levels; values outside the spec's range are clamped. With motor noise on,
@@ -412,28 +224,13 @@ impl World {
         }
     }
 
-    /// Runs whole substeps covering `seconds` (rounded to the nearest substep count).
-    pub fn advance(&mut self, seconds: f64) {
-        if !(seconds.is_finite() && seconds > 0.0) {
-            return;
-        }
-        let n = (seconds / self.phys.time_step).round() as u64;
-        for _ in 0..n {
-            self.step();
-        }
-    }
-
-    /// Sets motors then advances `period` seconds: one sense–act cycle of the seed's planner.
-    pub fn control_step(&mut self, id: RobotId, left: i8, right: i8, period: f64) {
-        self.set_motors(id, left, right);
-        self.advance(period);
-    }
-
     /// Teleports a robot (e.g. to reset an episode). Contact onsets caused by this are counted
     /// on the next step as usual.
     pub fn set_robot_pose(&mut self, id: RobotId, pose: Pose) {
         if pose.is_finite() {
             self.robots[id.index()].pose = Pose { theta: wrap_angle(pose.theta), ..pose };
+            self.broad.moved(self.bodies.len() + id.index(), pose.position());
+            self.broad.refresh(&self.bodies, &self.robots);
             self.contacts_dirty = true;
         }
     }
@@ -488,49 +285,30 @@ impl World {
     ) -> Option<f64> {
         let ray = Ray::new(v32(origin), v32(dir));
         let mut best = max as f32;
-        let mut hit = false;
-        let (lo, hi) = (origin.min(origin + dir * max), origin.max(origin + dir * max));
-        for s in &self.segs {
-            if s.max.x < lo.x || s.min.x > hi.x || s.max.y < lo.y || s.min.y > hi.y {
-                continue;
-            }
-            if let Some(t) = s.seg.cast_local_ray(&ray, best, true) {
-                best = t;
+        let mut hit = self.walls.cast_ray(&ray, &mut best);
+        let skip = skip.map(|r| self.bodies.len() + r.index());
+        self.broad.cast_ray(&ray, &mut best, |leaf, best| {
+            if Some(leaf as usize) != skip && self.cast_leaf(leaf as usize, &ray, best) {
                 hit = true;
             }
-        }
-        self.cast_dynamic(&ray, origin, max, skip.map(|r| r.0), &mut best, &mut hit);
+        });
         hit.then_some(best as f64)
     }
 
-    fn cast_dynamic(
-        &self,
-        ray: &Ray,
-        origin: DVec2,
-        max: f64,
-        skip: Option<u32>,
-        best: &mut f32,
-        hit: &mut bool,
-    ) {
-        for b in &self.bodies {
-            if b.pose.position().distance(origin) > max + b.bound_r {
-                continue;
+    /// Ray test against broad-phase leaf `leaf` (a body, then robots); shortens `best` on a hit.
+    #[inline]
+    fn cast_leaf(&self, leaf: usize, ray: &Ray, best: &mut f32) -> bool {
+        let t = match self.bodies.get(leaf) {
+            Some(b) => b.geom.shape().cast_ray(&b.pose.to_parry(), ray, *best, true),
+            None => {
+                let r = &self.robots[leaf - self.bodies.len()];
+                Ball::new(r.spec.radius as f32).cast_ray(&r.pose.to_parry(), ray, *best, true)
             }
-            if let Some(t) = b.geom.shape().cast_ray(&b.pose.to_parry(), ray, *best, true) {
-                *best = t;
-                *hit = true;
-            }
+        };
+        if let Some(t) = t {
+            *best = t;
         }
-        for (j, r) in self.robots.iter().enumerate() {
-            if Some(j as u32) == skip || r.pose.position().distance(origin) > max + r.spec.radius {
-                continue;
-            }
-            let ball = Ball::new(r.spec.radius as f32);
-            if let Some(t) = ball.cast_ray(&r.pose.to_parry(), ray, *best, true) {
-                *best = t;
-                *hit = true;
-            }
-        }
+        t.is_some()
     }
 
     fn ir_expected_range(&self, id: RobotId, first: usize, out: &mut [f64]) {
@@ -541,28 +319,15 @@ impl World {
         let (s, co) = th.sin_cos();
         let rot = |p: [f64; 2]| DVec2::new(co * p[0] - s * p[1], s * p[0] + co * p[1]);
         let max = model.max_range;
+        // Every ray starts on the rim and ends within `max`: one broad-phase query per read
+        // finds everything any of them can hit.
         let reach = r.spec.radius + max + 1e-3;
-        // Broad phase once per read: only segments near the robot are ray-tested.
-        let mut near_buf = [0u32; 128];
-        let mut nn = 0;
-        let mut overflow = false;
-        for (i, sg) in self.segs.iter().enumerate() {
-            if sg.near(c, reach) {
-                if nn == near_buf.len() {
-                    overflow = true;
-                    break;
-                }
-                near_buf[nn] = i as u32;
-                nn += 1;
-            }
-        }
-        let all: Vec<u32>;
-        let near: &[u32] = if overflow {
-            all = (0..self.segs.len() as u32).collect();
-            &all
-        } else {
-            &near_buf[..nn]
-        };
+        let mut walls = Vec::new();
+        let mut near = Vec::new();
+        self.walls.candidates(c, reach, &mut walls);
+        self.broad.candidates(c, reach, &mut near);
+        let me = (self.bodies.len() + id.index()) as u32;
+        near.retain(|&l| l != me);
         let wsum: f64 = model.ray_weights.iter().sum();
         for (k, o) in out.iter_mut().enumerate() {
             let (ol, dirs) = r.ir_geom[first + k];
@@ -576,13 +341,17 @@ impl World {
                 let ray = Ray::new(v32(origin), v32(rot(*d)));
                 let mut best = max as f32;
                 let mut hit = false;
-                for &si in near {
-                    if let Some(t) = self.segs[si as usize].seg.cast_local_ray(&ray, best, true) {
+                for &si in &walls {
+                    if let Some(t) =
+                        self.walls.segs[si as usize].seg.cast_local_ray(&ray, best, true)
+                    {
                         best = t;
                         hit = true;
                     }
                 }
-                self.cast_dynamic(&ray, origin, max, Some(id.0), &mut best, &mut hit);
+                for &leaf in &near {
+                    hit |= self.cast_leaf(leaf as usize, &ray, &mut best);
+                }
                 acc += w * model.response(hit.then_some(best as f64));
             }
             *o = acc / wsum;

@@ -208,6 +208,37 @@ fn spinning_in_place_rotates_at_axle_rate() {
     assert!((total - expected).abs() < 1e-6, "turned {total}, expected {expected}");
 }
 
+#[test]
+fn driving_a_circle_follows_the_closed_form_and_returns_to_start() {
+    // Constant wheel speeds 4 and 6 levels: v = 0.04 m/s, ω = 2·0.008/0.053 rad/s. The time step
+    // is chosen so that 2000 substeps make exactly one revolution.
+    let (v, w) = (5.0 * 0.008, 2.0 * 0.008 / khepera::AXLE);
+    let n = 2000;
+    let mut arena = ArenaConfig::rectangle(1.0, 1.0);
+    arena.physics.time_step = std::f64::consts::TAU / w / n as f64;
+    let mut world = World::new(&arena, 1).unwrap();
+    let start = Pose::new(0.5, 0.4, 0.3);
+    let id = world.add_robot(quiet(), start).unwrap();
+    world.set_motors(id, 4, 6);
+    let dt = world.time_step();
+    let mut worst: f64 = 0.0;
+    for k in 1..=n {
+        world.step();
+        let t = k as f64 * dt;
+        let ex = start.x + v / w * ((start.theta + w * t).sin() - start.theta.sin());
+        let ey = start.y - v / w * ((start.theta + w * t).cos() - start.theta.cos());
+        let p = world.robot(id).pose();
+        worst = worst.max((p.x - ex).abs()).max((p.y - ey).abs());
+        assert!(wrap_angle(p.theta - (start.theta + w * t)).abs() < 1e-9, "heading at step {k}");
+    }
+    // Explicit Euler would end ~1 mm outside the circle after one revolution here; the arc is exact
+    // up to rounding.
+    assert!(worst < 1e-9, "off the circle by {worst} m");
+    let p = world.robot(id).pose();
+    assert!((p.x - start.x).abs() < 1e-9 && (p.y - start.y).abs() < 1e-9, "{p:?}");
+    assert!(!world.in_contact(id) && world.collisions(id) == 0);
+}
+
 fn reactive_run(seed: u64, steps: usize) -> (Trajectory, u64) {
     let mut world = World::new(&ArenaConfig::default(), seed).unwrap();
     let id = world.add_robot_random(RobotSpec::khepera(), 0.01).unwrap();

@@ -1,0 +1,151 @@
+//! Broad phase for the things that move: a BVH (parry2d's [`Bvh`]) over the bounding circles of
+//! all bodies (leaves `0..n_bodies`) and robots (leaves `n_bodies..`), kept across substeps.
+//!
+//! Each leaf box is the bounding circle's box at the position the tree was built with, grown by
+//! [`DRIFT`]. The tree tracks how far any object has moved since (`drift`); while that stays
+//! within [`DRIFT`], every leaf box still contains its object's circle, so a query returns a
+//! superset of the objects it could touch and the exact test decides, as a scan over all
+//! objects would. Once something drifts further the tree is rebuilt ([`BroadPhase::refresh`]);
+//! robots cross 1 cm in about 15 substeps at a Khepera's top speed, bodies only when pushed.
+
+use crate::body::Body;
+use crate::geometry::DVec2;
+use crate::robot::Robot;
+use crate::walls::square_aabb;
+use parry2d::bounding_volume::Aabb;
+use parry2d::partitioning::{Bvh, BvhBuildStrategy, TraversalAction};
+use parry2d::query::{Ray, RayCast};
+
+/// How far (m) objects may move before the tree is rebuilt.
+pub(crate) const DRIFT: f64 = 0.01;
+
+#[derive(Clone, Debug, Default)]
+pub(crate) struct BroadPhase {
+    bvh: Bvh,
+    /// Centre of each leaf when the tree was built.
+    built_at: Vec<DVec2>,
+    n_bodies: usize,
+    /// Upper bound on any object's distance from its `built_at`.
+    drift: f64,
+    /// Body pairs (i < j, ascending) whose leaf boxes overlap: every pair that can be within
+    /// reach of each other while `drift <= DRIFT`.
+    body_pairs: Vec<(u32, u32)>,
+}
+
+impl BroadPhase {
+    /// Rebuilds the tree from the current poses.
+    pub fn rebuild(&mut self, bodies: &[Body], robots: &[Robot]) {
+        self.n_bodies = bodies.len();
+        self.built_at.clear();
+        let mut leaves: Vec<Aabb> = Vec::with_capacity(bodies.len() + robots.len());
+        for b in bodies {
+            self.built_at.push(b.pose.position());
+            leaves.push(square_aabb(b.pose.position(), b.bound_r + DRIFT));
+        }
+        for r in robots {
+            self.built_at.push(r.pose.position());
+            leaves.push(square_aabb(r.pose.position(), r.spec.radius + DRIFT));
+        }
+        self.bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &leaves);
+        self.drift = 0.0;
+        self.body_pairs.clear();
+        for (i, li) in leaves[..bodies.len()].iter().enumerate() {
+            let found = self
+                .bvh
+                .intersect_aabb(li)
+                .filter(|&j| (j as usize) > i && (j as usize) < bodies.len());
+            let start = self.body_pairs.len();
+            self.body_pairs.extend(found.map(|j| (i as u32, j)));
+            self.body_pairs[start..].sort_unstable();
+        }
+    }
+
+    /// Records that leaf `leaf` is now at `pos`.
+    #[inline]
+    pub fn moved(&mut self, leaf: usize, pos: DVec2) {
+        let d = pos.distance(self.built_at[leaf]);
+        if d > self.drift {
+            self.drift = d;
+        }
+    }
+
+    /// True while every leaf box still contains its object (queries are exact).
+    #[inline]
+    pub fn valid(&self) -> bool {
+        self.drift <= DRIFT
+    }
+
+    /// Rebuilds if the layout changed (objects added) or something drifted too far.
+    pub fn refresh(&mut self, bodies: &[Body], robots: &[Robot]) {
+        if !self.valid() || self.built_at.len() != bodies.len() + robots.len() {
+            self.rebuild(bodies, robots);
+        }
+    }
+
+    pub fn n_bodies(&self) -> usize {
+        self.n_bodies
+    }
+
+    pub fn body_pairs(&self) -> &[(u32, u32)] {
+        &self.body_pairs
+    }
+
+    /// Leaves, ascending, whose object may lie within the square of half-size `reach` around
+    /// `c` (while [`Self::valid`]).
+    pub fn candidates(&self, c: DVec2, reach: f64, out: &mut Vec<u32>) {
+        out.clear();
+        let q = square_aabb(c, reach);
+        out.extend(self.bvh.intersect_aabb(&q));
+        out.sort_unstable();
+    }
+
+    /// Visits every leaf whose box the ray enters within `*best`, letting `hit` shorten it.
+    pub fn cast_ray(&self, ray: &Ray, best: &mut f32, mut hit: impl FnMut(u32, &mut f32)) {
+        self.bvh.traverse(|node| {
+            if node.aabb().cast_local_ray(ray, *best, true).is_none() {
+                return TraversalAction::Prune;
+            }
+            if let Some(i) = node.leaf_data() {
+                hit(i, best);
+            }
+            TraversalAction::Continue
+        });
+    }
+}
+
+/// Walks a sorted candidate list in ascending order and, once [`Cursor::go_linear`] says the
+/// list may have become incomplete (something moved further than the broad phase allows for),
+/// continues with every index after the current one up to `end`. Either way the visited
+/// sequence contains every index an exhaustive ascending scan would act on, in the same order.
+pub(crate) struct Cursor {
+    k: usize,
+    linear_next: Option<usize>,
+    end: usize,
+}
+
+impl Cursor {
+    pub fn new(end: usize) -> Cursor {
+        Cursor { k: 0, linear_next: None, end }
+    }
+
+    pub fn next(&mut self, list: &[u32]) -> Option<usize> {
+        match &mut self.linear_next {
+            Some(i) => (*i < self.end).then(|| {
+                *i += 1;
+                *i - 1
+            }),
+            None => {
+                let v = *list.get(self.k)? as usize;
+                self.k += 1;
+                Some(v)
+            }
+        }
+    }
+
+    /// From now on visit every index after `current`.
+    pub fn go_linear(&mut self, current: usize) {
+        if self.linear_next.is_none() {
+            self.linear_next = Some(current + 1);
+        }
+    }
+}
