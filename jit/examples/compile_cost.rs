@@ -1,7 +1,7 @@
-//! Where the direct tier's compile time goes: `direct::compile` alone (bytes, no code
+//! Where the x86 tier's compile time goes: `x86::compile` alone (bytes, no code
 //! memory) against the evaluator's whole batch path (compile + load + free), per program,
 //! for 16-1024 effective instructions on both machines, one thread. Modes for profilers:
-//! `profile` (`direct::compile` only), `profile-batch` (the batch path) and `profile-call`
+//! `profile` (`x86::compile` only), `profile-batch` (the batch path) and `profile-call`
 //! (one fused call on N cases), each documented at its code below.
 //!
 //! `cargo run --release -p evojit-jit --example compile_cost`
@@ -11,7 +11,7 @@ use std::time::Duration;
 use evojit_engine::fitness::FitnessSpec;
 use evojit_engine::machine::Kind;
 use evojit_jit::bench::{Xoshiro256PlusPlus, bench_machine, effective_program, time_per_call};
-use evojit_jit::linear::direct;
+use evojit_jit::linear::x86;
 use evojit_jit::{Entry, JitEvaluator, JitValue};
 use rand::SeedableRng;
 
@@ -26,7 +26,9 @@ fn run<T: JitValue>(kind: Kind) {
         let slices: Vec<&[_]> = codes.iter().map(|c| c.as_slice()).collect();
         let bytes = time_per_call(budget, || {
             for c in &slices {
-                std::hint::black_box(direct::compile::<T>(c, &m, entry, 1, true, true));
+                std::hint::black_box(
+                    x86::compile::<T>(c, &m, entry, 1, true, true).expect("valid"),
+                );
             }
         }) / 32.0;
         // On one thread (as `evojit bench` measures), without the hand-off to a pool thread.
@@ -35,7 +37,7 @@ fn run<T: JitValue>(kind: Kind) {
             .install(|| time_per_call(budget, || drop(jit.compile::<T>(&m, &slices, entry))))
             / 32.0;
         println!(
-            "{kind:?} {len:>5} instr: direct::compile {:>7.2} us ({:>5.1} ns/instr), batch path {:>7.2} us",
+            "{kind:?} {len:>5} instr: x86::compile {:>7.2} us ({:>5.1} ns/instr), batch path {:>7.2} us",
             bytes * 1e6,
             bytes * 1e9 / len as f64,
             whole * 1e6
@@ -43,7 +45,7 @@ fn run<T: JitValue>(kind: Kind) {
     }
 }
 
-/// `-- profile`: only `direct::compile` at LEN (256) instructions and NGROUPS (1) groups (f32,
+/// `-- profile`: only `x86::compile` at LEN (256) instructions and NGROUPS (1) groups (f32,
 /// or i32 with `KIND=i32`)
 /// for SECS (3) seconds, or exactly ROUNDS rounds untimed (for cachegrind's exact counts).
 fn profile<T: JitValue>(kind: Kind) {
@@ -55,7 +57,9 @@ fn profile<T: JitValue>(kind: Kind) {
     let codes: Vec<_> = (0..32).map(|_| effective_program(&m, len, &mut rng)).collect();
     let round = || {
         for c in &codes {
-            std::hint::black_box(direct::compile::<T>(c, &m, entry, groups, true, true));
+            std::hint::black_box(
+                x86::compile::<T>(c, &m, entry, groups, true, true).expect("valid"),
+            );
         }
     };
     if let Some(n) = std::env::var("ROUNDS").ok().and_then(|s| s.parse::<usize>().ok()) {

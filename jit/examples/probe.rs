@@ -38,7 +38,8 @@ fn main() {
             &s,
             isa.default_call_conv(),
             isa.frontend_config(),
-        );
+        )
+        .expect("valid");
         println!("{}", ctx.func.display());
         ctx.set_disasm(true);
         let c = ctx.compile(&*isa, &mut ControlPlane::default()).unwrap();
@@ -60,7 +61,8 @@ fn main() {
             &s,
             isa.default_call_conv(),
             isa.frontend_config(),
-        );
+        )
+        .expect("valid");
         tb += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let c = ctx.compile(&*isa, &mut ControlPlane::default()).unwrap();

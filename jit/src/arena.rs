@@ -57,7 +57,7 @@ pub struct CodeBytes {
 /// The functions are laid out in one blob, defined as a single module function: one
 /// allocation per batch, and no `mprotect` with [`crate::recycle`]'s dual views. (Defining
 /// them one by one costs three system calls per function with cranelift-jit's default
-/// provider, ≈10 µs each: more than the direct tier needs to compile a function.) This works
+/// provider: more than the x86 tier needs to compile a function.) This works
 /// because the code is position independent, which also lets it run from another address
 /// than the one the module wrote it at.
 pub fn load_batch(

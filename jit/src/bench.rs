@@ -245,7 +245,7 @@ pub fn run(config: &BenchConfig) -> BenchReport {
     let start = Instant::now();
     let jit = JitEvaluator::new();
     let cranelift = JitEvaluator::with_settings(crate::JitSettings {
-        direct: false,
+        x86: false,
         ..crate::JitSettings::default()
     })
     .expect("host ISA");

@@ -15,6 +15,7 @@
 use evojit_engine::cases::Cases;
 use evojit_engine::fitness::{FitnessSpec, LaneSums, Metric};
 use evojit_engine::interp::Prepared;
+use evojit_engine::isa::Instr;
 use evojit_engine::machine::MachineSpec;
 use evojit_engine::program::Program;
 
@@ -60,50 +61,76 @@ pub fn check<T: JitValue>(
     program: &Program,
     cases: &Cases<T>,
 ) -> Result<(), String> {
-    let code = program.effective(machine).map_err(|e| format!("invalid program: {e}"))?;
-    let prepared = Prepared::<T>::new(&code, machine);
+    check_batch(jit, machine, std::slice::from_ref(program), cases)
+}
+
+/// Checks (valid) programs on `cases` (which need a target column), compiled together: one
+/// batch per entry (predict and the three fused reductions), as evaluators compile a
+/// generation. A fuzz input that carries many programs pays for loading code once per batch
+/// rather than once per program. `Err` names the first program that disagrees.
+pub fn check_batch<T: JitValue>(
+    jit: &JitEvaluator,
+    machine: &MachineSpec,
+    programs: &[Program],
+    cases: &Cases<T>,
+) -> Result<(), String> {
+    let codes = programs
+        .iter()
+        .map(|p| p.effective(machine))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| format!("invalid program: {e}"))?;
+    let refs: Vec<&[Instr]> = codes.iter().map(Vec::as_slice).collect();
+    let at = |k: usize, e: String| {
+        if programs.len() == 1 { e } else { format!("program {k} of {}: {e}", programs.len()) }
+    };
+    let prepared: Vec<Prepared<T>> = codes.iter().map(|c| Prepared::<T>::new(c, machine)).collect();
     let n_out = machine.outputs.len();
-    let mut scalar = vec![vec![T::default(); cases.len()]; n_out];
-    let mut batched = scalar.clone();
-    prepared.predict_scalar(cases, &mut scalar);
-    prepared.predict_batched(cases, &mut batched);
-    if !same_cols(&scalar, &batched) {
-        return Err(format!("interpreters disagree: scalar {scalar:?} batched {batched:?}"));
-    }
-    let compiled = jit
-        .compile::<T>(machine, &[&code], Entry::Predict)
-        .ok_or("compilation failed")?
-        .pop()
-        .expect("one program");
-    let jit_out = compiled.predict(cases);
-    if !same_cols(&scalar, &jit_out) {
-        let (o, c) = first_diff(&scalar, &jit_out);
-        return Err(format!(
-            "predict differs at output {o} case {c}: interp {:?} ({:#x}) jit {:?} ({:#x}) inputs {:?}",
-            scalar[o][c],
-            scalar[o][c].bits(),
-            jit_out[o][c],
-            jit_out[o][c].bits(),
-            cases.row(c)
-        ));
-    }
-    for spec in SPECS {
-        let s = prepared.sums_scalar(cases, &spec);
-        let b = prepared.sums_batched(cases, &spec);
-        if !same_sums(&s, &b) {
-            return Err(format!("interpreter sums disagree ({spec:?}): {s:?} vs {b:?}"));
-        }
-        let fused = jit
-            .compile::<T>(machine, &[&code], Entry::Fused(spec.terms()))
-            .ok_or("compilation failed")?
-            .pop()
-            .expect("one program");
-        let j = fused.sums(cases);
-        if !same_sums(&s, &j) {
-            return Err(format!(
-                "fused sums differ ({spec:?}): interp {:?} jit {:?}",
-                s.sums, j.sums
+    let predicted = jit.compile::<T>(machine, &refs, Entry::Predict).ok_or("compilation failed")?;
+    for (k, (prepared, compiled)) in prepared.iter().zip(&predicted).enumerate() {
+        let mut scalar = vec![vec![T::default(); cases.len()]; n_out];
+        let mut batched = scalar.clone();
+        prepared.predict_scalar(cases, &mut scalar);
+        prepared.predict_batched(cases, &mut batched);
+        if !same_cols(&scalar, &batched) {
+            return Err(at(
+                k,
+                format!("interpreters disagree: scalar {scalar:?} batched {batched:?}"),
             ));
+        }
+        let jit_out = compiled.predict(cases);
+        if !same_cols(&scalar, &jit_out) {
+            let (o, c) = first_diff(&scalar, &jit_out);
+            return Err(at(
+                k,
+                format!(
+                    "predict differs at output {o} case {c}: interp {:?} ({:#x}) jit {:?} ({:#x}) inputs {:?}",
+                    scalar[o][c],
+                    scalar[o][c].bits(),
+                    jit_out[o][c],
+                    jit_out[o][c].bits(),
+                    cases.row(c)
+                ),
+            ));
+        }
+    }
+    drop(predicted);
+    for spec in SPECS {
+        let fused = jit
+            .compile::<T>(machine, &refs, Entry::Fused(spec.terms()))
+            .ok_or("compilation failed")?;
+        for (k, (prepared, compiled)) in prepared.iter().zip(&fused).enumerate() {
+            let s = prepared.sums_scalar(cases, &spec);
+            let b = prepared.sums_batched(cases, &spec);
+            if !same_sums(&s, &b) {
+                return Err(at(k, format!("interpreter sums disagree ({spec:?}): {s:?} vs {b:?}")));
+            }
+            let j = compiled.sums(cases);
+            if !same_sums(&s, &j) {
+                return Err(at(
+                    k,
+                    format!("fused sums differ ({spec:?}): interp {:?} jit {:?}", s.sums, j.sums),
+                ));
+            }
         }
     }
     Ok(())
@@ -118,6 +145,21 @@ fn first_diff<T: JitValue>(a: &[Vec<T>], b: &[Vec<T>]) -> (usize, usize) {
         }
     }
     (0, 0)
+}
+
+/// Splits raw genome bytes into `count` programs of (nearly) equal length, each word repaired
+/// for `machine` ([`program_from_bytes`]); fewer if there are fewer words than `count`.
+pub fn programs_from_bytes(bytes: &[u8], machine: &MachineSpec, count: usize) -> Vec<Program> {
+    let words = bytes.len() / 4;
+    let count = count.clamp(1, words.max(1));
+    (0..count)
+        .map(|k| {
+            program_from_bytes(
+                &bytes[4 * (k * words / count)..4 * ((k + 1) * words / count)],
+                machine,
+            )
+        })
+        .collect()
 }
 
 /// Builds a program from raw genome bytes: 4 bytes per word, each repaired for `machine`.

@@ -1,8 +1,8 @@
-//! evojit's native-code backends: Cranelift, plus a direct x86-64 tier for the common case.
+//! evojit's native-code backends: Cranelift, plus a x86 tier for the common case.
 //!
 //! * [`linear`]: linear register-machine programs → one SIMD loop per program over all
 //!   fitness cases, with the fitness reduction fused in, bit-identical to the interpreter.
-//!   Two code generators produce the same function: [`linear::direct`] (one pass, x86-64
+//!   Two code generators produce the same function: [`linear::x86`] (one pass, x86-64
 //!   AVX2, the vector operations) and [`linear::codegen`] (Cranelift IR, every operation).
 //! * [`arena`]: code memory shared by all backends (one module per batch, freed when the
 //!   last function compiled into it is dropped); [`recycle`]: the pool of code mappings
@@ -17,8 +17,8 @@
 //! * Only effective instructions are compiled; registers that do not depend on an input are
 //!   constant-folded with the engine's own `Value::apply` (bit-exact by construction).
 //! * One function per program loops over all cases, `groups` vectors of cases per iteration:
-//!   i32x4 / f32x4 in Cranelift code, 8-lane ymm in the direct tier (Cranelift's x86 backend
-//!   has no 256-bit vectors; the direct tier is our own encoder, and on AVX-512VL hosts
+//!   i32x4 / f32x4 in Cranelift code, 8-lane ymm in the x86 tier (Cranelift's x86 backend
+//!   has no 256-bit vectors; the x86 tier is our own encoder, and on AVX-512VL hosts
 //!   also uses ymm16..31). The remainder runs through the same code on a zero-padded block
 //!   (so the tail is still JIT code).
 //! * Two entries: predict (writes every output column) and fused fitness (adds |f−y|, (f−y)²
@@ -28,15 +28,11 @@
 //!   pointer table in the argument block), laid out in one blob in one `JITModule` per
 //!   batch, freed when its last program is dropped.
 //!
-//! ## Measured (Intel Xeon with AVX-512, 2 cores shared; `evojit bench`, 2026-12-16)
+//! ## Performance
 //!
-//! 256 instructions, fused scaled MSE, one thread: the direct tier compiles a program in
-//! ≈7-12 µs including loading (0.6-0.7 µs at 16 instructions; Cranelift: ≈0.5-0.8 ms f32,
-//! 1.2-3 ms i32) and runs at ≈17-19 GPops/s on f32 `+ − × ÷` (the divider's ceiling here is
-//! ≈22) and ≈29-38 on i32 at 10k cases (the batched interpreter: ≈2.6-3.2 and ≈2.3-2.4), so
-//! compiling pays from ≈4-65 measured cases on, depending on length and machine (see
-//! [`linear::evaluator::DIRECT_MODEL_F32`]).
-//! The README's Performance section has the full table and the AMD EPYC figures.
+//! Measured figures (compile µs, GPops/s, break-even case counts, per machine and date) and
+//! the commands that measure them are in `docs/performance.md`; the fitted break-even models
+//! ([`linear::evaluator::X86_MODEL_F32`] and the others) point there for their data.
 
 use std::sync::Arc;
 

@@ -2,8 +2,8 @@
 //!
 //! GP compiles a batch of programs every generation and frees an older one. With
 //! cranelift-jit's `ArenaMemoryProvider` each batch is an `mmap`, two `mprotect`s and a
-//! `munmap`, and every page written first takes a page fault (≈1 µs each on these VMs, ≈20 %
-//! of the whole batch path at 1024 instructions; `--example compile_cost`). This provider
+//! `munmap`, and every page written first takes a page fault (a fifth of the whole batch path
+//! at 1024 instructions when measured: `docs/performance.md`). This provider
 //! takes its mapping from a process-wide pool of mappings that freed batches gave back,
 //! whose pages stay faulted in. The pool is bounded, so resident memory stays flat however
 //! many generations run.
@@ -11,11 +11,16 @@
 //! A mapping is two views of one `memfd`: code is written through a read-write view and
 //! runs from a read-execute one, so neither finalizing nor recycling a batch changes a
 //! protection. (An `mprotect` pair per batch, with the TLB shootdowns it takes on a
-//! multi-threaded process, was 15-25 % of the batch path at 16 instructions.) Where the host
+//! multi-threaded process, was a large part of the batch path for short programs.) Where the host
 //! refuses the second view, a mapping is one view whose protection `finalize` and `release`
 //! flip, as before. The price is W^X: a writable alias of executable code exists while a
 //! batch lives (as in other dual-mapping JITs); both views are excluded from forked children
 //! (`MADV_DONTFORK`), so a child cannot write into its parent's code.
+//!
+//! Freed code does not stay runnable: a mapping going back to the pool has every byte its
+//! batch wrote overwritten with `int3` traps (and a single-view mapping is no longer
+//! executable at all), so a stale function pointer traps rather than running old code. That
+//! costs one `memset` of the batch's code per batch, next to the copy that wrote it.
 //!
 //! Only functions are placed here (the linear backend defines no data objects), and only on
 //! x86-64, whose instruction fetch is coherent with data writes, also through another
@@ -41,6 +46,8 @@ use region::Protection;
 const MIN_MAPPING: usize = 64 << 10;
 /// The pool keeps at most this many bytes of free mappings; larger surpluses are unmapped.
 const POOL_BYTES: usize = 64 << 20;
+/// The x86 breakpoint instruction: what freed code memory is filled with.
+const INT3: u8 = 0xCC;
 
 /// One mapping, writable (through `rw`) whenever it is in the pool.
 enum Mapping {
@@ -215,17 +222,31 @@ impl RecyclingProvider {
         self.mapping.as_ref().map_or(0, Mapping::exec_offset)
     }
 
-    /// Gives the mapping back to the pool (writable again), or unmaps it if the pool is
-    /// full or the protection cannot be changed.
-    fn release(&mut self) {
-        let Some(m) = self.mapping.take() else { return };
+    /// The mapping, made harmless for the pool: writable again (single view), and every byte
+    /// code was written to overwritten with `int3`, so that a stale pointer into freed code
+    /// traps instead of running whatever the bytes were (with dual views the read-execute
+    /// view stays mapped while pooled, and now holds only traps). `None` (unmapped) if the
+    /// protection cannot be changed.
+    fn retire(&mut self) -> Option<Mapping> {
+        let m = self.mapping.take()?;
         if let Mapping::Single(a) = &m {
             let p = a.as_ptr::<u8>().cast_mut();
             // SAFETY: the mapping is ours; nothing runs from it any more (see `free_memory`).
             if unsafe { region::protect(p, a.len(), Protection::READ_WRITE) }.is_err() {
-                return;
+                return None;
             }
         }
+        // SAFETY: the first `used` bytes (at most the mapping's length, see `allocate`) are
+        // writable through `ptr()`, and no function in them can run any more.
+        unsafe { m.ptr().write_bytes(INT3, self.used.min(m.len())) };
+        self.used = 0;
+        Some(m)
+    }
+
+    /// Gives the mapping back to the pool ([`Self::retire`]d), or unmaps it if the pool is
+    /// full or the protection cannot be changed.
+    fn release(&mut self) {
+        let Some(m) = self.retire() else { return };
         if let Ok(mut pool) = POOL.lock()
             && pool.iter().map(Mapping::len).sum::<usize>() + m.len() <= POOL_BYTES
         {
@@ -316,6 +337,42 @@ mod tests {
         assert!(len >= MIN_MAPPING && len.is_power_of_two());
         assert!(b.allocate(len, 1, JITMemoryKind::Executable).is_err(), "bounded");
         assert!(b.allocate(1, 1, JITMemoryKind::Writable).is_err(), "functions only");
+    }
+
+    /// A retired mapping reads back as traps wherever code was, through the view code runs
+    /// from; a single-view mapping is also no longer executable (its protection, per
+    /// /proc/self/maps).
+    #[test]
+    fn freed_code_is_overwritten_with_traps() {
+        let mut p = RecyclingProvider::new(1000).expect("maps");
+        let w = p.allocate(300, 16, JITMemoryKind::Executable).expect("room");
+        // SAFETY: 300 writable bytes at w.
+        unsafe { w.write_bytes(0xC3, 300) };
+        p.finalize(BranchProtection::None).expect("finalizes");
+        let run = (w as usize).wrapping_add_signed(p.exec_offset()) as *const u8;
+        let m = p.retire().expect("retires");
+        let base = m.ptr().wrapping_offset(m.exec_offset()) as *const u8;
+        assert_eq!(run, base, "the first allocation starts the mapping");
+        // SAFETY: the whole mapping stays readable through the run view while `m` lives.
+        let bytes = unsafe { std::slice::from_raw_parts(base, 300) };
+        assert!(bytes.iter().all(|&b| b == INT3), "code overwritten with int3");
+        if let Mapping::Single(a) = &m {
+            let perms = protection_of(a.as_ptr::<u8>() as usize).expect("mapped");
+            assert!(!perms.contains('x'), "pooled single view is not executable: {perms}");
+        }
+        drop(m);
+    }
+
+    /// The permissions (`rwxp`) of the mapping holding `addr`, from /proc/self/maps.
+    fn protection_of(addr: usize) -> Option<String> {
+        let maps = std::fs::read_to_string("/proc/self/maps").ok()?;
+        maps.lines().find_map(|l| {
+            let mut f = l.split_whitespace();
+            let (lo, hi) = f.next()?.split_once('-')?;
+            let (lo, hi) =
+                (usize::from_str_radix(lo, 16).ok()?, usize::from_str_radix(hi, 16).ok()?);
+            (lo..hi).contains(&addr).then(|| f.next().map(str::to_owned))?
+        })
     }
 
     /// Code written where `allocate` points runs at `exec_offset` from there, also after its

@@ -26,20 +26,20 @@ pub struct JitSettings {
     pub reload_inputs: bool,
     /// Materialise splatted constants at every use instead of once per iteration (same trade).
     pub rematerialize_constants: bool,
-    /// Compile with the direct x86-64 tier (`linear::direct`) whenever it supports the program
+    /// Compile with the x86 tier (`linear::x86`) whenever it supports the program
     /// and the host, and with Cranelift otherwise.
-    pub direct: bool,
-    /// Interleaved groups of vectors in direct-tier code (1-4). One group compiles fastest
+    pub x86: bool,
+    /// Interleaved groups of vectors in x86-tier code (1-4). One group compiles fastest
     /// (small case counts); more hide latency (see [`JitSettings::interleaved`]).
-    pub direct_groups: usize,
+    pub x86_groups: usize,
     /// 256-bit (ymm, 8 cases per vector) rather than 128-bit (xmm, 4 cases) vectors in
-    /// direct-tier code: the same code size and compile time for twice the cases per
-    /// instruction (`cargo run --release -p evojit-jit --example direct_groups`).
-    pub direct_wide: bool,
-    /// Let direct-tier code use vector registers 16..31 (EVEX encodings) where the host has
+    /// x86-tier code: the same code size and compile time for twice the cases per
+    /// instruction (`cargo run --release -p evojit-jit --example x86_groups`).
+    pub x86_wide: bool,
+    /// Let x86-tier code use vector registers 16..31 (EVEX encodings) where the host has
     /// AVX-512VL: then up to 29 writable registers across all groups get a register each
     /// (4 groups of the default machines) instead of being allocated and spilled.
-    pub direct_evex: bool,
+    pub x86_evex: bool,
 }
 
 impl Default for JitSettings {
@@ -51,10 +51,10 @@ impl Default for JitSettings {
             groups: 2,
             reload_inputs: false,
             rematerialize_constants: false,
-            direct: true,
-            direct_groups: 1,
-            direct_wide: true,
-            direct_evex: true,
+            x86: true,
+            x86_groups: 1,
+            x86_wide: true,
+            x86_evex: true,
         }
     }
 }
@@ -70,19 +70,18 @@ pub enum IsaError {
 
 impl JitSettings {
     /// The setting for very large case counts, where run time dominates compile time:
-    /// backtracking register allocation and 4 interleaved groups (≈1.5× faster code, ≈4×
-    /// slower compilation; see the crate docs for measurements).
+    /// backtracking register allocation and 4 interleaved groups (faster code, slower
+    /// compilation; measurements in `docs/performance.md`).
     pub fn tuned() -> JitSettings {
-        JitSettings { single_pass: false, groups: 4, direct_groups: 4, ..JitSettings::default() }
+        JitSettings { single_pass: false, groups: 4, x86_groups: 4, ..JitSettings::default() }
     }
 
-    /// The settings for larger case counts: direct-tier code with `groups` interleaved
-    /// groups of vectors. At 256 instructions on ymm, 2 groups run f32 `+ − × ÷` ≈1.55× and
-    /// 4 groups ≈2.3× as fast as 1, for ≈1.5× and ≈2.9× the compile time; i32 gains ≈1.35×
-    /// from 2 groups and ≈1.5× from 4 (`cargo run --release -p evojit-jit --example
-    /// direct_groups`, with registers 16..31 on an AVX-512 host).
+    /// The settings for larger case counts: x86-tier code with `groups` interleaved
+    /// groups of vectors, which run faster per case for a longer compile
+    /// (`cargo run --release -p evojit-jit --example x86_groups`; figures in
+    /// `docs/performance.md`).
     pub fn interleaved(groups: usize) -> JitSettings {
-        JitSettings { direct_groups: groups, ..JitSettings::default() }
+        JitSettings { x86_groups: groups, ..JitSettings::default() }
     }
 
     /// The host ISA with these settings (native CPU features: SSE4.1 is needed for `pmulld`).

@@ -5,15 +5,28 @@
 //! case counts 0..=37 exercise the SIMD body and the padded tail, plus some larger counts.
 //! Every op of each machine is enabled. Each proptest case checks predict and the three fused
 //! reductions (see `evojit_jit::diff::check`).
+//!
+//! A failing input is saved (proptest failure persistence) to
+//! `tests/proptest-regressions/tests/differential.txt`, which is committed: every later run
+//! replays it first. The x86 tier's AVX2 paths (VEX, registers 0..15) are tested on every
+//! x86-64 host; its AVX-512VL paths (EVEX, registers 16..31) only where the CPU has them,
+//! detected at run time: `x86_tier_paths_on_this_host` says on stderr which ran.
 
+use std::io::Write;
 use std::sync::LazyLock;
 
 use evojit_engine::isa::{self, Instr, Op, Operand};
 use evojit_engine::machine::{Kind, MachineSpec};
 use evojit_engine::{Cases, Program};
-use evojit_jit::linear::direct;
+use evojit_jit::linear::x86;
 use evojit_jit::{JitEvaluator, JitSettings, diff};
 use proptest::prelude::*;
+use proptest::test_runner::{FailurePersistence, FileFailurePersistence};
+
+/// Saves failing inputs beside the crate (`tests/proptest-regressions/`), to be committed.
+fn persistence() -> Option<Box<dyn FailurePersistence>> {
+    Some(Box::new(FileFailurePersistence::SourceParallel("proptest-regressions")))
+}
 
 static JIT: LazyLock<JitEvaluator> = LazyLock::new(JitEvaluator::new);
 
@@ -22,20 +35,20 @@ static JIT: LazyLock<JitEvaluator> = LazyLock::new(JitEvaluator::new);
 static VARIANTS: LazyLock<Vec<JitEvaluator>> = LazyLock::new(|| {
     let d = JitSettings::default();
     [
-        JitSettings { direct: false, ..d.clone() },
-        JitSettings { direct_groups: 1, ..d.clone() },
-        JitSettings { direct_groups: 3, ..d.clone() },
-        JitSettings { direct_groups: 4, ..d.clone() },
-        JitSettings { direct_wide: false, ..d.clone() },
-        JitSettings { direct_wide: false, direct_groups: 2, ..d.clone() },
-        JitSettings { direct_wide: false, direct_groups: 4, ..d.clone() },
-        JitSettings { direct_groups: 2, ..d.clone() },
+        JitSettings { x86: false, ..d.clone() },
+        JitSettings { x86_groups: 1, ..d.clone() },
+        JitSettings { x86_groups: 3, ..d.clone() },
+        JitSettings { x86_groups: 4, ..d.clone() },
+        JitSettings { x86_wide: false, ..d.clone() },
+        JitSettings { x86_wide: false, x86_groups: 2, ..d.clone() },
+        JitSettings { x86_wide: false, x86_groups: 4, ..d.clone() },
+        JitSettings { x86_groups: 2, ..d.clone() },
         // Without registers 16..31 (an AVX2-only host), machines with more than 14
         // writable registers in all groups take the allocator.
-        JitSettings { direct_evex: false, direct_groups: 1, ..d.clone() },
-        JitSettings { direct_evex: false, direct_groups: 2, ..d.clone() },
-        JitSettings { direct_evex: false, direct_groups: 3, ..d.clone() },
-        JitSettings { direct_evex: false, direct_groups: 4, ..d.clone() },
+        JitSettings { x86_evex: false, x86_groups: 1, ..d.clone() },
+        JitSettings { x86_evex: false, x86_groups: 2, ..d.clone() },
+        JitSettings { x86_evex: false, x86_groups: 3, ..d.clone() },
+        JitSettings { x86_evex: false, x86_groups: 4, ..d.clone() },
         JitSettings::tuned(),
         JitSettings { groups: 1, ..d.clone() },
         JitSettings { groups: 4, ..d.clone() },
@@ -189,7 +202,7 @@ fn floats() -> BoxedStrategy<f32> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2500, max_shrink_iters: 2000, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 2500, max_shrink_iters: 2000, failure_persistence: persistence(), ..ProptestConfig::default() })]
 
     #[test]
     fn jit_matches_interpreter_i32((m, p, cases) in scenario::<i32>(Kind::I32, ints)) {
@@ -205,7 +218,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 400, max_shrink_iters: 2000, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 400, max_shrink_iters: 2000, failure_persistence: persistence(), ..ProptestConfig::default() })]
 
     #[test]
     fn settings_variants_match_interpreter_i32(v in 0..17usize, (m, p, cases) in scenario::<i32>(Kind::I32, ints)) {
@@ -220,44 +233,91 @@ proptest! {
     }
 }
 
-/// The direct tier must really have compiled the program under test: these machines use its
+/// The x86 tier must really have compiled the program under test: these machines use its
 /// operations only, and it runs on every x86-64 CI machine (AVX2).
-fn assert_direct<T: evojit_jit::JitValue>(m: &MachineSpec, p: &Program) {
+fn assert_x86<T: evojit_jit::JitValue>(m: &MachineSpec, p: &Program) {
     let code = p.effective(m).expect("valid");
-    assert!(direct::host_supported(), "the direct tier needs x86-64 + AVX2");
+    assert!(x86::host_supported(), "the x86 tier needs x86-64 + AVX2");
     assert!(
-        direct::supports::<T>(&code, m, evojit_jit::Entry::Predict),
-        "program outside the direct tier: {code:?}"
+        x86::supports::<T>(&code, m, evojit_jit::Entry::Predict),
+        "program outside the x86 tier: {code:?}"
     );
+    assert_eq!(JIT.tier::<T>(m, &code, evojit_jit::Entry::Predict), evojit_jit::linear::Tier::X86);
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, max_shrink_iters: 2000, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 2000, max_shrink_iters: 2000, failure_persistence: persistence(), ..ProptestConfig::default() })]
 
-    /// Long programs over many registers, so that the direct tier's allocator spills.
+    /// Long programs over many registers, so that the x86 tier's allocator spills.
     #[test]
-    fn direct_tier_matches_interpreter_i32((m, p, cases) in scenario_with::<i32>(Kind::I32, Some(direct::ops(Kind::I32)), 1..=16, 0..=160, ints)) {
-        assert_direct::<i32>(&m, &p);
+    fn x86_tier_matches_interpreter_i32((m, p, cases) in scenario_with::<i32>(Kind::I32, Some(x86::ops(Kind::I32)), 1..=16, 0..=160, ints)) {
+        assert_x86::<i32>(&m, &p);
         let r = diff::check(&JIT, &m, &p, &cases);
         prop_assert!(r.is_ok(), "{}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
     }
 
     #[test]
-    fn direct_tier_matches_interpreter_f32((m, p, cases) in scenario_with::<f32>(Kind::F32, Some(direct::ops(Kind::F32)), 1..=16, 0..=160, floats)) {
-        assert_direct::<f32>(&m, &p);
+    fn x86_tier_matches_interpreter_f32((m, p, cases) in scenario_with::<f32>(Kind::F32, Some(x86::ops(Kind::F32)), 1..=16, 0..=160, floats)) {
+        assert_x86::<f32>(&m, &p);
         let r = diff::check(&JIT, &m, &p, &cases);
         prop_assert!(r.is_ok(), "{}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
     }
 
     #[test]
-    fn direct_tier_groups_match_interpreter_f32(v in 1..12usize, (m, p, cases) in scenario_with::<f32>(Kind::F32, Some(direct::ops(Kind::F32)), 1..=16, 0..=160, floats)) {
+    fn x86_tier_groups_match_interpreter_f32(v in 1..12usize, (m, p, cases) in scenario_with::<f32>(Kind::F32, Some(x86::ops(Kind::F32)), 1..=16, 0..=160, floats)) {
+        assert_x86::<f32>(&m, &p);
         let r = diff::check(&VARIANTS[v], &m, &p, &cases);
         prop_assert!(r.is_ok(), "variant {v}: {}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
     }
 
     #[test]
-    fn direct_tier_groups_match_interpreter_i32(v in 1..12usize, (m, p, cases) in scenario_with::<i32>(Kind::I32, Some(direct::ops(Kind::I32)), 1..=16, 0..=160, ints)) {
+    fn x86_tier_groups_match_interpreter_i32(v in 1..12usize, (m, p, cases) in scenario_with::<i32>(Kind::I32, Some(x86::ops(Kind::I32)), 1..=16, 0..=160, ints)) {
+        assert_x86::<i32>(&m, &p);
         let r = diff::check(&VARIANTS[v], &m, &p, &cases);
         prop_assert!(r.is_ok(), "variant {v}: {}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
     }
+}
+
+/// Which of the x86 tier's register paths this host runs, said on stderr where every run's
+/// log shows it (written to the stream directly, outside the test harness's capture), and
+/// checked: a machine whose 4 groups need more than 14 vector registers gets EVEX code (with
+/// registers 16..31) exactly when the host has AVX-512VL, and VEX code with the allocator
+/// otherwise; both compute the interpreter's values (the property tests above run both
+/// through `VARIANTS`).
+#[test]
+fn x86_tier_paths_on_this_host() {
+    assert!(x86::host_supported(), "the x86 tier needs x86-64 + AVX2");
+    let evex = x86::evex_supported();
+    let mut m = machine(Kind::F32, 6, 2, 1);
+    m.ops = x86::ops(Kind::F32).to_vec();
+    // 6 calculation registers + 1 output = 7 writable, × 4 groups = 28 registers.
+    let code: Vec<Instr> = (0..7u8)
+        .map(|r| Instr { op: Op::Mul, dst: r, src1: 7, src2: Operand::Reg(8) })
+        .chain((0..6u8).map(|r| Instr { op: Op::Add, dst: 6, src1: 6, src2: Operand::Reg(r) }))
+        .collect();
+    let entry = evojit_jit::Entry::Predict;
+    let compile = |evex| x86::compile::<f32>(&code, &m, entry, 4, true, evex).unwrap().unwrap();
+    let (with, without) = (compile(true).bytes, compile(false).bytes);
+    assert_eq!(with != without, evex, "EVEX code exactly where the host has AVX-512VL");
+    let p = Program::new(code.iter().map(isa::encode).collect());
+    let cases = Cases::new(
+        vec![(0..40).map(|k| k as f32 * 0.25).collect(), (0..40).map(|k| 1.0 - k as f32).collect()],
+        (0..40).map(|k| k as f32).collect(),
+    )
+    .expect("equal columns");
+    for s in [true, false] {
+        let settings = JitSettings { x86_groups: 4, x86_evex: s, ..JitSettings::default() };
+        let jit = JitEvaluator::with_settings(settings).expect("host ISA");
+        diff::check(&jit, &m, &p, &cases).expect("matches the interpreter");
+    }
+    let avx512 = if evex {
+        "tested (host has avx512f+vl+dq)"
+    } else {
+        "SKIPPED: this host lacks avx512f/avx512vl/avx512dq, so only the AVX2 paths ran"
+    };
+    let _ = writeln!(
+        std::io::stderr(),
+        "differential: x86 tier AVX2 paths (VEX, registers 0..15): tested; \
+         AVX-512VL paths (EVEX, registers 16..31): {avx512}"
+    );
 }

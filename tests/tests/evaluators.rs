@@ -113,8 +113,8 @@ fn auto_counts_deterministic_decisions() {
         !default.should_compile(Kind::I32, cl, 256, 10_000)
             && default.should_compile(Kind::I32, cl, 256, 20_000)
     );
-    // The direct tier compiles so much faster that it pays from a few dozen cases on.
-    let d = Tier::Direct;
+    // The x86 tier compiles so much faster that it pays from a few dozen cases on.
+    let d = Tier::X86;
     assert!(
         !default.should_compile(Kind::F32, d, 256, 50)
             && default.should_compile(Kind::F32, d, 256, 100)
@@ -129,12 +129,49 @@ fn auto_counts_deterministic_decisions() {
     );
 }
 
+/// Each kind is really that backend: named so, and the statistics say which path scored the
+/// programs (the interpreter interprets, the JIT compiles, auto compiles only where it pays),
+/// with the interpreter's scores everywhere.
 #[test]
 fn factory_builds_every_backend() {
+    let m = bench_machine(Kind::F32);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
+    let programs: Vec<Program> = (0..3)
+        .map(|_| {
+            Program::new(effective_program(&m, 64, &mut rng).iter().map(isa::encode).collect())
+        })
+        .collect();
+    let refs: Vec<&Program> = programs.iter().collect();
+    let spec = FitnessSpec::scaled_mse();
+    let (few, many): (Cases<f32>, Cases<f32>) =
+        (random_cases(&m, 3, &mut rng), random_cases(&m, 5000, &mut rng));
+    let want =
+        |c: &Cases<f32>| Interpreter::default().score(&m, &refs, c, &TargetStats::of(c), &spec);
     for kind in [BackendKind::Interp, BackendKind::Jit, BackendKind::Auto] {
         let e = evaluator::<f32>(kind);
-        let i = evaluator::<i32>(kind);
-        assert_eq!(e.name(), i.name());
+        assert_eq!(e.name(), kind.name());
+        assert_eq!(evaluator::<i32>(kind).name(), kind.name());
+        for cases in [&few, &many] {
+            let before = e.stats();
+            let got = e.score(&m, &refs, cases, &TargetStats::of(cases), &spec);
+            assert!(same_scores(&got, &want(cases)), "{kind:?} on {} cases", cases.len());
+            let after = e.stats();
+            let compiled = after.compiled - before.compiled;
+            let interpreted = after.interpreted - before.interpreted;
+            let expect_compiled = match kind {
+                BackendKind::Interp => false,
+                BackendKind::Jit => true,
+                // 64 instructions pay for compiling on 5000 cases, not on 3.
+                BackendKind::Auto => cases.len() > 3,
+            };
+            let n = refs.len() as u64;
+            assert_eq!(
+                (compiled, interpreted),
+                if expect_compiled { (n, 0) } else { (0, n) },
+                "{kind:?} on {} cases",
+                cases.len()
+            );
+        }
     }
 }
 
@@ -145,7 +182,7 @@ fn factory_builds_every_backend() {
 fn ladder_weighs_compile_time_against_all_calls() {
     let jit = JitEvaluator::new();
     let groups = |cases: usize, calls: usize| {
-        jit.compiler_for(Kind::F32, cases, calls).settings().direct_groups
+        jit.compiler_for(Kind::F32, cases, calls).settings().x86_groups
     };
     assert_eq!(groups(10, 1), 1);
     assert_eq!(groups(10, 1 << 20), 1, "a 10-case call runs one 8-case block and a tail");

@@ -1,4 +1,4 @@
-//! What both code generators ([`super::codegen`], [`super::direct`]) derive from effective code
+//! What both code generators ([`super::codegen`], [`super::x86`]) derive from effective code
 //! before emitting anything: which input columns it reads, and compile-time constant folding.
 //! One definition, so the two tiers cannot disagree on what is constant.
 

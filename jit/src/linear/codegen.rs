@@ -333,8 +333,29 @@ impl<T: JitValue> Gen<'_, '_, T> {
     }
 }
 
-/// Builds the function for `code` (effective instructions of a program valid on `machine`).
+/// Builds the function for `code` (effective instructions of a program on `machine`), after
+/// validating the machine, the code and `settings.groups` ([`super::validate`]).
+#[allow(clippy::too_many_arguments)]
 pub fn build<T: JitValue>(
+    func: &mut Function,
+    fctx: &mut FunctionBuilderContext,
+    code: &[Instr],
+    machine: &MachineSpec,
+    entry: Entry,
+    settings: &crate::settings::JitSettings,
+    call_conv: CallConv,
+    frontend: cranelift_codegen::isa::TargetFrontendConfig,
+) -> Result<(), super::validate::InvalidCode> {
+    super::validate::check_groups("groups", settings.groups)?;
+    super::validate::check_codes(&[code], machine, T::KIND)?;
+    build_unchecked::<T>(func, fctx, code, machine, entry, settings, call_conv, frontend);
+    Ok(())
+}
+
+/// [`build`] without validation, for callers that validated a whole batch already (it may
+/// panic on invalid input, and the IR would address columns that do not exist).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn build_unchecked<T: JitValue>(
     func: &mut Function,
     fctx: &mut FunctionBuilderContext,
     code: &[Instr],

@@ -24,11 +24,13 @@ use evojit_engine::program::Program;
 use rayon::prelude::*;
 
 use super::codegen::{self, Args, Entry, JitValue, WIDTH};
+use super::validate::{self, InvalidCode};
 use crate::arena::{self, CodeBatch, CodeBytes};
 use crate::settings::{Isa, IsaError, JitSettings};
 
-/// Why a batch could not be compiled (never expected for valid programs; evaluators fall back
-/// to the interpreter).
+/// Why a batch could not be compiled. For valid programs only the first three, which are
+/// never expected (evaluators fall back to the interpreter); [`JitError::Invalid`] when the
+/// input fails validation.
 #[derive(Debug, thiserror::Error)]
 pub enum JitError {
     #[error("code generation failed: {0}")]
@@ -37,6 +39,8 @@ pub enum JitError {
     Relocations,
     #[error(transparent)]
     Module(#[from] cranelift_module::ModuleError),
+    #[error(transparent)]
+    Invalid(#[from] InvalidCode),
 }
 
 /// Compiles linear programs for the host.
@@ -57,42 +61,47 @@ impl Compiler {
         &self.settings
     }
 
-    /// Compiles effective instruction sequences (each valid on `machine`) into one batch.
+    /// Compiles effective instruction sequences into one batch. The machine, every
+    /// instruction (against the machine) and the settings are validated first
+    /// ([`super::validate`]), so that no code is generated that would access memory outside
+    /// its frame or the caller's columns: invalid input is [`JitError::Invalid`].
     pub fn compile_batch<T: JitValue>(
         &self,
         machine: &MachineSpec,
         codes: &[&[Instr]],
         entry: Entry,
     ) -> Result<Vec<CompiledProgram<T>>, JitError> {
+        validate::check_settings(&self.settings)?;
+        validate::check_codes(codes, machine, T::KIND)?;
         let cc = self.isa.default_call_conv();
-        let direct = self.settings.direct && super::direct::host_supported();
+        let x86 = self.settings.x86 && super::x86::host_supported();
         let bytes: Vec<(CodeBytes, (usize, bool))> = codes
             .par_iter()
             .map_init(
-                // Cranelift contexts are only built by workers that meet a program the direct
+                // Cranelift contexts are only built by workers that meet a program the x86
                 // tier does not take.
                 || None,
                 |contexts: &mut Option<(Context, FunctionBuilderContext)>, code| {
-                    if direct
-                        && let Some(b) = super::direct::compile::<T>(
+                    if x86
+                        && let Some(b) = super::x86::compile_unchecked::<T>(
                             code,
                             machine,
                             entry,
-                            self.settings.direct_groups,
-                            self.settings.direct_wide,
-                            self.settings.direct_evex,
+                            self.settings.x86_groups,
+                            self.settings.x86_wide,
+                            self.settings.x86_evex,
                         )
                     {
                         let s = &self.settings;
-                        let (g, w) = (s.direct_groups, s.direct_wide);
+                        let (g, w) = (s.x86_groups, s.x86_wide);
                         let masked =
-                            super::direct::masked_tail(g, w) && matches!(entry, Entry::Fused(_));
-                        return Ok((b, (super::direct::block(g, w), masked)));
+                            super::x86::masked_tail(g, w) && matches!(entry, Entry::Fused(_));
+                        return Ok((b, (super::x86::block(g, w), masked)));
                     }
                     let (ctx, fctx) = contexts
                         .get_or_insert_with(|| (Context::new(), FunctionBuilderContext::new()));
                     ctx.clear();
-                    codegen::build::<T>(
+                    codegen::build_unchecked::<T>(
                         &mut ctx.func,
                         fctx,
                         code,
@@ -144,10 +153,10 @@ impl Compiler {
 pub struct CompiledProgram<T> {
     addr: usize,
     _batch: Arc<CodeBatch>,
-    /// Cases per loop iteration (see `direct::block`): at most 16 (the reduction lanes) unless
+    /// Cases per loop iteration (see `x86::block`): at most 16 (the reduction lanes) unless
     /// `masked_tail`, at most [`TAIL`].
     block: usize,
-    /// The code takes any case count and masks a partial last block (`direct::masked_tail`).
+    /// The code takes any case count and masks a partial last block (`x86::masked_tail`).
     masked_tail: bool,
     n_inputs: usize,
     n_outputs: usize,
@@ -228,7 +237,7 @@ impl<T: JitValue> CompiledProgram<T> {
         }
         if main < n && self.masked_tail {
             // The tail as one partial block, zero-padded to a whole one, on the real sums: the
-            // code adds +0.0 for the padding (see `direct::masked_tail`).
+            // code adds +0.0 for the padding (see `x86::masked_tail`).
             let mut slot = MaybeUninit::uninit();
             let tail =
                 Tail::fill(&mut slot, &cases.inputs[..self.n_inputs], Some(&cases.target), main);
@@ -330,7 +339,7 @@ impl<T: JitValue> CompiledProgram<T> {
     }
 }
 
-/// The largest block (`direct::block`: 4 groups of 8 cases).
+/// The largest block (`x86::block`: 4 groups of 8 cases).
 const TAIL: usize = 32;
 
 /// The cases from `start` on (fewer than one block) copied into zero-padded blocks on the
@@ -403,33 +412,27 @@ impl Counters {
 }
 
 /// Case count from which [`JitEvaluator::new`] compiles with [`JitSettings::tuned`]: there
-/// the ≈1.5× faster Cranelift code repays the ≈4× longer compilation (measured crossover
-/// ≈170k cases at 256 instructions).
+/// the faster Cranelift code repays its longer compilation (measured crossover and data:
+/// `docs/performance.md`, "The group ladder").
 pub const DEFAULT_TUNED_MIN_CASES: usize = 200_000;
 
 /// Case counts from which [`JitEvaluator::new`] compiles with 2 interleaved groups
 /// ([`JitSettings::interleaved`]), per machine (f32, i32): where the faster code repays the
-/// longer compilation, measured at 256 instructions on ymm (f32 `+ − × ÷`: 30.7 → 19.6 ns
-/// per case for 4.7 µs more compile time, ≈420 cases; i32: 10.5 → 7.85 ns for 4 µs, ≈1500
-/// cases; `cargo run --release -p evojit-jit --example direct_groups`, two runs,
-/// 2026-12-16, after the compile-time work of that day).
+/// longer compilation, measured at 256 instructions on ymm with `cargo run --release -p
+/// evojit-jit --example x86_groups` (the measurements: `docs/performance.md`, "The group
+/// ladder").
 pub const DEFAULT_TWO_GROUPS_MIN_CASES: (usize, usize) = (420, 1_500);
 
-/// The same for 3 groups: f32 19.6 → 15.1 ns per case for 4.9 µs more, ≈1100 cases; i32
-/// 7.85 → 7.07 ns for 3.9 µs, ≈5000 cases. Like 4 groups these need registers 16..31
-/// (AVX-512VL, `direct::evex_supported`); hosts without them skip this rung.
+/// The same for 3 groups. Like 4 groups these need registers 16..31 (AVX-512VL,
+/// `x86::evex_supported`); hosts without them skip this rung.
 pub const DEFAULT_THREE_GROUPS_MIN_CASES: (usize, usize) = (1_100, 5_000);
 
-/// The same for 4 groups: f32 15.1 → 13.5 ns per case for 4.6 µs more, ≈3000 cases; i32
-/// 7.27 → 6.95 ns (one run at 10k cases; no faster at 1000) for 4.1 µs, ≈12 800 cases,
-/// rounded to 13 000. These need
-/// registers 16..31, which give 3 and 4 groups of the default machines a register per
-/// value.
+/// The same for 4 groups. These need registers 16..31, which give 3 and 4 groups of the
+/// default machines a register per value.
 pub const DEFAULT_FOUR_GROUPS_MIN_CASES: (usize, usize) = (3_000, 13_000);
 
 /// [`DEFAULT_FOUR_GROUPS_MIN_CASES`] on hosts with AVX2 only, where 4 groups are register
-/// allocated and spill: measured before registers 16..31 were used (f32 ≈7500 cases; i32
-/// ran no faster with 4 groups than with 2, so never).
+/// allocated and spill (i32 never gains from them there).
 pub const DEFAULT_FOUR_GROUPS_MIN_CASES_AVX2: (usize, usize) = (7_500, usize::MAX);
 
 /// Minimum case counts of one compiler setting, per machine kind.
@@ -451,8 +454,8 @@ impl MinCases {
 /// The two code generators.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Tier {
-    /// [`super::direct`]: one-pass x86-64 emission (vector operations only).
-    Direct,
+    /// [`super::x86`]: one-pass x86-64 emission (vector operations only).
+    X86,
     /// Cranelift: every operation, every host Cranelift supports.
     Cranelift,
 }
@@ -475,14 +478,14 @@ impl JitEvaluator {
         let mut jit = JitEvaluator::with_settings(JitSettings::default())
             .expect("cranelift supports the host");
         let tuned = DEFAULT_TUNED_MIN_CASES;
-        let four = if super::direct::evex_supported() {
+        let four = if super::x86::evex_supported() {
             DEFAULT_FOUR_GROUPS_MIN_CASES
         } else {
             DEFAULT_FOUR_GROUPS_MIN_CASES_AVX2
         };
         let two = DEFAULT_TWO_GROUPS_MIN_CASES;
         // Without registers 16..31, 3 groups are allocated and spill like 4: no rung.
-        let three = if super::direct::evex_supported() {
+        let three = if super::x86::evex_supported() {
             DEFAULT_THREE_GROUPS_MIN_CASES
         } else {
             (usize::MAX, usize::MAX)
@@ -518,11 +521,11 @@ impl JitEvaluator {
 
     /// The tier that compiles `code` (with the default settings).
     pub fn tier<T: JitValue>(&self, machine: &MachineSpec, code: &[Instr], entry: Entry) -> Tier {
-        if self.compiler.settings.direct
-            && super::direct::host_supported()
-            && super::direct::supports::<T>(code, machine, entry)
+        if self.compiler.settings.x86
+            && super::x86::host_supported()
+            && super::x86::supports::<T>(code, machine, entry)
         {
-            Tier::Direct
+            Tier::X86
         } else {
             Tier::Cranelift
         }
@@ -566,7 +569,7 @@ impl JitEvaluator {
 
     /// The compiler for `calls` calls on `cases` cases. The rungs trade compile time against
     /// time per case, so what counts is the cases evaluated over the code's life; but a rung
-    /// whose direct-tier block holds more cases than one call has never pays, since a call
+    /// whose x86-tier block holds more cases than one call has never pays, since a call
     /// runs at least one whole (masked or padded) block.
     pub fn compiler_for(&self, kind: Kind, cases: usize, calls: usize) -> &Compiler {
         let total = cases.saturating_mul(calls.max(1));
@@ -579,7 +582,7 @@ impl JitEvaluator {
                 let min = min.of(kind);
                 min != usize::MAX
                     && total >= min
-                    && super::direct::block(s.direct_groups, s.direct_wide) <= cases
+                    && super::x86::block(s.x86_groups, s.x86_wide) <= cases
             })
             .map_or(&self.compiler, |(_, c)| c)
     }
@@ -723,33 +726,25 @@ impl<T: JitValue> Evaluator<T> for JitEvaluator {
 }
 
 /// Break-even model of [`AutoEvaluator`] for Cranelift-compiled programs, fitted to
-/// `evojit_jit::bench` measurements on the development machine (AMD EPYC 2 GHz, default
-/// settings, one thread, batches of 32):
+/// `evojit bench` measurements (the data and the machine: `docs/performance.md`,
+/// "Break-even").
 ///
-/// * compiling a program of `L` effective instructions costs about `a + b·L`
-///   (f32: 200 µs at L = 16, 1.07 ms at 256, 3.4 ms at 1024; i32 ≈ 2.5× more per
-///   instruction, as per-lane shifts expand) — Cranelift spends ≈0.6 µs per IR instruction;
-/// * the JIT saves `g` per instruction × case over the batched interpreter
-///   (≈1.0 vs ≈4.2 GPops/s).
-///
-/// Compiling pays when `g·L·n ≥ a + b·L`, i.e. `L·(n − b/g) ≥ a/g`. A program is compiled
-/// iff `eff_len × (cases − min_cases) ≥ min_work`, with `(min_cases, min_work) = (b/g, a/g)`
-/// fitted to the measured break-even case counts (f32: 21.7k / 9.8k / 7.4k / 5.1k cases at
-/// L = 16 / 64 / 256 / 1024; i32: 23.3k / 17.5k / 13.2k / 11.5k).
+/// Compiling a program of `L` effective instructions costs about `a + b·L`, and the JIT saves
+/// `g` per instruction × case over the batched interpreter, so compiling pays when
+/// `g·L·n ≥ a + b·L`, i.e. `L·(n − b/g) ≥ a/g`. A program is compiled iff
+/// `eff_len × (cases − min_cases) ≥ min_work`, with `(min_cases, min_work) = (b/g, a/g)`
+/// fitted to measured break-even case counts.
 pub const DEFAULT_MODEL_F32: (u64, u64) = (5_000, 270_000);
 /// See [`DEFAULT_MODEL_F32`].
 pub const DEFAULT_MODEL_I32: (u64, u64) = (12_000, 200_000);
-/// The same model for programs the direct tier compiles, fitted to `evojit bench`'s
-/// measured break-even against the batched interpreter on the Intel Xeon machine of
-/// 2026-12-16, after that day's compile-time work (epilogue replay, dual-view code memory;
-/// three runs, f32: 65 / 50-65 / 65 / 65 cases at L = 16 / 64 / 256 / 1024; i32: 50-59 /
-/// 12 / 34-65 / 4-59). Most crossings sit at 65 because the batched interpreter works in
-/// blocks of 64 cases: its cost is flat up to 64 and steps up at 65, so compiling below 65
-/// only pays where it already paid at a dozen cases. The model compiles from 65 cases on
-/// (f32 from 74 at L = 16), giving up the few lengths that pay earlier (i32 at L = 64).
-pub const DIRECT_MODEL_F32: (u64, u64) = (64, 160);
-/// See [`DIRECT_MODEL_F32`].
-pub const DIRECT_MODEL_I32: (u64, u64) = (64, 16);
+/// The same model for programs the x86 tier compiles, fitted to `evojit bench`'s measured
+/// break-even against the batched interpreter (`docs/performance.md`, "Break-even"). Most
+/// crossings sit at 65 cases because the batched interpreter works in blocks of 64: its cost
+/// is flat up to 64 and steps up at 65, so compiling below 65 only pays where it already paid
+/// at a dozen cases. The model compiles from 65 cases on.
+pub const X86_MODEL_F32: (u64, u64) = (64, 160);
+/// See [`X86_MODEL_F32`].
+pub const X86_MODEL_I32: (u64, u64) = (64, 16);
 
 /// Per program: compiles when `effective_len × (cases − min_cases) ≥ min_work` (model per
 /// machine kind and tier), interprets (batched) otherwise. The decision depends only on the
@@ -759,8 +754,8 @@ pub struct AutoEvaluator {
     jit: JitEvaluator,
     f32_model: (u64, u64),
     i32_model: (u64, u64),
-    direct_f32_model: (u64, u64),
-    direct_i32_model: (u64, u64),
+    x86_f32_model: (u64, u64),
+    x86_i32_model: (u64, u64),
 }
 
 impl AutoEvaluator {
@@ -769,8 +764,8 @@ impl AutoEvaluator {
             jit: JitEvaluator::new(),
             f32_model: DEFAULT_MODEL_F32,
             i32_model: DEFAULT_MODEL_I32,
-            direct_f32_model: DIRECT_MODEL_F32,
-            direct_i32_model: DIRECT_MODEL_I32,
+            x86_f32_model: X86_MODEL_F32,
+            x86_i32_model: X86_MODEL_I32,
         }
     }
 
@@ -778,7 +773,7 @@ impl AutoEvaluator {
     /// gives the plain rule `eff_len × cases ≥ min_work`).
     pub fn with_model(jit: JitEvaluator, min_cases: u64, min_work: u64) -> AutoEvaluator {
         let m = (min_cases, min_work);
-        AutoEvaluator { jit, f32_model: m, i32_model: m, direct_f32_model: m, direct_i32_model: m }
+        AutoEvaluator { jit, f32_model: m, i32_model: m, x86_f32_model: m, x86_i32_model: m }
     }
 
     /// The model `(min_cases, min_work)` of a machine kind and tier.
@@ -786,8 +781,8 @@ impl AutoEvaluator {
         match (kind, tier) {
             (Kind::F32, Tier::Cranelift) => self.f32_model,
             (Kind::I32, Tier::Cranelift) => self.i32_model,
-            (Kind::F32, Tier::Direct) => self.direct_f32_model,
-            (Kind::I32, Tier::Direct) => self.direct_i32_model,
+            (Kind::F32, Tier::X86) => self.x86_f32_model,
+            (Kind::I32, Tier::X86) => self.x86_i32_model,
         }
     }
 

@@ -1,12 +1,12 @@
-//! Direct-tier throughput with 1-4 interleaved groups of xmm (4-case) or ymm (8-case) vectors
+//! x86-tier throughput with 1-4 interleaved groups of xmm (4-case) or ymm (8-case) vectors
 //! (256 instructions, fused scaled MSE, one thread), and the compile time of each setting:
-//! the measurements behind `JitSettings::direct_wide`, `JitSettings::interleaved`,
+//! the measurements behind `JitSettings::x86_wide`, `JitSettings::interleaved`,
 //! `DEFAULT_TWO_GROUPS_MIN_CASES` and `DEFAULT_FOUR_GROUPS_MIN_CASES`, on the bench's f32 set
 //! (`+ − × ÷`), on f32 without division, and on i32. It ends with the divider's ceiling (128- and 256-bit vectors): on f32 with ÷, a
 //! quarter of all instructions are divisions, so throughput cannot exceed 4× the
 //! lane-divisions per second measured here.
 //!
-//! `cargo run --release -p evojit-jit --example direct_groups`
+//! `cargo run --release -p evojit-jit --example x86_groups`
 
 use std::time::Instant;
 
@@ -28,8 +28,7 @@ fn run<T: JitValue>(label: &str, m: &MachineSpec) {
         let width = if wide { "ymm" } else { "xmm" };
         let mut line = format!("{label:<14} {width} compile µs/program: ");
         for g in 1..=4 {
-            let settings =
-                JitSettings { direct_groups: g, direct_wide: wide, ..JitSettings::default() };
+            let settings = JitSettings { x86_groups: g, x86_wide: wide, ..JitSettings::default() };
             let jit = JitEvaluator::with_settings(settings).expect("host ISA");
             // On one thread, as `evojit bench` measures compile cost.
             let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
@@ -47,8 +46,7 @@ fn run<T: JitValue>(label: &str, m: &MachineSpec) {
         let width = if wide { "ymm" } else { "xmm" };
         let mut line = format!("{label:<14} {width} {n:>6} cases, GPops/s:");
         for g in 1..=4 {
-            let settings =
-                JitSettings { direct_groups: g, direct_wide: wide, ..JitSettings::default() };
+            let settings = JitSettings { x86_groups: g, x86_wide: wide, ..JitSettings::default() };
             let jit = JitEvaluator::with_settings(settings).expect("host ISA");
             let programs = jit.compile::<T>(m, &slices, entry).expect("compiles");
             let t = Instant::now();

@@ -1,8 +1,8 @@
-//! A minimal x86-64 assembler for the direct tier: VEX-encoded AVX/AVX2 operations on xmm
+//! A minimal x86-64 assembler for the x86 tier: VEX-encoded AVX/AVX2 operations on xmm
 //! (128-bit) or ymm (256-bit, [`Asm::set_wide`]) registers, the handful of 64-bit integer instructions a counted loop needs, and a
 //! RIP-relative constant pool placed after the code.
 //!
-//! Only the forms the direct compiler emits are implemented, so every encoding here is
+//! Only the forms the x86 tier emits are implemented, so every encoding here is
 //! exercised by the differential tests (a wrong byte shows up as a wrong lane, not silently).
 //! Reference: Intel SDM vol. 2, §2.1 (ModRM/SIB), §2.3 (VEX) and §2.7 (EVEX).
 //!
