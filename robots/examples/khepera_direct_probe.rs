@@ -283,12 +283,18 @@ const POLICIES: [(&str, Policy); 6] = [
     }),
 ];
 
-/// One period of a controller from each state: (fitness, collision onset) per state.
+/// (fitness, collision onset) of one period per state.
+type Periods = Vec<(f64, bool)>;
+
+/// A controller's name, its periods and the actions it chose.
+type Row = (String, Periods, Vec<(i8, i8)>);
+
+/// One period of a controller from each state.
 fn from_states(
     cfg: &DirectConfig,
     states: &[Bot],
     mut act: impl FnMut(&Bot) -> (i8, i8),
-) -> Vec<(f64, bool)> {
+) -> Periods {
     states
         .iter()
         .map(|s| {
@@ -335,7 +341,7 @@ fn sample(cfg: &DirectConfig, minutes: f64) -> anyhow::Result<()> {
         "{n} visited states; {near} ({:.0} %) with a sensor >= 100",
         100.0 * near as f64 / n as f64
     );
-    let mut rows: Vec<(String, Vec<(f64, bool)>, Vec<(i8, i8)>)> = Vec::new();
+    let mut rows: Vec<Row> = Vec::new();
     for (name, p) in POLICIES {
         let acts: Vec<_> = states.iter().map(|b| p(&b.ir)).collect();
         let mut i = 0;
