@@ -12,7 +12,7 @@ use std::time::Instant;
 fn main() {
     let len: usize = std::env::args().nth(1).map_or(256, |s| s.parse().unwrap());
     let groups: usize = std::env::args().nth(2).map_or(2, |s| s.parse().unwrap());
-    let sp: bool = std::env::args().nth(3).map_or(true, |s| s == "sp");
+    let sp: bool = std::env::args().nth(3).is_none_or(|s| s == "sp");
     let m = bench_machine(Kind::F32);
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
     let code = effective_program(&m, len, &mut rng);

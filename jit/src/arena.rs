@@ -60,6 +60,9 @@ pub struct CodeBytes {
 /// provider: more than the x86 tier needs to compile a function.) This works
 /// because the code is position independent, which also lets it run from another address
 /// than the one the module wrote it at.
+// Cranelift's `ModuleError` is large; boxing it here would change the signature every backend
+// calls, for an error that only occurs when mapping code memory fails.
+#[allow(clippy::result_large_err)]
 pub fn load_batch(
     isa: &Isa,
     sig: &Signature,
@@ -73,6 +76,7 @@ pub fn load_batch(
     BLOB.with_borrow_mut(|blob| load_blob(isa, sig, code, blob))
 }
 
+#[allow(clippy::result_large_err)]
 fn load_blob(
     isa: &Isa,
     sig: &Signature,

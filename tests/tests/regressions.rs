@@ -38,7 +38,7 @@ fn run<T: JitValue>(m: &MachineSpec, code: &[Instr], pairs: &[(T, T)], target: &
         let cols = vec![(0..n).map(|k| take(k).0).collect(), (0..n).map(|k| take(k).1).collect()];
         let t = (0..n).map(|k| target[k % target.len()]).collect();
         let cases = Cases::new(cols, t).expect("equal columns");
-        if let Err(e) = diff::check(&*JIT, m, &program, &cases) {
+        if let Err(e) = diff::check(&JIT, m, &program, &cases) {
             panic!("{e}");
         }
     }
@@ -137,10 +137,10 @@ fn empty_program_and_zero_cases() {
         let p = Program::default();
         if kind == Kind::I32 {
             let cases = Cases::<i32>::new(vec![vec![], vec![]], vec![]).unwrap();
-            diff::check(&*JIT, &m, &p, &cases).unwrap();
+            diff::check(&JIT, &m, &p, &cases).unwrap();
         } else {
             let cases = Cases::<f32>::new(vec![vec![1.0; 9], vec![2.0; 9]], vec![0.5; 9]).unwrap();
-            diff::check(&*JIT, &m, &p, &cases).unwrap();
+            diff::check(&JIT, &m, &p, &cases).unwrap();
         }
     }
 }

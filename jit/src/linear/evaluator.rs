@@ -37,10 +37,17 @@ pub enum JitError {
     Codegen(String),
     #[error("generated code needs relocations")]
     Relocations,
+    /// Boxed: Cranelift's error is large, and every `Result` of the batch path carries it.
     #[error(transparent)]
-    Module(#[from] cranelift_module::ModuleError),
+    Module(Box<cranelift_module::ModuleError>),
     #[error(transparent)]
     Invalid(#[from] InvalidCode),
+}
+
+impl From<cranelift_module::ModuleError> for JitError {
+    fn from(e: cranelift_module::ModuleError) -> JitError {
+        JitError::Module(Box::new(e))
+    }
 }
 
 /// Compiles linear programs for the host.

@@ -280,7 +280,9 @@ mod tests {
                 .collect();
             Program::new(words).effective(m).expect("valid words")
         }
-        fn shapes<T: JitValue>(kind: Kind, out: &mut Vec<(Vec<u8>, Box<dyn Fn() -> Vec<u8>>)>) {
+        /// Bytes emitted with an empty cache, and the emitter to run again.
+        type Shape = (Vec<u8>, Box<dyn Fn() -> Vec<u8>>);
+        fn shapes<T: JitValue>(kind: Kind, out: &mut Vec<Shape>) {
             let inputs: Vec<String> = (0..4).map(|k| format!("x{k}")).collect();
             let mut m = match kind {
                 Kind::I32 => MachineSpec::nordin(inputs, vec!["y".into()]),
