@@ -57,9 +57,12 @@ pub struct CodeBytes {
 /// The functions are laid out in one blob, defined as a single module function: one
 /// allocation per batch, and no `mprotect` with [`crate::recycle`]'s dual views. (Defining
 /// them one by one costs three system calls per function with cranelift-jit's default
-/// provider, ≈10 µs each: more than the direct tier needs to compile a function.) This works
+/// provider: more than the x86 tier needs to compile a function.) This works
 /// because the code is position independent, which also lets it run from another address
 /// than the one the module wrote it at.
+// Cranelift's `ModuleError` is large; boxing it here would change the signature every backend
+// calls, for an error that only occurs when mapping code memory fails.
+#[allow(clippy::result_large_err)]
 pub fn load_batch(
     isa: &Isa,
     sig: &Signature,
@@ -73,6 +76,7 @@ pub fn load_batch(
     BLOB.with_borrow_mut(|blob| load_blob(isa, sig, code, blob))
 }
 
+#[allow(clippy::result_large_err)]
 fn load_blob(
     isa: &Isa,
     sig: &Signature,

@@ -83,7 +83,7 @@ pub struct CompileCost {
     pub length: usize,
     pub us_per_program_1_thread: f64,
     pub us_per_program_all_threads: f64,
-    /// The same batch compiled by Cranelift only (the direct tier off), one thread.
+    /// The same batch compiled by Cranelift only (the x86 tier off), one thread.
     pub us_per_program_cranelift: f64,
     /// Cases at which compile + JIT run equals batched interpretation (default settings).
     pub break_even_cases: f64,
@@ -159,7 +159,7 @@ pub fn run(config: &BenchConfig) -> BenchReport {
     let start = Instant::now();
     let jit = JitEvaluator::new();
     let cranelift =
-        JitEvaluator::with_settings(JitSettings { direct: false, ..JitSettings::default() })
+        JitEvaluator::with_settings(JitSettings { x86: false, ..JitSettings::default() })
             .expect("host ISA");
     let mut report = BenchReport {
         config: config.clone(),
