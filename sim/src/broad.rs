@@ -11,8 +11,8 @@
 use crate::body::Body;
 use crate::geometry::DVec2;
 use crate::robot::Robot;
-use crate::walls::square_aabb;
-use parry2d::bounding_volume::Aabb;
+use crate::walls::{AABB_PAD, LINEAR_MAX, square_aabb};
+use parry2d::bounding_volume::{Aabb, BoundingVolume};
 use parry2d::partitioning::{Bvh, BvhBuildStrategy, TraversalAction};
 use parry2d::query::{Ray, RayCast};
 
@@ -22,6 +22,10 @@ pub(crate) const DRIFT: f64 = 0.01;
 #[derive(Clone, Debug, Default)]
 pub(crate) struct BroadPhase {
     bvh: Bvh,
+    /// Leaf boxes; small worlds (see [`LINEAR_MAX`]) scan these instead of building a tree.
+    leaves: Vec<Aabb>,
+    /// Half-size of each leaf's square before padding (bounding radius + [`DRIFT`]).
+    half: Vec<f64>,
     /// Centre of each leaf when the tree was built.
     built_at: Vec<DVec2>,
     n_bodies: usize,
@@ -35,28 +39,37 @@ pub(crate) struct BroadPhase {
 impl BroadPhase {
     /// Rebuilds the tree from the current poses.
     pub fn rebuild(&mut self, bodies: &[Body], robots: &[Robot]) {
-        self.n_bodies = bodies.len();
+        let nb = bodies.len();
+        self.n_bodies = nb;
         self.built_at.clear();
-        let mut leaves: Vec<Aabb> = Vec::with_capacity(bodies.len() + robots.len());
-        for b in bodies {
-            self.built_at.push(b.pose.position());
-            leaves.push(square_aabb(b.pose.position(), b.bound_r + DRIFT));
+        self.leaves.clear();
+        self.half.clear();
+        let discs = bodies.iter().map(|b| (b.pose.position(), b.bound_r));
+        for (p, r) in discs.chain(robots.iter().map(|r| (r.pose.position(), r.spec.radius))) {
+            self.built_at.push(p);
+            self.half.push(r + DRIFT);
+            self.leaves.push(square_aabb(p, r + DRIFT));
         }
-        for r in robots {
-            self.built_at.push(r.pose.position());
-            leaves.push(square_aabb(r.pose.position(), r.spec.radius + DRIFT));
-        }
-        self.bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &leaves);
+        let small = self.leaves.len() <= LINEAR_MAX;
+        self.bvh = if small {
+            Bvh::new()
+        } else {
+            Bvh::from_leaves(BvhBuildStrategy::Binned, &self.leaves)
+        };
         self.drift = 0.0;
         self.body_pairs.clear();
-        for (i, li) in leaves[..bodies.len()].iter().enumerate() {
-            let found = self
-                .bvh
-                .intersect_aabb(li)
-                .filter(|&j| (j as usize) > i && (j as usize) < bodies.len());
+        for i in 0..nb {
+            let li = &self.leaves[i];
             let start = self.body_pairs.len();
-            self.body_pairs.extend(found.map(|j| (i as u32, j)));
-            self.body_pairs[start..].sort_unstable();
+            if small {
+                let found = (i + 1..nb).filter(|&j| self.leaves[j].intersects(li));
+                self.body_pairs.extend(found.map(|j| (i as u32, j as u32)));
+            } else {
+                let found =
+                    self.bvh.intersect_aabb(li).filter(|&j| (j as usize) > i && (j as usize) < nb);
+                self.body_pairs.extend(found.map(|j| (i as u32, j)));
+                self.body_pairs[start..].sort_unstable();
+            }
         }
     }
 
@@ -95,12 +108,30 @@ impl BroadPhase {
     pub fn candidates(&self, c: DVec2, reach: f64, out: &mut Vec<u32>) {
         out.clear();
         let q = square_aabb(c, reach);
-        out.extend(self.bvh.intersect_aabb(&q));
-        out.sort_unstable();
+        if self.leaves.len() <= LINEAR_MAX {
+            // Leaf i is the square of half-size `half[i]` around `built_at[i]`, grown by the pad.
+            let r = reach + 2.0 * AABB_PAD;
+            let n = self.leaves.len() as u32;
+            out.extend((0..n).filter(|&i| {
+                let (p, h) = (self.built_at[i as usize], self.half[i as usize] + r);
+                (p.x - c.x).abs() <= h && (p.y - c.y).abs() <= h
+            }));
+        } else {
+            out.extend(self.bvh.intersect_aabb(&q));
+            out.sort_unstable();
+        }
     }
 
     /// Visits every leaf whose box the ray enters within `*best`, letting `hit` shorten it.
     pub fn cast_ray(&self, ray: &Ray, best: &mut f32, mut hit: impl FnMut(u32, &mut f32)) {
+        if self.leaves.len() <= LINEAR_MAX {
+            for (i, b) in self.leaves.iter().enumerate() {
+                if b.cast_local_ray(ray, *best, true).is_some() {
+                    hit(i as u32, best);
+                }
+            }
+            return;
+        }
         self.bvh.traverse(|node| {
             if node.aabb().cast_local_ray(ray, *best, true).is_none() {
                 return TraversalAction::Prune;

@@ -13,10 +13,12 @@ use parry2d::shape::Ball;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-fn crowded(seed: u64) -> (World, Vec<RobotId>) {
+/// `n_obstacles` bodies, 8 robots, and a pillar of `pillar` segments; with 40 and 48 both
+/// broad phases use their trees, with 6 and 8 their linear paths.
+fn crowded(seed: u64, n_obstacles: usize, pillar: usize) -> (World, Vec<RobotId>) {
     let mut arena = ArenaConfig::rectangle(1.2, 1.0);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    for i in 0..40 {
+    for i in 0..n_obstacles {
         let shape = match i % 3 {
             0 => ShapeConfig::Circle { radius: rng.random_range(0.01..0.04) },
             1 => ShapeConfig::Rect {
@@ -35,9 +37,9 @@ fn crowded(seed: u64) -> (World, Vec<RobotId>) {
         });
     }
     // A pillar of many short segments, so walls need the BVH too.
-    let pillar: Vec<[f64; 2]> = (0..24)
+    let pillar: Vec<[f64; 2]> = (0..pillar)
         .map(|k| {
-            let a = k as f64 * std::f64::consts::TAU / 24.0;
+            let a = k as f64 * std::f64::consts::TAU / pillar as f64;
             [0.6 + 0.08 * a.cos(), 0.5 + 0.08 * a.sin()]
         })
         .collect();
@@ -111,7 +113,12 @@ fn contacts_all(w: &World, ri: usize) -> Vec<(Target, u32, f64)> {
 
 #[test]
 fn ray_casts_match_an_exhaustive_scan() {
-    let (mut world, ids) = crowded(3);
+    ray_casts_match(40, 48);
+    ray_casts_match(6, 8);
+}
+
+fn ray_casts_match(n_obstacles: usize, pillar: usize) {
+    let (mut world, ids) = crowded(3, n_obstacles, pillar);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
     let mut hits = 0;
     for round in 0..20 {
@@ -157,12 +164,17 @@ fn ray_casts_match_an_exhaustive_scan() {
             assert_eq!(world.ir_expected(id), expect);
         }
     }
-    assert!(hits > 2000, "the test should mostly hit things: {hits}");
+    assert!(hits > 1000, "the test should mostly hit things: {hits}");
 }
 
 #[test]
 fn contact_lists_match_an_exhaustive_scan_while_pushing() {
-    let (mut world, ids) = crowded(5);
+    contacts_match(40, 48);
+    contacts_match(6, 8);
+}
+
+fn contacts_match(n_obstacles: usize, pillar: usize) {
+    let (mut world, ids) = crowded(5, n_obstacles, pillar);
     let mut touched = 0;
     for step in 0..1500 {
         if step % 30 == 0 {

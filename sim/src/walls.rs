@@ -19,6 +19,11 @@ use parry2d::shape::Segment;
 /// never drops a candidate the exact test would accept.
 pub(crate) const AABB_PAD: f64 = 2e-4;
 
+/// Up to this many leaves a linear pass over their boxes is faster than walking a tree (the
+/// Khepera arenas have ~30 wall segments and a handful of bodies); above it the BVH is used.
+/// Both give the same candidates.
+pub(crate) const LINEAR_MAX: usize = 32;
+
 /// Box with centre `c` and half-size `half` in both axes, grown by [`AABB_PAD`].
 pub(crate) fn square_aabb(c: DVec2, half: f64) -> Aabb {
     let h = half + AABB_PAD;
@@ -79,14 +84,30 @@ impl Walls {
     pub fn candidates(&self, c: DVec2, reach: f64, out: &mut Vec<u32>) {
         out.clear();
         let q = square_aabb(c, reach);
-        out.extend(self.bvh.intersect_aabb(&q));
-        out.sort_unstable();
+        if self.segs.len() <= LINEAR_MAX {
+            // The segment's box grown by the pad meets the query square grown by the pad.
+            let r = reach + 2.0 * AABB_PAD;
+            let n = self.segs.len() as u32;
+            out.extend((0..n).filter(|&i| self.segs[i as usize].near(c, r)));
+        } else {
+            out.extend(self.bvh.intersect_aabb(&q));
+            out.sort_unstable();
+        }
     }
 
     /// Shortens `best` to the nearest wall hit of `ray` within `best`; true if there was one.
     /// Same result as testing every segment with `cast_local_ray(ray, best, true)`.
     pub fn cast_ray(&self, ray: &Ray, best: &mut f32) -> bool {
         let mut hit = false;
+        if self.segs.len() <= LINEAR_MAX {
+            for s in &self.segs {
+                if let Some(t) = s.seg.cast_local_ray(ray, *best, true) {
+                    *best = t;
+                    hit = true;
+                }
+            }
+            return hit;
+        }
         self.bvh.traverse(|node| {
             if node.aabb().cast_local_ray(ray, *best, true).is_none() {
                 return TraversalAction::Prune;
