@@ -7,10 +7,13 @@
 //!   the floor) and 10 Kheperas, the case the broad phase and the wall BVH are for. `step` counts
 //!   world substeps (all 10 robots driving, turning away when they touch something), `read_ir`
 //!   counts single-robot 8-sensor reads.
+//! * `sbot/*`: the s-bot simulator in the box-pushing set-up of the thesis' §4.2; control steps
+//!   counted in substeps, and single-robot reads of all sensors.
 //!
 //! Run with `cargo bench -p evojit-benches --bench sim`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use evojit_sim::sbot::{Colour, SbotConfig, SbotSensors, SbotWorld};
 use evojit_sim::{ArenaConfig, BodyConfig, RobotId, RobotSpec, ShapeConfig, World, khepera};
 use rand::{RngExt, SeedableRng, rngs::StdRng};
 use std::hint::black_box;
@@ -70,7 +73,7 @@ fn crowded_world() -> (World, Vec<RobotId>) {
 fn crowded_period(world: &mut World, ids: &[RobotId], period: u64) {
     for (k, &id) in ids.iter().enumerate() {
         let (l, r) = if world.in_contact(id) {
-            if (k as u64 + period) % 2 == 0 { (-6, 6) } else { (6, -6) }
+            if (k as u64 + period).is_multiple_of(2) { (-6, 6) } else { (6, -6) }
         } else {
             (8, 6 + ((k as u64 + period) % 3) as i8)
         };
@@ -125,5 +128,53 @@ fn bench_sim(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_sim);
+/// The box-pushing set-up of §4.2 (Table 4): two s-bots with lit LEDs, a light-box, one arena
+/// light; each 100 ms control step reads every sensor and sets the wheels, then runs 10
+/// substeps. Counted in substeps.
+fn bench_sbot(c: &mut Criterion) {
+    let cfg = SbotConfig {
+        num_robots: 2,
+        num_lightboxes: 1,
+        lightbox_mass: 0.035,
+        arena_num_lights: 1,
+        robot_has_light: true,
+        camera_num_sectors: 8,
+        camera_visible_colour: vec![Colour::Green, Colour::Yellow],
+        ..SbotConfig::default()
+    };
+    let mut world = SbotWorld::new(&cfg, 1).expect("bench config is valid");
+    let ids: Vec<RobotId> = world.robot_ids().collect();
+    for &id in &ids {
+        world.set_led(id, true);
+    }
+    const STEPS: u64 = 50;
+    let mut group = c.benchmark_group("sbot");
+    group.throughput(Throughput::Elements(STEPS * 10));
+    group.bench_function("two_robots_lightbox_control_steps", |b| {
+        let mut sensors = SbotSensors::default();
+        b.iter(|| {
+            let mut w = world.clone();
+            for _ in 0..STEPS {
+                for &id in &ids {
+                    w.read_sensors_into(id, &mut sensors);
+                    let front = sensors.ir[0] + sensors.ir[1] + sensors.ir[14];
+                    w.set_wheels(id, 0.9, if front > 0.3 { 0.2 } else { 0.85 });
+                }
+                w.step(0.1);
+            }
+            black_box(w.robot_pose(ids[0]))
+        })
+    });
+    group.throughput(Throughput::Elements(1));
+    group.bench_function("read_sensors", |b| {
+        let mut sensors = SbotSensors::default();
+        b.iter(|| {
+            world.read_sensors_into(ids[0], &mut sensors);
+            black_box(sensors.ir[0])
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_sim, bench_sbot);
 criterion_main!(benches);

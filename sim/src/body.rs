@@ -47,6 +47,8 @@ pub(crate) struct Body {
     pub omega: f64,
     /// Moved during this substep (only moved bodies need wall/body overlap checks).
     pub moved: bool,
+    /// Placed since the last substep (built or teleported): check its overlaps next substep.
+    pub pending: bool,
 }
 
 /// A view of one obstacle or box, for rendering and task logic.
@@ -129,8 +131,9 @@ impl Body {
             push_factor: 0.0,
             vel: DVec2::ZERO,
             omega: 0.0,
+            moved: false,
             // Configs may place bodies overlapping walls; let the first step resolve that.
-            moved: true,
+            pending: true,
         }
     }
 }

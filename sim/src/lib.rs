@@ -4,6 +4,8 @@
 //! boxes, point lights; all plain serde data), differential-drive robots with IR proximity and
 //! ambient-light sensors, a quasi-static contact model built on parry2d queries, collision
 //! counting, and trajectory recording. Same arena + seed + commands ⇒ bit-identical state.
+//! [`sbot`] builds Van Lierde's s-bot simulator (coloured lights, LEDs, cameras, floor
+//! friction areas, wheels with inertia) on the same world.
 //!
 //! ```
 //! use evojit_sim::{ArenaConfig, RobotSpec, World, khepera};
@@ -21,7 +23,8 @@
 //!
 //! Files depend on each other in one direction only, lowest first: `error`, `geometry`, `ids`,
 //! `kinematics`, `sensors` ← `arena`, `robot` ← `khepera`, `body`, `walls` ← `broad`,
-//! `contact`, `record` ← `world` ← `step`, `snapshot`.
+//! `contact`, `record` ← `world` ← `step`, `snapshot` ← `sbot` (the s-bot simulator, built on
+//! [`World`]).
 
 #![forbid(unsafe_code)]
 
@@ -38,6 +41,7 @@ pub mod khepera;
 pub mod kinematics;
 pub mod record;
 pub mod robot;
+pub mod sbot;
 pub mod sensors;
 pub mod snapshot;
 mod step;

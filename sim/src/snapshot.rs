@@ -36,6 +36,8 @@ pub struct RobotState {
 #[serde(deny_unknown_fields)]
 pub struct BodyState {
     pub pose: Pose,
+    /// The body was placed (built or teleported) since the last substep, so the next substep
+    /// checks it for overlaps.
     pub moved: bool,
 }
 
@@ -80,7 +82,7 @@ impl World {
             bodies: self
                 .bodies
                 .iter()
-                .map(|b| BodyState { pose: b.pose, moved: b.moved })
+                .map(|b| BodyState { pose: b.pose, moved: b.pending })
                 .collect(),
         }
     }
@@ -142,7 +144,7 @@ impl World {
         }
         for (b, s) in world.bodies.iter_mut().zip(&state.bodies) {
             b.pose = s.pose;
-            b.moved = s.moved;
+            b.pending = s.moved;
         }
         let mut seed = [0u8; 32];
         for (k, w) in state.rng.iter().enumerate() {

@@ -64,7 +64,7 @@ impl World {
             b.push_force = 0.0;
             b.vel = DVec2::ZERO;
             b.omega = 0.0;
-            b.moved = b.moved && self.steps == 0;
+            b.moved = std::mem::take(&mut b.pending);
         }
         self.scratch_vel.clear();
         for r in &self.robots {

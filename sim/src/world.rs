@@ -3,7 +3,8 @@
 //! commands): no thread, clock or global state is consulted.
 
 use crate::arena::{ArenaConfig, LightConfig, PhysicsConfig, WallConfig};
-use crate::body::{Body, BodyView};
+use crate::body::Body;
+pub use crate::body::BodyView;
 use crate::broad::BroadPhase;
 use crate::contact::{RContact, RELEASE_TOL};
 use crate::error::{ConfigError, SimError};
@@ -224,6 +225,44 @@ impl World {
         }
     }
 
+    /// Sets a robot's wheel speeds directly in m/s (left, right), clamped to the spec's top
+    /// speed, without motor levels or motor noise: for robots with continuous motor commands.
+    pub fn set_wheel_speeds(&mut self, id: RobotId, left: f64, right: f64) {
+        let r = &mut self.robots[id.index()];
+        let max = r.spec.max_speed();
+        let clamp = |v: f64| if v.is_finite() { v.clamp(-max, max) } else { 0.0 };
+        r.wheel = [clamp(left), clamp(right)];
+    }
+
+    /// Changes the floor-friction coefficient of an obstacle or box (e.g. as it crosses floor
+    /// areas of different friction); negative or non-finite values are ignored.
+    pub fn set_body_floor_friction(&mut self, kind: BodyKind, index: usize, mu: f64) {
+        if !(mu.is_finite() && mu >= 0.0) {
+            return;
+        }
+        if let Some(b) = self.bodies.iter_mut().find(|b| b.kind == kind && b.index == index) {
+            b.floor_friction = mu;
+        }
+    }
+
+    /// Teleports an obstacle or box (e.g. to set up an episode); overlaps are resolved on the
+    /// next step. Returns false (and changes nothing) for a missing body or a non-finite pose.
+    pub fn set_body_pose(&mut self, kind: BodyKind, index: usize, pose: Pose) -> bool {
+        let Some(bi) = self.bodies.iter().position(|b| b.kind == kind && b.index == index) else {
+            return false;
+        };
+        if !pose.is_finite() {
+            return false;
+        }
+        let b = &mut self.bodies[bi];
+        b.pose = Pose { theta: wrap_angle(pose.theta), ..pose };
+        b.pending = true;
+        self.broad.moved(bi, pose.position());
+        self.broad.refresh(&self.bodies, &self.robots);
+        self.contacts_dirty = true;
+        true
+    }
+
     /// Teleports a robot (e.g. to reset an episode). Contact onsets caused by this are counted
     /// on the next step as usual.
     pub fn set_robot_pose(&mut self, id: RobotId, pose: Pose) {
@@ -293,6 +332,50 @@ impl World {
             }
         });
         hit.then_some(best as f64)
+    }
+
+    /// Casts many rays at once (e.g. all of a robot's sensor beams): `out[k]` is what
+    /// [`World::cast_ray`] would return for `rays[k]` = (origin, unit direction) and range
+    /// `max`. One broad-phase query covers them all, so close-together rays are cheap.
+    pub fn cast_rays(
+        &self,
+        rays: &[(DVec2, DVec2)],
+        max: f64,
+        skip: Option<RobotId>,
+        out: &mut [Option<f64>],
+    ) {
+        let Some(&(first, _)) = rays.first() else { return };
+        let (mut lo, mut hi) = (first, first);
+        for &(o, d) in rays {
+            let e = o + d * max;
+            lo = lo.min(o).min(e);
+            hi = hi.max(o).max(e);
+        }
+        let centre = (lo + hi) * 0.5;
+        let reach = 0.5 * (hi.x - lo.x).max(hi.y - lo.y);
+        let mut walls = Vec::new();
+        let mut near = Vec::new();
+        self.walls.candidates(centre, reach, &mut walls);
+        self.broad.candidates(centre, reach, &mut near);
+        if let Some(s) = skip {
+            let me = (self.bodies.len() + s.index()) as u32;
+            near.retain(|&l| l != me);
+        }
+        for (&(o, d), slot) in rays.iter().zip(out.iter_mut()) {
+            let ray = Ray::new(v32(o), v32(d));
+            let mut best = max as f32;
+            let mut hit = false;
+            for &si in &walls {
+                if let Some(t) = self.walls.segs[si as usize].seg.cast_local_ray(&ray, best, true) {
+                    best = t;
+                    hit = true;
+                }
+            }
+            for &leaf in &near {
+                hit |= self.cast_leaf(leaf as usize, &ray, &mut best);
+            }
+            *slot = hit.then_some(best as f64);
+        }
     }
 
     /// Ray test against broad-phase leaf `leaf` (a body, then robots); shortens `best` on a hit.

@@ -585,3 +585,47 @@ fn reactive_avoider_never_collides_in_the_seed_arena() {
         assert!(travelled > 4.0, "seed {seed}: only {travelled:.2} m");
     }
 }
+
+#[test]
+fn cast_rays_agrees_with_single_casts() {
+    let mut world = World::new(&ArenaConfig::default(), 3).unwrap();
+    let ids: Vec<RobotId> =
+        (0..3).map(|_| world.add_robot_random(quiet(), 0.01).unwrap()).collect();
+    let c = world.robot(ids[0]).pose().position();
+    let rays: Vec<(DVec2, DVec2)> = (0..40)
+        .map(|k| {
+            let a = k as f64 * 0.37;
+            (c + DVec2::new(0.03 * a.cos(), 0.03 * a.sin()), DVec2::new(a.cos(), a.sin()))
+        })
+        .collect();
+    for max in [0.05, 0.3, 2.0] {
+        let mut out = vec![None; rays.len()];
+        world.cast_rays(&rays, max, Some(ids[0]), &mut out);
+        for (k, &(o, d)) in rays.iter().enumerate() {
+            assert_eq!(out[k], world.cast_ray(o, d, max, Some(ids[0])), "ray {k}, max {max}");
+        }
+        assert!(out.iter().any(|h| h.is_some()) || max < 0.1);
+    }
+}
+
+#[test]
+fn a_body_teleported_into_a_wall_is_pushed_out_on_the_next_step() {
+    let mut arena = ArenaConfig::rectangle(1.0, 1.0);
+    arena.boxes.push(BodyConfig {
+        shape: ShapeConfig::Rect { width: 0.1, height: 0.1 },
+        position: [0.5, 0.5],
+        angle_deg: 0.0,
+        mass: 0.05,
+        floor_friction: 0.4,
+        fixed: false,
+    });
+    let mut world = World::new(&arena, 1).unwrap();
+    world.step();
+    world.step();
+    assert!(world.set_body_pose(BodyKind::Box, 0, Pose::new(0.98, 0.5, 0.0)));
+    assert!(!world.set_body_pose(BodyKind::Box, 1, Pose::new(0.5, 0.5, 0.0)));
+    assert!(!world.set_body_pose(BodyKind::Box, 0, Pose::new(f64::NAN, 0.5, 0.0)));
+    world.step();
+    let p = world.body_pose(BodyKind::Box, 0).unwrap();
+    assert!((p.x - 0.95).abs() < 1e-4, "box should rest against the wall: {p:?}");
+}
