@@ -103,6 +103,19 @@ impl BroadPhase {
         &self.body_pairs
     }
 
+    /// Like [`Self::candidates`], but small worlds (see [`LINEAR_MAX`]) get every index:
+    /// for callers that run their own cheap distance test on each candidate anyway, as the
+    /// contact loops do, so that filtering twice would only cost time.
+    pub fn nearby(&self, c: DVec2, reach: f64, out: &mut Vec<u32>) {
+        let n = self.leaves.len();
+        if n <= LINEAR_MAX {
+            out.clear();
+            out.extend(0..n as u32);
+        } else {
+            self.candidates(c, reach, out);
+        }
+    }
+
     /// Leaves, ascending, whose object may lie within the square of half-size `reach` around
     /// `c` (while [`Self::valid`]).
     pub fn candidates(&self, c: DVec2, reach: f64, out: &mut Vec<u32>) {
@@ -112,10 +125,12 @@ impl BroadPhase {
             // Leaf i is the square of half-size `half[i]` around `built_at[i]`, grown by the pad.
             let r = reach + 2.0 * AABB_PAD;
             let n = self.leaves.len() as u32;
-            out.extend((0..n).filter(|&i| {
+            for i in 0..n {
                 let (p, h) = (self.built_at[i as usize], self.half[i as usize] + r);
-                (p.x - c.x).abs() <= h && (p.y - c.y).abs() <= h
-            }));
+                if (p.x - c.x).abs() <= h && (p.y - c.y).abs() <= h {
+                    out.push(i);
+                }
+            }
         } else {
             out.extend(self.bvh.intersect_aabb(&q));
             out.sort_unstable();

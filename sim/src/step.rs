@@ -186,7 +186,7 @@ impl World {
             let c = self.robots[ri].pose.position();
             let rad = self.robots[ri].spec.radius;
             let reach = rad + margin;
-            self.walls.candidates(c, reach, &mut walls);
+            self.walls.nearby(c, reach, &mut walls);
             for &si in &walls {
                 let s = &self.walls.segs[si as usize];
                 if !s.near(c, reach) {
@@ -204,7 +204,7 @@ impl World {
                 }
             }
             // Leaves are bodies then robots, so this keeps the exhaustive scan's order.
-            self.broad.candidates(c, reach, &mut near);
+            self.broad.nearby(c, reach, &mut near);
             for &leaf in &near {
                 let leaf = leaf as usize;
                 if leaf < nb {
@@ -315,7 +315,7 @@ impl World {
                 let rad = self.robots[ri].spec.radius;
                 let start = self.robots[ri].pose.position();
                 let mut c = start;
-                self.broad.candidates(start, rad + PASS_SLACK, &mut near);
+                self.broad.nearby(start, rad + PASS_SLACK, &mut near);
                 let mut cur = Cursor::new(nb + nr);
                 while let Some(leaf) = cur.next(&near) {
                     if leaf < nb {
@@ -379,7 +379,7 @@ impl World {
             return false;
         }
         let start = b.pose.position();
-        self.walls.candidates(start, b.bound_r + PASS_SLACK, walls);
+        self.walls.nearby(start, b.bound_r + PASS_SLACK, walls);
         let mut cur = Cursor::new(nseg);
         let mut deep = false;
         while let Some(si) = cur.next(walls) {

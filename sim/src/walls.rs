@@ -79,6 +79,19 @@ impl Walls {
         Walls { segs, bvh }
     }
 
+    /// Like [`Self::candidates`], but small worlds (see [`LINEAR_MAX`]) get every index:
+    /// for callers that run their own cheap distance test on each candidate anyway, as the
+    /// contact loops do, so that filtering twice would only cost time.
+    pub fn nearby(&self, c: DVec2, reach: f64, out: &mut Vec<u32>) {
+        let n = self.segs.len();
+        if n <= LINEAR_MAX {
+            out.clear();
+            out.extend(0..n as u32);
+        } else {
+            self.candidates(c, reach, out);
+        }
+    }
+
     /// Indices, ascending, of every segment whose bounding box may meet the square of
     /// half-size `reach` around `c` (a superset of those with `near(c, reach)`).
     pub fn candidates(&self, c: DVec2, reach: f64, out: &mut Vec<u32>) {
@@ -88,7 +101,11 @@ impl Walls {
             // The segment's box grown by the pad meets the query square grown by the pad.
             let r = reach + 2.0 * AABB_PAD;
             let n = self.segs.len() as u32;
-            out.extend((0..n).filter(|&i| self.segs[i as usize].near(c, r)));
+            for i in 0..n {
+                if self.segs[i as usize].near(c, r) {
+                    out.push(i);
+                }
+            }
         } else {
             out.extend(self.bvh.intersect_aabb(&q));
             out.sort_unstable();

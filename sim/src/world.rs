@@ -167,7 +167,7 @@ impl World {
             }
         }
         let mut near = Vec::new();
-        self.walls.candidates(pos, radius, &mut near);
+        self.walls.nearby(pos, radius, &mut near);
         for &si in &near {
             let s = &self.walls.segs[si as usize];
             if s.near(pos, radius)
@@ -176,7 +176,7 @@ impl World {
                 return false;
             }
         }
-        self.broad.candidates(pos, radius, &mut near);
+        self.broad.nearby(pos, radius, &mut near);
         let nb = self.broad.n_bodies();
         for &leaf in &near {
             let leaf = leaf as usize;
