@@ -44,6 +44,7 @@ use evojit_engine::evaluator::{BackendKind, Evaluator, Interpreter};
 
 pub mod arena;
 pub mod bench;
+pub mod ctrnn;
 pub mod diff;
 pub mod linear;
 pub mod recycle;

@@ -1,0 +1,26 @@
+//! CTRNN and perceptron step functions compiled to native code (Cranelift).
+//!
+//! A network's evolved numbers (weights, biases, gains, Euler factors) become constants of
+//! one function that advances every trial of a [`CtrnnBatch`] by one step. Trials are lanes
+//! of f32x4 vectors: a vector instruction steps four trials running the same network (the
+//! thesis evaluates each genome over many trials and robots, §4), and `interleave` groups of
+//! four are computed side by side in one loop iteration so that independent sums hide each
+//! other's latency.
+//!
+//! The code performs exactly the operations of `evojit_engine::neural::Network::step`, in the
+//! same order (the sums fold left in nalgebra's order; the sigmoid is the engine's basic-ops
+//! approximation; clamps are `fcmp` + `bitselect` like the reference's compare-and-select),
+//! and none of them is fused, so results are bit-identical lane by lane; the differential
+//! tests in `tests/tests/ctrnn_*.rs` and the fuzz target `ctrnn` check it.
+//!
+//! Compiled functions live in the shared [`crate::arena`]: a batch of networks compiled
+//! together shares one code module, freed when the last of its [`CompiledNet`]s is dropped.
+
+mod batch;
+mod codegen;
+mod compiler;
+mod controller;
+
+pub use batch::{CtrnnBatch, LANES};
+pub use compiler::{CompiledNet, CtrnnCompiler, CtrnnJitError};
+pub use controller::JitController;
