@@ -21,6 +21,7 @@ pub mod model;
 pub mod objective;
 pub mod program;
 pub mod selection;
+pub mod tree;
 pub mod variation;
 
 pub use cases::Cases;

@@ -1,0 +1,231 @@
+//! The generational algorithm for trees (the papers': 1000 × 50 generations, 2000 × N),
+//! through the engine's [`Selection`] seam (by default [`GenerationalTournament`] with
+//! elitism) and the [`TreeVariation`] seam.
+//!
+//! Determinism whatever the thread count: every random choice is drawn sequentially from one
+//! xoshiro256++ stream; only [`TreeObjective::errors`] may run in parallel, and it returns the
+//! errors in tree order.
+
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::{Deserialize, Serialize};
+
+use super::create;
+use super::expr::TreeEvaluator;
+use super::genome::{LimitError, Tree};
+use super::primitives::{PrimitiveSet, SetError};
+use super::variation::{TreeOperators, TreeVariation};
+use crate::cases::Cases;
+use crate::fitness::{FitnessSpec, TargetStats};
+use crate::selection::{GenerationalTournament, Selection, rank_key};
+
+/// Scores trees: lower is better.
+pub trait TreeObjective: Sync {
+    /// The error of every tree, in order.
+    fn errors(&self, set: &PrimitiveSet, trees: &[&Tree]) -> Vec<f64>;
+}
+
+/// Symbolic regression: the error of a tree's predictions on fixed cases.
+pub struct ExprObjective<'a> {
+    pub evaluator: &'a dyn TreeEvaluator,
+    pub cases: &'a Cases<f32>,
+    pub target: TargetStats,
+    pub spec: FitnessSpec,
+}
+
+impl<'a> ExprObjective<'a> {
+    pub fn new(
+        evaluator: &'a dyn TreeEvaluator,
+        cases: &'a Cases<f32>,
+        spec: FitnessSpec,
+    ) -> ExprObjective<'a> {
+        ExprObjective { evaluator, cases, target: TargetStats::of(cases), spec }
+    }
+}
+
+impl TreeObjective for ExprObjective<'_> {
+    fn errors(&self, set: &PrimitiveSet, trees: &[&Tree]) -> Vec<f64> {
+        self.evaluator
+            .score(set, trees, self.cases, &self.target, &self.spec)
+            .into_iter()
+            .map(|s| s.error)
+            .collect()
+    }
+}
+
+/// Parameters of a generational tree-GP run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TreeParams {
+    pub population: usize,
+    pub tournament_size: usize,
+    /// Best members copied unchanged into the next generation.
+    pub elitism: usize,
+    /// Depths of the initial ramped half-and-half population.
+    pub init_min_depth: usize,
+    pub init_max_depth: usize,
+    pub operators: TreeOperators,
+}
+
+impl Default for TreeParams {
+    /// Seed 001 §2.2.2: 1000 members, 150 nodes; §3.4: depth 15.
+    fn default() -> Self {
+        TreeParams {
+            population: 1000,
+            tournament_size: 7,
+            elitism: 1,
+            init_min_depth: 2,
+            init_max_depth: 6,
+            operators: TreeOperators::default(),
+        }
+    }
+}
+
+/// A parameter or set that a run cannot start with.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TreeRunError {
+    #[error(transparent)]
+    Set(#[from] SetError),
+    #[error(transparent)]
+    Limits(#[from] LimitError),
+    #[error("tree.{field} = {value}: {rule}")]
+    Param { field: &'static str, value: String, rule: String },
+}
+
+impl TreeParams {
+    pub fn validate(&self, set: &PrimitiveSet) -> Result<(), TreeRunError> {
+        set.validate()?;
+        self.operators.limits.validate(set)?;
+        let param = |field, value: String, rule: &str| {
+            Err(TreeRunError::Param { field, value, rule: rule.into() })
+        };
+        if !(2..=10_000_000).contains(&self.population) {
+            return param("population", self.population.to_string(), "must be in 2..=10000000");
+        }
+        if self.tournament_size == 0 {
+            return param("tournament_size", "0".into(), "must be at least 1");
+        }
+        if self.elitism >= self.population {
+            return param("elitism", self.elitism.to_string(), "must be less than the population");
+        }
+        if self.init_min_depth > self.init_max_depth {
+            return param(
+                "init_min_depth",
+                self.init_min_depth.to_string(),
+                "must not exceed tree.init_max_depth",
+            );
+        }
+        let o = &self.operators;
+        for (field, v) in [
+            ("operators.crossover_rate", o.crossover_rate),
+            ("operators.function_rate", o.function_rate),
+            ("operators.mutation_rate", o.mutation_rate),
+            ("operators.point_rate", o.point_rate),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return param(field, v.to_string(), "must be in 0..=1");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A population of trees under generational selection.
+pub struct TreeEvolution {
+    pub params: TreeParams,
+    pub set: PrimitiveSet,
+    pub population: Vec<Tree>,
+    pub errors: Vec<f64>,
+    pub generation: usize,
+    rng: Xoshiro256PlusPlus,
+    selection: Box<dyn Selection>,
+    variation: Box<dyn TreeVariation>,
+}
+
+impl TreeEvolution {
+    /// A ramped half-and-half population, scored.
+    pub fn new(
+        params: TreeParams,
+        set: PrimitiveSet,
+        seed: u64,
+        objective: &dyn TreeObjective,
+    ) -> Result<TreeEvolution, TreeRunError> {
+        params.validate(&set)?;
+        let selection = Box::new(GenerationalTournament {
+            size: params.tournament_size,
+            elitism: params.elitism,
+        });
+        let variation = Box::new(params.operators);
+        Self::with_operators(params, set, seed, objective, selection, variation)
+    }
+
+    /// As [`TreeEvolution::new`] with other selection and variation (any [`Selection`] whose
+    /// matings name the slots to refill works: all children are made from the current
+    /// population before any slot is overwritten).
+    pub fn with_operators(
+        params: TreeParams,
+        set: PrimitiveSet,
+        seed: u64,
+        objective: &dyn TreeObjective,
+        selection: Box<dyn Selection>,
+        variation: Box<dyn TreeVariation>,
+    ) -> Result<TreeEvolution, TreeRunError> {
+        params.validate(&set)?;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let population = create::ramped_half_and_half(
+            &set,
+            &params.operators.limits,
+            params.population,
+            params.init_min_depth,
+            params.init_max_depth,
+            &mut rng,
+        );
+        let refs: Vec<&Tree> = population.iter().collect();
+        let errors = objective.errors(&set, &refs);
+        Ok(TreeEvolution {
+            params,
+            set,
+            population,
+            errors,
+            generation: 0,
+            rng,
+            selection,
+            variation,
+        })
+    }
+
+    /// One generation: select, vary, score the offspring, replace.
+    pub fn step(&mut self, objective: &dyn TreeObjective) {
+        let n = self.population.len();
+        let competitors = self.selection.competitors(n, &mut self.rng);
+        let matings = self.selection.matings(&competitors, &self.errors, &mut self.rng);
+        let mut children: Vec<(usize, Tree)> = Vec::with_capacity(n);
+        for m in &matings {
+            let (a, b) = (&self.population[m.parents[0]], &self.population[m.parents[1]]);
+            let (ca, cb) = self.variation.vary(a, b, &self.set, &mut self.rng);
+            for (slot, child) in m.replace.iter().zip([ca, cb]) {
+                if let Some(s) = slot {
+                    children.push((*s, child));
+                }
+            }
+        }
+        let refs: Vec<&Tree> = children.iter().map(|(_, t)| t).collect();
+        let errors = objective.errors(&self.set, &refs);
+        for ((slot, tree), e) in children.into_iter().zip(errors) {
+            self.population[slot] = tree;
+            self.errors[slot] = e;
+        }
+        self.generation += 1;
+    }
+
+    /// The best member (first of equals) and its error.
+    pub fn best(&self) -> (&Tree, f64) {
+        let mut best = 0;
+        for (i, &e) in self.errors.iter().enumerate() {
+            if rank_key(e) < rank_key(self.errors[best]) {
+                best = i;
+            }
+        }
+        (&self.population[best], self.errors[best])
+    }
+}
