@@ -48,6 +48,7 @@ pub mod diff;
 pub mod linear;
 pub mod recycle;
 pub mod settings;
+pub mod tree;
 
 pub use linear::{AutoEvaluator, CompiledProgram, Compiler, Entry, JitEvaluator, JitValue};
 pub use settings::JitSettings;

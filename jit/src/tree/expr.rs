@@ -1,0 +1,282 @@
+//! Expression trees through the linear backends: a tree becomes a straight-line f32
+//! register-machine program, which the existing [`JitEvaluator`] compiles (the direct x86
+//! tier where its operations suffice, Cranelift otherwise) with the fused fitness.
+//!
+//! The translation keeps the tree's exact arithmetic: each function node is one instruction
+//! of the same [`Op`] (so the very same `Value::apply` semantics), evaluated into a register
+//! chosen by Sethi-Ullman numbering (the child needing more registers first; the operations
+//! are pure, so the order does not change any value), and the root writes the output
+//! register. Variables are the machine's input registers, constants its constant table (the
+//! set's table, plus `-0.0` at the end). Calculation register 0 is never written and so
+//! holds `+0.0`, from which a constant that must sit in a register is made exactly:
+//! `0 + c` (`c ≠ 0`) or `0 × c` (`c = ±0`). A tree that is a single variable becomes
+//! `x + (−0.0)`, which is `x` for every `x`.
+
+use evojit_engine::cases::Cases;
+use evojit_engine::evaluator::Evaluator;
+use evojit_engine::fitness::{FitnessSpec, Score, TargetStats};
+use evojit_engine::isa::{self, Instr, MAX_REGISTERS, Op, Operand};
+use evojit_engine::machine::{Kind, MachineSpec};
+use evojit_engine::program::{HARD_MAX_LEN, Program};
+use evojit_engine::tree::expr::{TreeEvaluator, TreeInterpreter};
+use evojit_engine::tree::genome::{Node, Tree};
+use evojit_engine::tree::primitives::{FunctionKind, PrimitiveSet, Representation};
+
+use crate::linear::JitEvaluator;
+
+/// Why a tree or set has no linear translation (the evaluator then interprets it).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum TranslateError {
+    #[error("not an expression set")]
+    NotExpression,
+    #[error("{0} variables: the 32-register machine leaves too few calculation registers")]
+    TooManyInputs(usize),
+    #[error("the tree needs more than {0} registers")]
+    Registers(usize),
+    #[error("the program would have more than {HARD_MAX_LEN} instructions")]
+    TooLong,
+    #[error(transparent)]
+    Tree(#[from] evojit_engine::tree::genome::TreeError),
+}
+
+/// The f32 machine a set's trees translate to.
+pub fn machine_for(set: &PrimitiveSet) -> Result<MachineSpec, TranslateError> {
+    if set.representation != Representation::Expression {
+        return Err(TranslateError::NotExpression);
+    }
+    let n_in = set.terminals.len();
+    if n_in + 1 + 2 > MAX_REGISTERS {
+        return Err(TranslateError::TooManyInputs(n_in));
+    }
+    let mut ops: Vec<Op> = Vec::new();
+    for f in &set.functions {
+        if let FunctionKind::Op(op) = f.kind
+            && !ops.contains(&op)
+        {
+            ops.push(op);
+        }
+    }
+    for op in [Op::Add, Op::Mul] {
+        if !ops.contains(&op) {
+            ops.push(op);
+        }
+    }
+    let mut out = String::from("y");
+    while set.terminals.contains(&out) {
+        out.insert(0, '_');
+    }
+    let mut constants = set.constants.clone();
+    constants.push(-0.0);
+    Ok(MachineSpec {
+        kind: Kind::F32,
+        calc_registers: (MAX_REGISTERS - 1 - n_in).min(26),
+        inputs: set.terminals.clone(),
+        outputs: vec![out],
+        ops,
+        constants,
+    })
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Loc {
+    Reg(u8),
+    Const(u16),
+}
+
+struct Gen<'a> {
+    tree: &'a Tree,
+    set: &'a PrimitiveSet,
+    machine: &'a MachineSpec,
+    ends: Vec<usize>,
+    need: Vec<usize>,
+    code: Vec<Instr>,
+}
+
+impl Gen<'_> {
+    fn children(&self, i: usize) -> (usize, usize) {
+        (i + 1, self.ends[i + 1])
+    }
+
+    /// Registers the subtree at `i` needs (Sethi-Ullman), filled bottom-up.
+    fn number(&mut self) {
+        let n = self.tree.len();
+        self.need = vec![0; n];
+        for i in (0..n).rev() {
+            self.need[i] = match self.tree.nodes[i] {
+                Node::Term(_) | Node::Const(_) => 0,
+                Node::Func(_) if self.tree.nodes[i].arity(self.set) == 1 => self.need[i + 1].max(1),
+                Node::Func(_) => {
+                    let (a, b) = self.children(i);
+                    // A constant first operand must be put in a register.
+                    let na =
+                        if matches!(self.tree.nodes[a], Node::Const(_)) { 1 } else { self.need[a] };
+                    let nb = self.need[b];
+                    (if na == nb { na + 1 } else { na.max(nb) }).max(1)
+                }
+            };
+        }
+    }
+
+    /// `dst = exactly the constant c`.
+    fn materialize(&mut self, c: u16, dst: u8) {
+        let zero = self.machine.constants[c as usize] == 0.0;
+        self.code.push(Instr {
+            op: if zero { Op::Mul } else { Op::Add },
+            dst,
+            src1: 0,
+            src2: Operand::Imm(c),
+        });
+    }
+
+    fn emit(&mut self, i: usize, free: &[u8]) -> Result<Loc, TranslateError> {
+        let first_input = self.machine.first_input() as u8;
+        let regs_err = || TranslateError::Registers(self.machine.calc_registers);
+        match self.tree.nodes[i] {
+            Node::Term(k) => Ok(Loc::Reg(first_input + k as u8)),
+            Node::Const(c) => Ok(Loc::Const(c)),
+            Node::Func(f) => {
+                let FunctionKind::Op(op) = self.set.functions[f as usize].kind else {
+                    return Err(TranslateError::NotExpression);
+                };
+                let dst = *free.first().ok_or_else(regs_err)?;
+                if op.is_unary() {
+                    let src1 = match self.emit(i + 1, free)? {
+                        Loc::Reg(r) => r,
+                        Loc::Const(c) => {
+                            self.materialize(c, dst);
+                            dst
+                        }
+                    };
+                    self.code.push(Instr { op, dst, src1, src2: Operand::Reg(0) });
+                    return Ok(Loc::Reg(dst));
+                }
+                let (a, b) = self.children(i);
+                let rest = |l: Loc, free: &[u8]| -> Vec<u8> {
+                    match l {
+                        Loc::Reg(r) if r == free[0] => free[1..].to_vec(),
+                        _ => free.to_vec(),
+                    }
+                };
+                let (la, lb) = if self.need[b] > self.need[a] {
+                    let lb = self.emit(b, free)?;
+                    let la = self.emit(a, &rest(lb, free))?;
+                    (la, lb)
+                } else {
+                    let la = self.emit(a, free)?;
+                    let lb = self.emit(b, &rest(la, free))?;
+                    (la, lb)
+                };
+                let src1 = match la {
+                    Loc::Reg(r) => r,
+                    Loc::Const(c) => {
+                        let t = *free.iter().find(|&&r| Loc::Reg(r) != lb).ok_or_else(regs_err)?;
+                        self.materialize(c, t);
+                        t
+                    }
+                };
+                let src2 = match lb {
+                    Loc::Reg(r) => Operand::Reg(r),
+                    Loc::Const(c) => Operand::Imm(c),
+                };
+                self.code.push(Instr { op, dst, src1, src2 });
+                Ok(Loc::Reg(dst))
+            }
+        }
+    }
+}
+
+/// The straight-line program computing `tree` on `machine` (= [`machine_for`] of `set`).
+pub fn translate_instrs(
+    tree: &Tree,
+    set: &PrimitiveSet,
+    machine: &MachineSpec,
+) -> Result<Vec<Instr>, TranslateError> {
+    tree.check(set)?;
+    let ends = (0..tree.len()).map(|i| tree.subtree_end(i, set)).collect();
+    let mut g = Gen { tree, set, machine, ends, need: Vec::new(), code: Vec::new() };
+    g.number();
+    let free: Vec<u8> = (1..machine.calc_registers as u8).collect();
+    let out = machine.first_output() as u8;
+    let negzero = (machine.constants.len() - 1) as u16;
+    match g.emit(0, &free)? {
+        Loc::Reg(_) if tree.nodes[0].is_function() => {
+            g.code.last_mut().expect("a function emits").dst = out;
+        }
+        Loc::Reg(r) => {
+            g.code.push(Instr { op: Op::Add, dst: out, src1: r, src2: Operand::Imm(negzero) })
+        }
+        Loc::Const(c) => g.materialize(c, out),
+    }
+    if g.code.len() > HARD_MAX_LEN {
+        return Err(TranslateError::TooLong);
+    }
+    Ok(g.code)
+}
+
+/// [`translate_instrs`] as a genome of instruction words.
+pub fn translate(
+    tree: &Tree,
+    set: &PrimitiveSet,
+    machine: &MachineSpec,
+) -> Result<Program, TranslateError> {
+    Ok(Program::new(translate_instrs(tree, set, machine)?.iter().map(isa::encode).collect()))
+}
+
+/// Expression trees compiled to native code: always compiles (through [`JitEvaluator`]),
+/// interpreting only the trees that have no translation. Bit-identical to
+/// [`TreeInterpreter`].
+pub struct TreeJit {
+    pub jit: JitEvaluator,
+    interp: TreeInterpreter,
+}
+
+impl TreeJit {
+    pub fn new() -> TreeJit {
+        TreeJit { jit: JitEvaluator::new(), interp: TreeInterpreter::default() }
+    }
+}
+
+impl Default for TreeJit {
+    fn default() -> Self {
+        TreeJit::new()
+    }
+}
+
+impl TreeEvaluator for TreeJit {
+    fn name(&self) -> &'static str {
+        "tree-jit"
+    }
+
+    fn score(
+        &self,
+        set: &PrimitiveSet,
+        trees: &[&Tree],
+        cases: &Cases<f32>,
+        target: &TargetStats,
+        spec: &FitnessSpec,
+    ) -> Vec<Score> {
+        let Ok(machine) = machine_for(set) else {
+            return self.interp.score(set, trees, cases, target, spec);
+        };
+        let programs: Vec<Option<Program>> =
+            trees.iter().map(|t| translate(t, set, &machine).ok()).collect();
+        let ok: Vec<&Program> = programs.iter().flatten().collect();
+        let mut compiled =
+            Evaluator::<f32>::score(&self.jit, &machine, &ok, cases, target, spec).into_iter();
+        trees
+            .iter()
+            .zip(&programs)
+            .map(|(t, p)| match p {
+                Some(_) => compiled.next().expect("one score per program"),
+                None => self.interp.score(set, &[*t], cases, target, spec)[0],
+            })
+            .collect()
+    }
+
+    fn predict(&self, set: &PrimitiveSet, tree: &Tree, cases: &Cases<f32>) -> Vec<f32> {
+        match machine_for(set).and_then(|m| translate(tree, set, &m).map(|p| (m, p))) {
+            Ok((m, p)) => Evaluator::<f32>::predict(&self.jit, &m, &p, cases).swap_remove(0),
+            Err(_) => self.interp.predict(set, tree, cases),
+        }
+    }
+}

@@ -1,0 +1,267 @@
+//! Differential checks of the tree backends: compiled expression trees against the tree
+//! interpreter (predictions and fused fitness, bit for bit, NaN == NaN) and compiled control
+//! programs against the control interpreter (the same actions, at the same nodes), over
+//! random trees and their offspring, every primitive and edge values.
+
+use evojit_engine::cases::Cases;
+use evojit_engine::fitness::{FitnessSpec, Metric, Score, TargetStats};
+use evojit_engine::isa::Op;
+use evojit_engine::tree::control::{self, World};
+use evojit_engine::tree::create;
+use evojit_engine::tree::expr::{Postfix, TreeEvaluator, TreeInterpreter};
+use evojit_engine::tree::genome::{Limits, Node, Tree};
+use evojit_engine::tree::primitives::{Function, FunctionKind, PrimitiveSet, Representation};
+use evojit_engine::tree::variation::{TreeOperators, TreeVariation};
+use evojit_jit::tree::{ControlCompiler, TreeJit};
+use proptest::prelude::*;
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::sync::OnceLock;
+
+const EDGE: [f32; 14] = [
+    0.0,
+    -0.0,
+    1.0,
+    -1.0,
+    f32::NAN,
+    f32::INFINITY,
+    f32::NEG_INFINITY,
+    1e-40,
+    -1e-40,
+    f32::MIN_POSITIVE,
+    3.4e38,
+    0.5,
+    -2.75,
+    100.0,
+];
+
+fn expr_set(n_vars: usize) -> PrimitiveSet {
+    let ops = [
+        Op::Add,
+        Op::Sub,
+        Op::Mul,
+        Op::Div,
+        Op::Sin,
+        Op::Cos,
+        Op::Exp,
+        Op::Log,
+        Op::Sqrt,
+        Op::Abs,
+        Op::Aq,
+    ];
+    let vars = (0..n_vars).map(|k| format!("x{k}")).collect();
+    // Finite edge constants (set constants must be finite).
+    let consts = EDGE.iter().copied().filter(|c| c.is_finite()).collect();
+    PrimitiveSet::expression(&ops, vars, consts)
+}
+
+fn jit() -> &'static TreeJit {
+    static JIT: OnceLock<TreeJit> = OnceLock::new();
+    JIT.get_or_init(TreeJit::new)
+}
+
+fn same(a: f32, b: f32) -> bool {
+    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+}
+
+fn same_score(a: &Score, b: &Score) -> bool {
+    let f = |x: f64, y: f64| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan());
+    f(a.error, b.error)
+        && match (a.scale, b.scale) {
+            (None, None) => true,
+            (Some((a1, b1)), Some((a2, b2))) => f(a1, a2) && f(b1, b2),
+            _ => false,
+        }
+}
+
+fn cases(n: usize, vars: usize, seed: u64) -> Cases<f32> {
+    let mut s = seed | 1;
+    let mut next = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        s
+    };
+    let mut col = || -> Vec<f32> {
+        (0..n)
+            .map(|_| {
+                let r = next();
+                if r % 3 == 0 {
+                    EDGE[(r >> 8) as usize % EDGE.len()]
+                } else {
+                    ((r >> 16) % 2000) as f32 / 250.0 - 4.0
+                }
+            })
+            .collect()
+    };
+    let inputs = (0..vars).map(|_| col()).collect();
+    let target = (0..n).map(|i| (i as f32 * 0.37).sin()).collect();
+    Cases::new(inputs, target).unwrap()
+}
+
+fn check_expr(set: &PrimitiveSet, trees: &[Tree], cases: &Cases<f32>) -> Result<(), TestCaseError> {
+    let interp = TreeInterpreter::default();
+    let refs: Vec<&Tree> = trees.iter().collect();
+    let target = TargetStats::of(cases);
+    for spec in [
+        FitnessSpec::sae(),
+        FitnessSpec { metric: Metric::Mse, linear_scaling: false },
+        FitnessSpec::scaled_mse(),
+    ] {
+        let a = interp.score(set, &refs, cases, &target, &spec);
+        let b = jit().score(set, &refs, cases, &target, &spec);
+        for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+            prop_assert!(same_score(x, y), "{spec:?} {}: {x:?} vs {y:?}", trees[k].to_sexpr(set));
+        }
+    }
+    for t in trees.iter().take(6) {
+        let want = Postfix::new(t, set).unwrap().predict_scalar(cases);
+        let got = jit().predict(set, t, cases);
+        for (c, (x, y)) in want.iter().zip(&got).enumerate() {
+            prop_assert!(same(*x, *y), "{} case {c}: {x} vs {y}", t.to_sexpr(set));
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// Random trees and their offspring: the compiled trees score and predict exactly like
+    /// the interpreter.
+    #[test]
+    fn expression_jit_matches_interpreter(seed in any::<u64>(), n in 1usize..300, vars in 1usize..4) {
+        let set = expr_set(vars);
+        let limits = Limits { max_size: 150, max_depth: 15 };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let mut trees = create::ramped_half_and_half(&set, &limits, 16, 1, 8, &mut rng);
+        let ops = TreeOperators { limits, mutation_rate: 0.5, ..TreeOperators::default() };
+        for k in 0..8 {
+            let (a, b) = ops.vary(&trees[k], &trees[15 - k], &set, &mut rng);
+            trees.push(a);
+            trees.push(b);
+        }
+        check_expr(&set, &trees, &cases(n, vars, seed))?;
+    }
+}
+
+#[test]
+fn leaves_and_constants_keep_their_bits() {
+    let set = expr_set(2);
+    let mut trees: Vec<Tree> = vec![Tree::new(vec![Node::Term(0)]), Tree::new(vec![Node::Term(1)])];
+    for c in 0..set.constants.len() as u16 {
+        trees.push(Tree::new(vec![Node::Const(c)]));
+        // A constant as the first operand of every binary and the argument of every unary.
+        for f in 0..set.functions.len() as u16 {
+            let mut nodes = vec![Node::Func(f), Node::Const(c)];
+            if set.functions[f as usize].arity == 2 {
+                nodes.push(Node::Term(0));
+            }
+            trees.push(Tree::new(nodes));
+        }
+    }
+    // Every operation on every pair of edge values (inputs x0, x1 carry all pairs).
+    let pairs: Vec<(f32, f32)> =
+        EDGE.iter().flat_map(|&a| EDGE.iter().map(move |&b| (a, b))).collect();
+    let cs = Cases::new(
+        vec![pairs.iter().map(|p| p.0).collect(), pairs.iter().map(|p| p.1).collect()],
+        vec![0.0; pairs.len()],
+    )
+    .unwrap();
+    for f in 0..set.functions.len() as u16 {
+        let mut nodes = vec![Node::Func(f), Node::Term(0)];
+        if set.functions[f as usize].arity == 2 {
+            nodes.push(Node::Term(1));
+        }
+        trees.push(Tree::new(nodes));
+    }
+    check_expr(&set, &trees, &cs).unwrap();
+    // -0.0 as a whole tree stays -0.0.
+    let negzero = set.constants.iter().position(|c| c.to_bits() == (-0.0f32).to_bits()).unwrap();
+    let out = jit().predict(&set, &Tree::new(vec![Node::Const(negzero as u16)]), &cs);
+    assert!(out.iter().all(|v| v.to_bits() == (-0.0f32).to_bits()));
+}
+
+/// A deterministic world: sensor outcomes are a hash of the state, which each action moves.
+struct Hashed {
+    state: u64,
+    log: Vec<(usize, usize)>,
+    stop_at: Option<usize>,
+}
+
+impl World for Hashed {
+    fn sense(&self, sensor: usize) -> usize {
+        let h = (self.state ^ (sensor as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+            .wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        (h >> 40) as usize % 8
+    }
+    fn act(&mut self, action: usize, node: usize) {
+        self.state =
+            self.state.wrapping_mul(6364136223846793005).wrapping_add(action as u64 * 7 + 1);
+        self.log.push((action, node));
+    }
+    fn done(&self) -> bool {
+        self.stop_at.is_some_and(|s| self.log.len() >= s)
+    }
+}
+
+fn control_sets() -> Vec<PrimitiveSet> {
+    let f = |name: &str, arity, kind| Function { name: name.into(), arity, kind };
+    vec![
+        PrimitiveSet::box_pushing(),
+        PrimitiveSet {
+            representation: Representation::Control,
+            functions: vec![
+                f("prog3", 3, FunctionKind::Seq),
+                f("if_a", 3, FunctionKind::Branch),
+                f("prog1", 1, FunctionKind::Seq),
+                f("if_b", 2, FunctionKind::Branch),
+            ],
+            terminals: vec!["mf".into(), "mb".into(), "ml".into(), "mr".into()],
+            constants: vec![],
+            head: vec![],
+        },
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+
+    /// Compiled control programs take exactly the interpreter's actions, at the same nodes.
+    #[test]
+    fn control_jit_matches_interpreter(seed in any::<u64>(), steps in 0usize..120, stop in proptest::option::of(0usize..60)) {
+        let compiler = ControlCompiler::new().unwrap();
+        for set in control_sets() {
+            let limits = Limits { max_size: 150, max_depth: 15 };
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+            let mut trees = create::ramped_half_and_half(&set, &limits, 12, 1, 7, &mut rng);
+            let ops = TreeOperators { limits, mutation_rate: 0.5, ..TreeOperators::default() };
+            for k in 0..6 {
+                let (a, b) = ops.vary(&trees[k], &trees[11 - k], &set, &mut rng);
+                trees.push(a);
+                trees.push(b);
+            }
+            let refs: Vec<&Tree> = trees.iter().collect();
+            let compiled = compiler.compile_batch(&set, &refs).unwrap();
+            for (t, c) in trees.iter().zip(&compiled) {
+                let mut w1 = Hashed { state: seed, log: vec![], stop_at: stop };
+                let mut w2 = Hashed { state: seed, log: vec![], stop_at: stop };
+                let n1 = control::run_trial(t, &set, &mut w1, steps).unwrap();
+                let n2 = c.run_trial(&mut w2, steps);
+                prop_assert_eq!(n1, n2);
+                prop_assert_eq!(&w1.log, &w2.log, "{}", t.to_sexpr(&set));
+            }
+        }
+    }
+}
+
+#[test]
+fn control_compile_rejects_non_control_trees() {
+    let compiler = ControlCompiler::new().unwrap();
+    let set = expr_set(1);
+    let t = Tree::new(vec![Node::Term(0)]);
+    assert!(compiler.compile(&set, &t).is_err());
+    let set = PrimitiveSet::box_pushing();
+    // Head rule broken: an action at the head.
+    assert!(compiler.compile(&set, &t).is_err());
+}
