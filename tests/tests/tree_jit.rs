@@ -265,3 +265,16 @@ fn control_compile_rejects_non_control_trees() {
     // Head rule broken: an action at the head.
     assert!(compiler.compile(&set, &t).is_err());
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// The fuzz targets' checks, on random bytes (so that they are built and run in CI).
+    #[test]
+    fn fuzz_checks_pass_on_random_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..1200)) {
+        let e = evojit_jit::tree::diff::check_expr_bytes(&bytes);
+        prop_assert!(e.is_ok(), "{:?}", e);
+        let c = evojit_jit::tree::diff::check_control_bytes(&bytes);
+        prop_assert!(c.is_ok(), "{:?}", c);
+    }
+}

@@ -3,6 +3,7 @@
 //! agree bit for bit with the engine's reference interpreters (`evojit_engine::tree`).
 
 pub mod control;
+pub mod diff;
 pub mod expr;
 
 pub use control::{CompiledControl, ControlCompiler};

@@ -1,0 +1,230 @@
+//! Differential checking of the tree backends against the engine's reference interpreters,
+//! driven by raw bytes: shared by the cargo-fuzz targets `tree_expr` and `tree_control` and
+//! by the test suite. Values compare with canonical NaN equality (see [`crate::diff`]).
+//!
+//! Bytes become trees through [`tree_from_bytes`] (each byte picks the next node, within the
+//! size and depth limits and the head rule; when the bytes run out, leaves close the tree),
+//! so every input is a valid batch of trees and the fuzzer explores shapes, primitives and
+//! (for expressions) input values, including every NaN, infinity and subnormal pattern.
+
+use std::sync::OnceLock;
+
+use evojit_engine::cases::Cases;
+use evojit_engine::fitness::{Score, TargetStats};
+use evojit_engine::isa::Op;
+use evojit_engine::tree::control::{self as reference, World};
+use evojit_engine::tree::expr::{Postfix, TreeEvaluator, TreeInterpreter};
+use evojit_engine::tree::genome::{Limits, Node, Tree};
+use evojit_engine::tree::primitives::{
+    Function, FunctionKind, HeadPrimitive, PrimitiveSet, Representation,
+};
+
+use super::{ControlCompiler, TreeJit};
+
+/// Trees per input, at most.
+pub const MAX_TREES: usize = 16;
+
+fn take(data: &mut &[u8]) -> Option<u8> {
+    let (&b, rest) = data.split_first()?;
+    *data = rest;
+    Some(b)
+}
+
+/// The next tree encoded in `data` (consumed), within `limits` and the set's head rule.
+pub fn tree_from_bytes(set: &PrimitiveSet, data: &mut &[u8], limits: &Limits) -> Tree {
+    let mut out: Vec<Node> = Vec::new();
+    let mut open: Vec<usize> = vec![0];
+    let leaf = |b: Option<u8>, c: Option<u8>| -> Node {
+        let k = b.unwrap_or(0) as usize % set.leaf_choices();
+        if k < set.terminals.len() {
+            Node::Term(k as u16)
+        } else {
+            Node::Const((c.unwrap_or(0) as usize % set.constants.len()) as u16)
+        }
+    };
+    while let Some(d) = open.pop() {
+        let budget = limits.max_size - out.len() - open.len();
+        let fits = |f: usize| d < limits.max_depth && set.functions[f].arity < budget;
+        let byte = take(data);
+        let node = match (out.is_empty(), set.head_primitives()) {
+            (true, Some(heads)) => {
+                let ok: Vec<Node> = heads
+                    .iter()
+                    .filter_map(|h| match *h {
+                        HeadPrimitive::Function(f) => fits(f as usize).then_some(Node::Func(f)),
+                        HeadPrimitive::Terminal(t) => Some(Node::Term(t)),
+                    })
+                    .collect();
+                ok[byte.unwrap_or(0) as usize % ok.len()]
+            }
+            _ => {
+                let funcs: Vec<usize> = (0..set.functions.len()).filter(|&f| fits(f)).collect();
+                match byte {
+                    Some(b) if (b as usize % (funcs.len() + set.leaf_choices())) < funcs.len() => {
+                        Node::Func(funcs[b as usize % (funcs.len() + set.leaf_choices())] as u16)
+                    }
+                    Some(b) => {
+                        let k = b as usize % (funcs.len() + set.leaf_choices()) - funcs.len();
+                        let c = if k >= set.terminals.len() { take(data) } else { None };
+                        leaf(Some(k as u8), c)
+                    }
+                    None => leaf(None, None),
+                }
+            }
+        };
+        out.push(node);
+        for _ in 0..node.arity(set) {
+            open.push(d + 1);
+        }
+    }
+    Tree::new(out)
+}
+
+fn same(a: f32, b: f32) -> bool {
+    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+}
+
+fn same_score(a: &Score, b: &Score) -> bool {
+    let f = |x: f64, y: f64| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan());
+    f(a.error, b.error)
+        && match (a.scale, b.scale) {
+            (None, None) => true,
+            (Some((a1, b1)), Some((a2, b2))) => f(a1, a2) && f(b1, b2),
+            _ => false,
+        }
+}
+
+fn tree_jit() -> &'static TreeJit {
+    static JIT: OnceLock<TreeJit> = OnceLock::new();
+    JIT.get_or_init(TreeJit::new)
+}
+
+fn f32_from(data: &mut &[u8]) -> f32 {
+    let mut b = [0u8; 4];
+    for x in &mut b {
+        *x = take(data).unwrap_or(0);
+    }
+    f32::from_bits(u32::from_le_bytes(b))
+}
+
+/// Expression trees from `data`: compiled scores (all three reductions) and predictions
+/// must equal the interpreter's. `Err` describes the first disagreement.
+pub fn check_expr_bytes(mut data: &[u8]) -> Result<(), String> {
+    let d = &mut data;
+    let vars = 1 + take(d).unwrap_or(0) as usize % 3;
+    let n = 1 + (take(d).unwrap_or(0) as usize | (take(d).unwrap_or(0) as usize) << 8) % 200;
+    let constants: Vec<f32> = (0..4)
+        .map(|k| {
+            let c = f32_from(d);
+            if c.is_finite() { c } else { k as f32 - 1.5 }
+        })
+        .chain([0.0, -0.0, 1.0])
+        .collect();
+    let ops = [
+        Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Sqrt, Op::Abs,
+        Op::Aq,
+    ];
+    let set = PrimitiveSet::expression(&ops, (0..vars).map(|k| format!("x{k}")).collect(), constants);
+    let inputs: Vec<Vec<f32>> = (0..vars).map(|_| (0..n).map(|_| f32_from(d)).collect()).collect();
+    let target: Vec<f32> = (0..n).map(|i| (i as f32 * 0.25).cos()).collect();
+    let cases = Cases::new(inputs, target).map_err(|e| e.to_string())?;
+    let limits = Limits::default();
+    let mut trees = Vec::new();
+    while trees.len() < MAX_TREES && (!d.is_empty() || trees.is_empty()) {
+        trees.push(tree_from_bytes(&set, d, &limits));
+    }
+    let refs: Vec<&Tree> = trees.iter().collect();
+    let stats = TargetStats::of(&cases);
+    let interp = TreeInterpreter::default();
+    for spec in crate::diff::SPECS {
+        let a = interp.score(&set, &refs, &cases, &stats, &spec);
+        let b = tree_jit().score(&set, &refs, &cases, &stats, &spec);
+        for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+            if !same_score(x, y) {
+                return Err(format!("{spec:?} {}: interp {x:?}, jit {y:?}", trees[k].to_sexpr(&set)));
+            }
+        }
+    }
+    for t in &trees {
+        let want = Postfix::new(t, &set).map_err(|e| e.to_string())?.predict_scalar(&cases);
+        let got = tree_jit().predict(&set, t, &cases);
+        if let Some(c) = (0..n).find(|&c| !same(want[c], got[c])) {
+            return Err(format!("{} case {c}: interp {}, jit {}", t.to_sexpr(&set), want[c], got[c]));
+        }
+    }
+    Ok(())
+}
+
+/// A world whose sensor outcomes hash its state, which every action moves; logs actions.
+struct Hashed {
+    state: u64,
+    log: Vec<(usize, usize)>,
+    stop_at: usize,
+}
+
+impl World for Hashed {
+    fn sense(&self, sensor: usize) -> usize {
+        let h = (self.state ^ (sensor as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+            .wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        (h >> 40) as usize % 9
+    }
+    fn act(&mut self, action: usize, node: usize) {
+        self.state =
+            self.state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(action as u64 * 7 + 1);
+        self.log.push((action, node));
+    }
+    fn done(&self) -> bool {
+        self.log.len() >= self.stop_at
+    }
+}
+
+/// A control set beside the box-pushing one: sequences and branches of arity 1-3, no head rule.
+pub fn mixed_control_set() -> PrimitiveSet {
+    let f = |name: &str, arity, kind| Function { name: name.into(), arity, kind };
+    PrimitiveSet {
+        representation: Representation::Control,
+        functions: vec![
+            f("prog3", 3, FunctionKind::Seq),
+            f("if_a", 3, FunctionKind::Branch),
+            f("prog1", 1, FunctionKind::Seq),
+            f("if_b", 2, FunctionKind::Branch),
+            f("if_c", 1, FunctionKind::Branch),
+        ],
+        terminals: vec!["mf".into(), "mb".into(), "ml".into(), "mr".into()],
+        constants: vec![],
+        head: vec![],
+    }
+}
+
+/// Control programs from `data`: the compiled step functions must take the interpreter's
+/// actions at the same nodes, trial after trial.
+pub fn check_control_bytes(mut data: &[u8]) -> Result<(), String> {
+    let d = &mut data;
+    let set = if take(d).unwrap_or(0) % 2 == 0 {
+        PrimitiveSet::box_pushing()
+    } else {
+        mixed_control_set()
+    };
+    let steps = take(d).unwrap_or(0) as usize % 160;
+    let stop = take(d).unwrap_or(255) as usize;
+    let seed = u64::from(take(d).unwrap_or(0)) | u64::from(take(d).unwrap_or(0)) << 8;
+    let limits = Limits::default();
+    let mut trees = Vec::new();
+    while trees.len() < MAX_TREES && (!d.is_empty() || trees.is_empty()) {
+        trees.push(tree_from_bytes(&set, d, &limits));
+    }
+    let refs: Vec<&Tree> = trees.iter().collect();
+    static COMPILER: OnceLock<ControlCompiler> = OnceLock::new();
+    let compiler = COMPILER.get_or_init(|| ControlCompiler::new().expect("host supported"));
+    let compiled = compiler.compile_batch(&set, &refs).map_err(|e| e.to_string())?;
+    for (t, c) in trees.iter().zip(&compiled) {
+        let mut w1 = Hashed { state: seed, log: vec![], stop_at: stop };
+        let mut w2 = Hashed { state: seed, log: vec![], stop_at: stop };
+        let n1 = reference::run_trial(t, &set, &mut w1, steps).map_err(|e| e.to_string())?;
+        let n2 = c.run_trial(&mut w2, steps);
+        if n1 != n2 || w1.log != w2.log {
+            return Err(format!("{}: interp {:?}, jit {:?}", t.to_sexpr(&set), w1.log, w2.log));
+        }
+    }
+    Ok(())
+}
