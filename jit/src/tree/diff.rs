@@ -121,10 +121,20 @@ pub fn check_expr_bytes(mut data: &[u8]) -> Result<(), String> {
         .chain([0.0, -0.0, 1.0])
         .collect();
     let ops = [
-        Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Sqrt, Op::Abs,
+        Op::Add,
+        Op::Sub,
+        Op::Mul,
+        Op::Div,
+        Op::Sin,
+        Op::Cos,
+        Op::Exp,
+        Op::Log,
+        Op::Sqrt,
+        Op::Abs,
         Op::Aq,
     ];
-    let set = PrimitiveSet::expression(&ops, (0..vars).map(|k| format!("x{k}")).collect(), constants);
+    let set =
+        PrimitiveSet::expression(&ops, (0..vars).map(|k| format!("x{k}")).collect(), constants);
     let inputs: Vec<Vec<f32>> = (0..vars).map(|_| (0..n).map(|_| f32_from(d)).collect()).collect();
     let target: Vec<f32> = (0..n).map(|i| (i as f32 * 0.25).cos()).collect();
     let cases = Cases::new(inputs, target).map_err(|e| e.to_string())?;
@@ -141,7 +151,10 @@ pub fn check_expr_bytes(mut data: &[u8]) -> Result<(), String> {
         let b = tree_jit().score(&set, &refs, &cases, &stats, &spec);
         for (k, (x, y)) in a.iter().zip(&b).enumerate() {
             if !same_score(x, y) {
-                return Err(format!("{spec:?} {}: interp {x:?}, jit {y:?}", trees[k].to_sexpr(&set)));
+                return Err(format!(
+                    "{spec:?} {}: interp {x:?}, jit {y:?}",
+                    trees[k].to_sexpr(&set)
+                ));
             }
         }
     }
@@ -149,7 +162,12 @@ pub fn check_expr_bytes(mut data: &[u8]) -> Result<(), String> {
         let want = Postfix::new(t, &set).map_err(|e| e.to_string())?.predict_scalar(&cases);
         let got = tree_jit().predict(&set, t, &cases);
         if let Some(c) = (0..n).find(|&c| !same(want[c], got[c])) {
-            return Err(format!("{} case {c}: interp {}, jit {}", t.to_sexpr(&set), want[c], got[c]));
+            return Err(format!(
+                "{} case {c}: interp {}, jit {}",
+                t.to_sexpr(&set),
+                want[c],
+                got[c]
+            ));
         }
     }
     Ok(())
