@@ -23,6 +23,7 @@ pub mod neural;
 pub mod objective;
 pub mod program;
 pub mod selection;
+pub mod tree;
 pub mod variation;
 
 pub use cases::Cases;
