@@ -16,15 +16,18 @@ pub mod evaluator;
 pub mod evolve;
 pub mod exact;
 pub mod fitness;
+pub mod ga;
 pub mod init;
 pub mod interp;
 pub mod isa;
 pub mod machine;
 pub mod model;
+pub mod neural;
 pub mod objective;
 pub mod program;
 pub mod regress;
 pub mod selection;
+pub mod tree;
 pub mod variation;
 
 pub use cases::Cases;

@@ -41,10 +41,12 @@ use evojit_engine::evaluator::{BackendKind, Evaluator, Interpreter};
 
 pub mod arena;
 pub mod bench;
+pub mod ctrnn;
 pub mod diff;
 pub mod linear;
 pub mod recycle;
 pub mod settings;
+pub mod tree;
 
 pub use linear::{AutoEvaluator, CompiledProgram, Compiler, Entry, JitEvaluator, JitValue};
 pub use settings::JitSettings;
