@@ -184,8 +184,8 @@ impl<T: Value> Prepared<T> {
             let n = (cases.len() - start).min(BLOCK);
             self.run_block(cases, start, &mut regs);
             let f = &regs[self.first_output];
-            for k in 0..n {
-                sums.add(start + k, f[k], cases.target[start + k]);
+            for (k, &fk) in f[..n].iter().enumerate() {
+                sums.add(start + k, fk, cases.target[start + k]);
             }
             start += BLOCK;
         }

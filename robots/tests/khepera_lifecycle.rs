@@ -201,7 +201,9 @@ fn memory_checkpoint_is_validated_on_resume() {
     assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
     let path = res.join("checkpoint.json");
     let good: serde_json::Value = serde_json::from_str(&read(&path)).unwrap();
-    let cases: [(&str, fn(&mut serde_json::Value)); 3] = [
+    /// The field an error must name, and how to corrupt it.
+    type Corruption = (&'static str, fn(&mut serde_json::Value));
+    let cases: [Corruption; 3] = [
         ("population", |ck| {
             ck["state"]["learn"]["learner"]["evolution"]["population"]
                 .as_array_mut()

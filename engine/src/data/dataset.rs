@@ -209,13 +209,16 @@ impl Dataset {
     }
 }
 
+/// Input names, input columns and the target column of a parsed CSV source.
+type Parsed = (Vec<String>, Vec<Vec<f64>>, Vec<f64>);
+
 /// Reads a CSV source: (input names, input columns, target column — empty without target).
 fn read_csv<R: Read>(
     reader: R,
     source_name: &str,
     target: Option<&str>,
     inputs: Option<&[String]>,
-) -> Result<(Vec<String>, Vec<Vec<f64>>, Vec<f64>), DataError> {
+) -> Result<Parsed, DataError> {
     let src = source_name.to_string();
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)

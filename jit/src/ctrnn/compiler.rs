@@ -27,8 +27,15 @@ pub enum CtrnnJitError {
     Codegen(String),
     #[error("generated code needs relocations")]
     Relocations,
+    /// Boxed: Cranelift's error is large, and every `Result` of the compile path carries it.
     #[error(transparent)]
-    Module(#[from] cranelift_module::ModuleError),
+    Module(Box<cranelift_module::ModuleError>),
+}
+
+impl From<cranelift_module::ModuleError> for CtrnnJitError {
+    fn from(e: cranelift_module::ModuleError) -> CtrnnJitError {
+        CtrnnJitError::Module(Box::new(e))
+    }
 }
 
 /// Compiles networks for the host. Cheap to share across threads.
@@ -54,7 +61,7 @@ impl CtrnnCompiler {
     /// A compiler with explicit settings and `interleave` (1..=8) groups per iteration.
     pub fn with(settings: &JitSettings, interleave: usize) -> Result<CtrnnCompiler, CtrnnJitError> {
         assert!((1..=8).contains(&interleave), "interleave {interleave} not in 1..=8");
-        let isa: Isa = settings.isa()?.into();
+        let isa: Isa = settings.isa()?;
         let sig = codegen::signature(isa.default_call_conv());
         Ok(CtrnnCompiler { isa, sig, interleave })
     }

@@ -218,7 +218,7 @@ pub fn mixed_control_set() -> PrimitiveSet {
 /// actions at the same nodes, trial after trial.
 pub fn check_control_bytes(mut data: &[u8]) -> Result<(), String> {
     let d = &mut data;
-    let set = if take(d).unwrap_or(0) % 2 == 0 {
+    let set = if take(d).unwrap_or(0).is_multiple_of(2) {
         PrimitiveSet::box_pushing()
     } else {
         mixed_control_set()
