@@ -5,6 +5,7 @@
 //! backend behind the [`evaluator::Evaluator`] trait must match it bit for bit. This crate
 //! knows nothing of robots or of code generation.
 
+pub mod approx;
 pub mod cases;
 pub mod data;
 pub mod disasm;

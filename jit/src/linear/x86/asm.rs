@@ -145,9 +145,16 @@ pub const VPSRLVD: VOp = vop_evex(Pp::P66, Map::M0F38, 0x45);
 pub const VPSLLVD: VOp = vop_evex(Pp::P66, Map::M0F38, 0x47);
 pub const VBLENDVPS: VOp = vop(Pp::P66, Map::M0F3A, 0x4A);
 pub const VCVTDQ2PD: VOp = vop(Pp::F3, Map::M0F, 0xE6);
+// Used by the transcendental sequences only, in registers below 16 (VEX forms).
+pub const VCVTPS2DQ: VOp = vop(Pp::P66, Map::M0F, 0x5B);
+pub const VCVTDQ2PS: VOp = vop(Pp::None, Map::M0F, 0x5B);
+pub const VMINPS: VOp = vop(Pp::None, Map::M0F, 0x5D);
+pub const VMAXPS: VOp = vop(Pp::None, Map::M0F, 0x5F);
+pub const VROUNDPS: VOp = vop(Pp::P66, Map::M0F3A, 0x08);
 
 /// ModRM.reg extensions of `VPSHIFTD_IMM`.
 pub const SHIFT_RIGHT_LOGICAL: u8 = 2;
+pub const SHIFT_RIGHT_ARITHMETIC: u8 = 4;
 pub const SHIFT_LEFT: u8 = 6;
 
 /// Condition codes (the low nibble of `Jcc rel32`'s second opcode byte).
@@ -498,6 +505,11 @@ impl Asm {
     /// `vpslld / vpsrld dst, src, imm` (`ext` = [`SHIFT_LEFT`] or [`SHIFT_RIGHT_LOGICAL`]).
     pub fn vpshiftd_imm(&mut self, ext: u8, dst: Xmm, src: Xmm, imm: u8) {
         self.vex(VPSHIFTD_IMM, false, ext, dst.0, Rm::Reg(src), Some(imm));
+    }
+
+    /// `vroundps dst, src, imm` (imm 0: to nearest, ties to even).
+    pub fn vroundps(&mut self, dst: Xmm, src: Rm, imm: u8) {
+        self.vex(VROUNDPS, false, dst.0, 0, src, Some(imm));
     }
 
     /// Variable per-lane shifts (AVX2; W0 is part of the encoding).
@@ -1095,6 +1107,29 @@ mod tests {
         a.mov(RDI, RSI);
         // vcvtps2pd xmm0, xmm1 = c5 f8 5a c1 ; vzeroupper = c5 f8 77 ; mov rdi, rsi = 48 89 f7
         assert_eq!(a.buf, [0xC5, 0xF8, 0x5A, 0xC1, 0xC5, 0xF8, 0x77, 0x48, 0x89, 0xF7]);
+    }
+
+    #[test]
+    fn transcendental_encodings() {
+        // Expected bytes from GNU as (`.intel_syntax`, objdump -d).
+        let mut a = Asm::with_capacity(64, false);
+        a.v2(VCVTPS2DQ, Xmm(0), Rm::Reg(Xmm(1)));
+        a.v2(VCVTDQ2PS, Xmm(0), Rm::Reg(Xmm(1)));
+        a.v3(VMINPS, Xmm(0), Xmm(1), Rm::Reg(Xmm(2)));
+        a.vroundps(Xmm(0), Rm::Reg(Xmm(1)), 0);
+        a.vpshiftd_imm(SHIFT_RIGHT_ARITHMETIC, Xmm(0), Xmm(1), 23);
+        a.set_wide(true);
+        a.v3(VMAXPS, Xmm(14), Xmm(15), Rm::Reg(Xmm(13)));
+        #[rustfmt::skip]
+        let want = [
+            0xC5, 0xF9, 0x5B, 0xC1, // vcvtps2dq xmm0, xmm1
+            0xC5, 0xF8, 0x5B, 0xC1, // vcvtdq2ps xmm0, xmm1
+            0xC5, 0xF0, 0x5D, 0xC2, // vminps xmm0, xmm1, xmm2
+            0xC4, 0xE3, 0x79, 0x08, 0xC1, 0x00, // vroundps xmm0, xmm1, 0
+            0xC5, 0xF9, 0x72, 0xE1, 0x17, // vpsrad xmm0, xmm1, 23
+            0xC4, 0x41, 0x04, 0x5F, 0xF5, // vmaxps ymm14, ymm15, ymm13
+        ];
+        assert_eq!(a.buf, want);
     }
 
     #[test]

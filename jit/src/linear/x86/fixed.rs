@@ -107,9 +107,11 @@ impl<T: JitValue> Compiler<'_, T> {
                 c.locs[dst as usize & (REGS - 1)] = Loc::Dyn;
                 continue;
             }
-            // Of the multi-instruction operations only f32 division (a compare and a blend)
-            // needs registers below 16; shifts, |x|, √ and aq have EVEX forms throughout.
-            let vex_only = T::KIND == Kind::F32 && ins.op == Op::Div;
+            // Of the multi-instruction operations f32 division (a compare and a blend) and
+            // the transcendentals (compares, blends, conversions, min/max, vroundps) need
+            // registers below 16; shifts, |x|, √ and aq have EVEX forms throughout.
+            let vex_only = T::KIND == Kind::F32
+                && matches!(ins.op, Op::Div | Op::Sin | Op::Cos | Op::Exp | Op::Log);
             for g in 0..groups {
                 let d = fixed_reg::<HIGH>(g * w + dst as usize);
                 let a = c.fixed_operand::<HIGH>(ins.a, g, w);

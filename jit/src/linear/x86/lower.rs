@@ -101,6 +101,9 @@ impl<T: JitValue> Compiler<'_, T> {
                 let ra = self.in_reg(d, a);
                 self.a.v3(VDIVPS, d, ra, Rm::Reg(SCRATCH));
             }
+            (Kind::F32, Op::Sin | Op::Cos | Op::Exp | Op::Log) => {
+                self.emit_transcendental(op, d, a);
+            }
             (Kind::I32, Op::Shl | Op::Shr) => {
                 let left = op == Op::Shl;
                 if let Some(c) = b_const {

@@ -28,10 +28,11 @@
 //! per thread, and the fixed-register path is monomorphised per group count so that its
 //! per-group loops unroll.
 //!
-//! It covers the vector operations (`+ − × ÷ √ |x| aq` on f32, `+ − × ∧ ∨ ⊕ << >>` on i32),
-//! which are the default function sets of both machines. Programs with transcendental calls
-//! or integer division, too many input columns, or a host without AVX2 return `None` and go
-//! to Cranelift.
+//! It covers every f32 operation (`+ − × ÷ √ |x| aq sin cos exp log`) and the vector i32
+//! ones (`+ − × ∧ ∨ ⊕ << >>`). `sin cos exp log` are the engine's own approximations
+//! (`evojit_engine::approx`), emitted as the same IEEE operation sequences in vector form
+//! (`transc`). Programs with integer division, too many input columns, or a host without
+//! AVX2 return `None` and go to Cranelift.
 //!
 //! Exactness: the same IEEE operations in the same order as the interpreter (no FMA; MXCSR is
 //! the process default, as for the interpreter). `x/0 = 1` is a `vcmpps eq` on the divisor
@@ -49,6 +50,7 @@
 //!   RIP-relative fixups);
 //! * `decode`: instructions into the compact form the passes read, and next-use links;
 //! * `lower`: each operation as the vector instructions that compute it;
+//! * `transc`: `sin cos exp log` as vector sequences;
 //! * `pool`: the constant pool (splat table);
 //! * `fixed` / `alloc`: register assignment when every writable register fits in a vector
 //!   register of its own, and Belady allocation when not;
@@ -65,6 +67,7 @@ mod epilogue;
 mod fixed;
 mod lower;
 mod pool;
+mod transc;
 
 use asm::{Asm, Gpr, Mem, Rm, Xmm};
 use evojit_engine::isa::{Instr, Op};
@@ -91,7 +94,19 @@ pub fn host_supported() -> bool {
 /// The operations this tier compiles, per machine kind: the vector ones.
 pub fn ops(kind: Kind) -> &'static [Op] {
     match kind {
-        Kind::F32 => &[Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sqrt, Op::Abs, Op::Aq],
+        Kind::F32 => &[
+            Op::Add,
+            Op::Sub,
+            Op::Mul,
+            Op::Div,
+            Op::Sqrt,
+            Op::Abs,
+            Op::Aq,
+            Op::Sin,
+            Op::Cos,
+            Op::Exp,
+            Op::Log,
+        ],
         Kind::I32 => &[Op::Add, Op::Sub, Op::Mul, Op::And, Op::Or, Op::Xor, Op::Shl, Op::Shr],
     }
 }
