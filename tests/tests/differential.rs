@@ -321,3 +321,46 @@ fn x86_tier_paths_on_this_host() {
          AVX-512VL paths (EVEX, registers 16..31): {avx512}"
     );
 }
+
+/// Transcendental-heavy programs: `sin cos exp log` run in the x86 tier as vector
+/// approximations that must agree with the engine's scalar ones (`evojit_engine::approx`) bit
+/// for bit, on every register path; inputs reach beyond the functions' accurate domains.
+const TRANSCENDENTAL_OPS: [Op; 7] = [Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Add, Op::Mul, Op::Sub];
+
+fn wide_floats() -> BoxedStrategy<f32> {
+    prop_oneof![3 => float_value(), 2 => -1.0e4..1.0e4f32, 2 => -120.0..120.0f32].boxed()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 600, max_shrink_iters: 2000, failure_persistence: persistence(), ..ProptestConfig::default() })]
+
+    #[test]
+    fn x86_tier_transcendentals_match_interpreter(v in 0..17usize, (m, p, cases) in scenario_with::<f32>(Kind::F32, Some(&TRANSCENDENTAL_OPS), 1..=16, 0..=60, wide_floats)) {
+        assert_x86::<f32>(&m, &p);
+        let r = diff::check(&VARIANTS[v], &m, &p, &cases);
+        prop_assert!(r.is_ok(), "variant {v}: {}\nmachine {:?}\nprogram {:?}", r.unwrap_err(), m, p.code);
+    }
+}
+
+/// `y = op(x)` for each transcendental over the edge values and 2^16 bit patterns spread over
+/// all of f32 (every sign, exponent, NaN payload region), on every settings variant.
+#[test]
+fn x86_tier_transcendentals_on_spread_bit_patterns() {
+    let mut m = machine(Kind::F32, 1, 1, 1);
+    let xs: Vec<f32> = FLOAT_EDGE
+        .iter()
+        .copied()
+        .chain((0..1u32 << 16).map(|k| f32::from_bits(k.wrapping_mul(0x9E37_79B9) ^ k)))
+        .collect();
+    let cases = Cases::new(vec![xs.clone()], xs).expect("equal columns");
+    for op in [Op::Sin, Op::Cos, Op::Exp, Op::Log] {
+        m.ops = vec![op];
+        let code = vec![isa::encode(&Instr { op, dst: 1, src1: 2, src2: Operand::Reg(0) })];
+        let p = Program::load(code, &m).expect("valid");
+        assert_x86::<f32>(&m, &p);
+        for (v, jit) in VARIANTS.iter().enumerate() {
+            let r = diff::check(jit, &m, &p, &cases);
+            assert!(r.is_ok(), "{op:?}, variant {v}: {}", r.unwrap_err());
+        }
+    }
+}

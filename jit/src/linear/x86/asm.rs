@@ -1112,7 +1112,8 @@ mod tests {
     #[test]
     fn transcendental_encodings() {
         // Expected bytes from GNU as (`.intel_syntax`, objdump -d).
-        let mut a = Asm::with_capacity(64, false);
+        let mut a = Asm::with_capacity(64, true);
+        a.set_wide(false);
         a.v2(VCVTPS2DQ, Xmm(0), Rm::Reg(Xmm(1)));
         a.v2(VCVTDQ2PS, Xmm(0), Rm::Reg(Xmm(1)));
         a.v3(VMINPS, Xmm(0), Xmm(1), Rm::Reg(Xmm(2)));

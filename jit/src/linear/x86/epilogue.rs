@@ -266,7 +266,11 @@ mod tests {
                 .map(|_| {
                     let op = m.ops[rng.random_range(0..m.ops.len())];
                     let src2 = if rng.random_bool(0.25) {
-                        Operand::Imm(rng.random_range(0..m.constants.len().max(32)) as u16)
+                        {
+                            // The float machine's immediates index its constant table.
+                            let n = if m.constants.is_empty() { 32 } else { m.constants.len() };
+                            Operand::Imm(rng.random_range(0..n) as u16)
+                        }
                     } else {
                         Operand::Reg(rng.random_range(0..m.register_count()) as u8)
                     };
