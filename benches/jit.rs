@@ -67,7 +67,45 @@ fn machine_benches<T: JitValue>(c: &mut Criterion, jit: &JitEvaluator) {
     }
 }
 
+/// `+ − × aq` against `+ − × aq sin cos` programs of 256 instructions over 10k cases, in the
+/// x86 tier (sin/cos as vector approximations) and in Cranelift (sin/cos as calls, how such
+/// programs ran before the x86 tier had them): ids `f32-ops/<ops>/<tier>`.
+fn transcendental_benches(c: &mut Criterion) {
+    use evojit_engine::isa::Op;
+    let spec = FitnessSpec::scaled_mse();
+    let entry = Entry::Fused(spec.terms());
+    let x86 = JitEvaluator::new();
+    let cranelift = JitEvaluator::with_settings(evojit_jit::JitSettings {
+        x86: false,
+        ..evojit_jit::JitSettings::default()
+    })
+    .expect("host ISA");
+    let mut group = c.benchmark_group("f32-ops");
+    group.sample_size(10).warm_up_time(Duration::from_millis(100)).measurement_time(Duration::from_millis(500));
+    let (len, n) = (256, 10_000);
+    let sets: [(&str, &[Op]); 2] = [
+        ("add-sub-mul-aq", &[Op::Add, Op::Sub, Op::Mul, Op::Aq]),
+        ("add-sub-mul-aq-sin-cos", &[Op::Add, Op::Sub, Op::Mul, Op::Aq, Op::Sin, Op::Cos]),
+    ];
+    for (name, ops) in sets {
+        let mut m = bench_machine(Kind::F32);
+        m.ops = ops.to_vec();
+        let mut rng = evojit_jit::bench::Xoshiro256PlusPlus::seed_from_u64(7);
+        let cases: Cases<f32> = random_cases(&m, n, &mut rng);
+        let code = effective_program(&m, len, &mut rng);
+        group.throughput(Throughput::Elements((len * n) as u64));
+        for (tier, jit) in [("x86", &x86), ("cranelift", &cranelift)] {
+            let compiled = jit.compile::<f32>(&m, &[&code], entry).expect("compiles").pop().unwrap();
+            group.bench_function(BenchmarkId::new(format!("{name}/{tier}"), ""), |b| {
+                b.iter(|| black_box(compiled.sums(&cases)))
+            });
+        }
+    }
+    group.finish();
+}
+
 fn benches(c: &mut Criterion) {
+    transcendental_benches(c);
     let jit = JitEvaluator::new();
     for kind in [Kind::F32, Kind::I32] {
         match kind {

@@ -14,6 +14,11 @@
 //! (sin). Measured errors, the domains they hold on, and the special values are in
 //! `docs/transcendentals.md`.
 
+// Constants keep the digits of the values they were derived from (Cephes's tables, the
+// exact splits of π); each rounds to the f32 intended. `p = p + c` spells out one IEEE
+// operation per line, as the x86 tier emits them.
+#![allow(clippy::excessive_precision, clippy::assign_op_pattern)]
+
 /// `1/π`, the multiplier that finds the reduction multiple of sin and cos.
 pub const FRAC_1_PI: f32 = std::f32::consts::FRAC_1_PI;
 /// π as `PI_A + PI_B + PI_C` (≈ 61 bits): `PI_A` and `PI_B` have 13 significant bits, so
@@ -66,7 +71,7 @@ pub const LOG_COEFFS: [f32; 9] = [
 #[inline(always)]
 pub fn cvt_i32(x: f32) -> i32 {
     let r = x.round_ties_even();
-    if r >= -2147483648.0 && r < 2147483648.0 { r as i32 } else { i32::MIN }
+    if (-2147483648.0..2147483648.0).contains(&r) { r as i32 } else { i32::MIN }
 }
 
 /// `minps(a, b)`: `a` if `a < b`, else `b` (so a NaN in either place gives `b`).
@@ -159,7 +164,7 @@ pub fn log(a: f32) -> f32 {
         x = 1.0;
     }
     x = max_ps(f32::MIN_POSITIVE, x);
-    let special = !(x < f32::INFINITY);
+    let special = x.is_nan() || x == f32::INFINITY;
     let ix = (x.to_bits() as i32).wrapping_sub(LOG_SPLIT);
     let mut kf = (ix >> 23) as f32;
     if special {

@@ -222,7 +222,7 @@ impl ConstantTable {
     /// `size` constants: the fixed values first, then uniform in `[-range, range]` rounded to
     /// three decimals, drawn from `seed`.
     pub fn draw(size: usize, range: f32, seed: u64) -> Vec<f32> {
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0xC0_57A7_7AB1E);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x0C05_7A77_AB1E);
         let mut table: Vec<f32> = Self::FIXED.iter().copied().take(size).collect();
         while table.len() < size {
             let v: f32 = rng.random_range(-range..=range);
