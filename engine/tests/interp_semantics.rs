@@ -106,7 +106,10 @@ fn nan_and_inf_propagate() {
 fn protected_log_and_sqrt() {
     assert_eq!(f(Op::Log, 0.0, 0.0), 0.0);
     assert_eq!(f(Op::Log, -0.0, 0.0), 0.0);
-    assert_eq!(f(Op::Log, -std::f32::consts::E, 0.0), std::f32::consts::E.ln());
+    // log|x| (the engine's approximation, within 1 ulp: docs/transcendentals.md).
+    let e = std::f32::consts::E;
+    assert_eq!(f(Op::Log, -e, 0.0), f(Op::Log, e, 0.0));
+    assert!((f(Op::Log, -e, 0.0) - 1.0).abs() <= f32::EPSILON);
     assert_eq!(f(Op::Sqrt, -4.0, 0.0), 2.0);
     assert_eq!(f(Op::Abs, -4.5, 0.0), 4.5);
     // Analytic quotient: a / sqrt(1 + b^2), no pole at b = 0.
