@@ -81,7 +81,10 @@ fn transcendental_benches(c: &mut Criterion) {
     })
     .expect("host ISA");
     let mut group = c.benchmark_group("f32-ops");
-    group.sample_size(10).warm_up_time(Duration::from_millis(100)).measurement_time(Duration::from_millis(500));
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(100))
+        .measurement_time(Duration::from_millis(500));
     let (len, n) = (256, 10_000);
     let sets: [(&str, &[Op]); 2] = [
         ("add-sub-mul-aq", &[Op::Add, Op::Sub, Op::Mul, Op::Aq]),
@@ -95,7 +98,8 @@ fn transcendental_benches(c: &mut Criterion) {
         let code = effective_program(&m, len, &mut rng);
         group.throughput(Throughput::Elements((len * n) as u64));
         for (tier, jit) in [("x86", &x86), ("cranelift", &cranelift)] {
-            let compiled = jit.compile::<f32>(&m, &[&code], entry).expect("compiles").pop().unwrap();
+            let compiled =
+                jit.compile::<f32>(&m, &[&code], entry).expect("compiles").pop().unwrap();
             group.bench_function(BenchmarkId::new(format!("{name}/{tier}"), ""), |b| {
                 b.iter(|| black_box(compiled.sums(&cases)))
             });
