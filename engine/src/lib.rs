@@ -8,6 +8,7 @@
 
 #![forbid(unsafe_code)]
 
+pub mod approx;
 pub mod cases;
 pub mod data;
 pub mod disasm;
