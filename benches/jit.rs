@@ -15,7 +15,7 @@ use evojit_engine::Cases;
 use evojit_engine::fitness::FitnessSpec;
 use evojit_engine::interp::Prepared;
 use evojit_engine::machine::Kind;
-use evojit_jit::bench::{bench_machine, effective_program, random_cases};
+use evojit_jit::workload::{bench_machine, effective_program, random_cases};
 use evojit_jit::{Entry, JitEvaluator, JitValue};
 use rand::SeedableRng;
 
@@ -26,7 +26,7 @@ fn machine_benches<T: JitValue>(c: &mut Criterion, jit: &JitEvaluator) {
     let m = bench_machine(T::KIND);
     let spec = FitnessSpec::scaled_mse();
     let entry = Entry::Fused(spec.terms());
-    let mut rng = evojit_jit::bench::Xoshiro256PlusPlus::seed_from_u64(7);
+    let mut rng = evojit_jit::workload::Xoshiro256PlusPlus::seed_from_u64(7);
     let all: Cases<T> = random_cases(&m, *CASES.last().unwrap(), &mut rng);
     for len in LENGTHS {
         let code = effective_program(&m, len, &mut rng);
@@ -93,7 +93,7 @@ fn transcendental_benches(c: &mut Criterion) {
     for (name, ops) in sets {
         let mut m = bench_machine(Kind::F32);
         m.ops = ops.to_vec();
-        let mut rng = evojit_jit::bench::Xoshiro256PlusPlus::seed_from_u64(7);
+        let mut rng = evojit_jit::workload::Xoshiro256PlusPlus::seed_from_u64(7);
         let cases: Cases<f32> = random_cases(&m, n, &mut rng);
         let code = effective_program(&m, len, &mut rng);
         group.throughput(Throughput::Elements((len * n) as u64));

@@ -21,10 +21,10 @@ use evojit_engine::tree::create::{self, Method};
 use evojit_engine::tree::expr::{TreeEvaluator, TreeInterpreter};
 use evojit_engine::tree::genome::{Limits, Tree};
 use evojit_engine::tree::primitives::PrimitiveSet;
-use evojit_jit::bench::Xoshiro256PlusPlus;
 use evojit_jit::linear::evaluator::fused_entry;
 use evojit_jit::tree::expr::{machine_for, translate_instrs};
 use evojit_jit::tree::{ControlCompiler, TreeJit};
+use evojit_jit::workload::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 
 const CASES: usize = 10_000;

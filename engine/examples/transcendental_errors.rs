@@ -76,7 +76,9 @@ fn main() {
         std::env::args().nth(1).map_or(1, |s| s.parse().expect("STEP: a positive integer"));
     let pi = std::f32::consts::PI;
     let log_abs: fn(f64) -> f64 = |x| x.abs().ln();
-    let rows: [(&str, fn(f32) -> f32, fn(f64) -> f64, f32, f32); 9] = [
+    /// Name, approximation, f64 reference, and the domain swept.
+    type Row = (&'static str, fn(f32) -> f32, fn(f64) -> f64, f32, f32);
+    let rows: [Row; 9] = [
         ("sin", approx::sin, f64::sin, -pi, pi),
         ("sin", approx::sin, f64::sin, -100.0, 100.0),
         ("sin", approx::sin, f64::sin, -3000.0, 3000.0),

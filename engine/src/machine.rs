@@ -17,6 +17,7 @@ use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
+use crate::approx;
 use crate::isa::{MAX_REGISTERS, Op};
 
 /// Which arithmetic the machine does.
@@ -333,25 +334,26 @@ pub fn float_div(a: f32, b: f32) -> f32 {
     if b == 0.0 { 1.0 } else { a / b }
 }
 
-// The transcendental functions are out-of-line `extern "C"` functions so that the JIT can
-// call exactly the same code the interpreter runs: bit-identical results by construction.
+// The transcendental functions are out-of-line `extern "C"` functions so that the Cranelift
+// tier can call exactly the code the interpreter runs; the x86 tier emits the same sequence
+// of IEEE operations in vector form (`crate::approx`). Bit-identical results by construction.
 
-/// `sin(x)` as the interpreter and the JIT compute it.
+/// `sin(x)` as every backend computes it: [`approx::sin`].
 pub extern "C" fn f32_sin(x: f32) -> f32 {
-    x.sin()
+    approx::sin(x)
 }
 
-/// `cos(x)` as the interpreter and the JIT compute it.
+/// `cos(x)` as every backend computes it: [`approx::cos`].
 pub extern "C" fn f32_cos(x: f32) -> f32 {
-    x.cos()
+    approx::cos(x)
 }
 
-/// `exp(x)` (overflows to +inf).
+/// `exp(x)` (overflows to +inf, underflows gradually to 0): [`approx::exp`].
 pub extern "C" fn f32_exp(x: f32) -> f32 {
-    x.exp()
+    approx::exp(x)
 }
 
-/// Protected logarithm: `log|x|`, and `log 0 = 0`.
+/// Protected logarithm: `log|x|`, and `log 0 = 0` ([`approx::log`]).
 pub extern "C" fn f32_log(x: f32) -> f32 {
-    if x == 0.0 { 0.0 } else { x.abs().ln() }
+    approx::log(x)
 }

@@ -10,8 +10,8 @@ use std::time::Duration;
 
 use evojit_engine::fitness::FitnessSpec;
 use evojit_engine::machine::Kind;
-use evojit_jit::bench::{Xoshiro256PlusPlus, bench_machine, effective_program, time_per_call};
 use evojit_jit::linear::x86;
+use evojit_jit::workload::{Xoshiro256PlusPlus, bench_machine, effective_program, time_per_call};
 use evojit_jit::{Entry, JitEvaluator, JitValue};
 use rand::SeedableRng;
 
@@ -109,7 +109,7 @@ fn main() {
         let (len, n, secs) = (var("LEN", 16.0) as usize, var("N", 10.0) as usize, var("SECS", 3.0));
         let codes: Vec<_> = (0..32).map(|_| effective_program(&m, len, &mut rng)).collect();
         let slices: Vec<&[_]> = codes.iter().map(|c| c.as_slice()).collect();
-        let cases = evojit_jit::bench::random_cases::<f32>(&m, n, &mut rng);
+        let cases = evojit_jit::workload::random_cases::<f32>(&m, n, &mut rng);
         let progs = jit.compile_for_cases::<f32>(&m, &slices, entry, n).expect("compiles");
         let t = time_per_call(Duration::from_secs_f64(secs), || {
             for p in &progs {

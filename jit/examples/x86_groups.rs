@@ -13,7 +13,7 @@ use std::time::Instant;
 use evojit_engine::Op;
 use evojit_engine::fitness::FitnessSpec;
 use evojit_engine::machine::{Kind, MachineSpec};
-use evojit_jit::bench::{
+use evojit_jit::workload::{
     Xoshiro256PlusPlus, bench_machine, effective_program, random_cases, time_per_call,
 };
 use evojit_jit::{Entry, JitEvaluator, JitSettings, JitValue};

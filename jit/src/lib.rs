@@ -8,7 +8,7 @@
 //!   last function compiled into it is dropped); [`recycle`]: the pool of code mappings
 //!   that freed batches hand on to new ones.
 //! * [`settings`]: code-generation settings and the host ISA.
-//! * [`bench`](mod@bench): synthetic workloads (effective programs, random cases) for the
+//! * [`workload`]: synthetic workloads (effective programs, random cases) for the
 //!   benches, tests and `evojit bench`, whose measurements live with the command.
 //!
 //! Later backends (tree GP, CTRNN step functions) sit beside `linear` as their own modules.
@@ -40,13 +40,13 @@ use std::sync::Arc;
 use evojit_engine::evaluator::{BackendKind, Evaluator, Interpreter};
 
 pub mod arena;
-pub mod bench;
 pub mod ctrnn;
 pub mod diff;
 pub mod linear;
 pub mod recycle;
 pub mod settings;
 pub mod tree;
+pub mod workload;
 
 pub use linear::{AutoEvaluator, CompiledProgram, Compiler, Entry, JitEvaluator, JitValue};
 pub use settings::JitSettings;

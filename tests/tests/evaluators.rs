@@ -5,8 +5,8 @@ use evojit_engine::evaluator::{BackendKind, Evaluator, InterpPath, Interpreter};
 use evojit_engine::fitness::{FitnessSpec, Score, TargetStats};
 use evojit_engine::machine::Kind;
 use evojit_engine::{Cases, Program, isa};
-use evojit_jit::bench::{Xoshiro256PlusPlus, bench_machine, effective_program, random_cases};
 use evojit_jit::linear::Tier;
+use evojit_jit::workload::{Xoshiro256PlusPlus, bench_machine, effective_program, random_cases};
 use evojit_jit::{AutoEvaluator, JitEvaluator, evaluator};
 use rand::{RngExt, SeedableRng};
 

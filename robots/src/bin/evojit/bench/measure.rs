@@ -2,7 +2,7 @@
 //! cost, break-even case counts and thread scaling, on the current machine.
 //!
 //! Throughput is counted in GPops/s: effective instructions × cases per second. Programs come
-//! from `evojit_jit::bench` (every instruction effective, so the program length *is* the
+//! from `evojit_jit::workload` (every instruction effective, so the program length *is* the
 //! effective length). All numbers are wall-clock timings on this machine; they inform
 //! defaults (e.g. the evaluator's cost models) but never decisions at run time.
 
@@ -14,7 +14,7 @@ use evojit_engine::fitness::{FitnessSpec, LaneSums};
 use evojit_engine::interp::Prepared;
 use evojit_engine::isa::Instr;
 use evojit_engine::machine::Kind;
-use evojit_jit::bench::{
+use evojit_jit::workload::{
     Xoshiro256PlusPlus, bench_machine, effective_program, random_cases, time_per_call,
 };
 use evojit_jit::{CompiledProgram, Entry, JitEvaluator, JitSettings, JitValue};
