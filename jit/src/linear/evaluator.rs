@@ -612,6 +612,9 @@ impl JitEvaluator {
                 self.counters.compiled.fetch_add(c.len() as u64, Ordering::Relaxed);
                 Some(c)
             }
+            // Invalid code is the caller's to report (the interpreter validates and refuses
+            // it); any other failure on code that validated is a defect of ours.
+            Err(JitError::Invalid(_)) => None,
             Err(e) => {
                 debug_assert!(false, "JIT failed on valid programs: {e}");
                 None

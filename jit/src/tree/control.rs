@@ -113,9 +113,12 @@ impl ControlCompiler {
         let mut b = FunctionBuilder::new(&mut ctx.func, fctx);
         let entry = b.create_block();
         b.append_block_params_for_function_params(entry);
-        // The first block in the layout is the function's entry: place it now, fill it last.
+        // The first block in the layout is the function's entry. The frontend wants every block
+        // filled before it switches to the next, so the entry only jumps to `dispatch`, whose
+        // table (which needs every action's successor) is filled last.
+        let dispatch = b.create_block();
         b.switch_to_block(entry);
-        b.ensure_inserted_block();
+        b.ins().jump(dispatch, &[]);
         let restart = b.create_block();
         let sensors_of: Vec<Option<usize>> =
             (0..set.functions.len()).map(|f| set.sensor_of(f)).collect();
@@ -135,7 +138,7 @@ impl ControlCompiler {
         let head = g.emit(&mut b, 0, restart);
         b.switch_to_block(restart);
         b.ins().jump(head, &[]);
-        b.switch_to_block(entry);
+        b.switch_to_block(dispatch);
         let default = b.func.dfg.block_call(head, &[]);
         let mut table = vec![default];
         for &c in &g.conts {
