@@ -383,6 +383,39 @@ pub fn try_expression(
     Some(with_scale(body, prec(&e), scale))
 }
 
+/// The infix expression of a postfix expression (an expression tree's steps, see
+/// [`crate::tree::expr::Postfix`]) over the variables `inputs`, simplified as programs
+/// are, with linear scaling `a + b*(…)` if given; `None` for malformed steps or beyond
+/// [`MAX_EXPRESSION_NODES`].
+pub fn postfix_expression(
+    steps: &[crate::tree::expr::Step],
+    inputs: &[String],
+    scale: Option<(f64, f64)>,
+) -> Option<String> {
+    use crate::tree::expr::Step;
+    let mut stack: Vec<Rc<E>> = Vec::new();
+    for s in steps {
+        let v = match *s {
+            Step::Var(k) if k < inputs.len() => Rc::new(E::Var(k)),
+            Step::Var(_) => return None,
+            Step::Const(c) => Rc::new(E::Const(c)),
+            Step::Op(op) if op.is_unary() => unary(op, stack.pop()?),
+            Step::Op(op) => {
+                let b = stack.pop()?;
+                binary(op, stack.pop()?, b)
+            }
+        };
+        stack.push(v);
+    }
+    let e = stack.pop().filter(|_| stack.is_empty())?;
+    if size(&e, MAX_EXPRESSION_NODES) > MAX_EXPRESSION_NODES {
+        return None;
+    }
+    let mut body = String::new();
+    print(&e, inputs, &mut body);
+    Some(with_scale(body, prec(&e), scale))
+}
+
 /// Like [`try_expression`], but never fails: an expression too large for one formula is
 /// given as a note followed by let-style lines over the effective code (`a = x*x` …), and a
 /// non-float machine or invalid program gives a note.

@@ -252,6 +252,47 @@ pub struct StepReport {
     pub mean_effective_len: f64,
 }
 
+impl StepReport {
+    /// The report of a population with these `errors` (any representation): the best is
+    /// `errors[best_index]` (NaN counts as +inf), the other statistics are over the finite errors.
+    pub fn of_errors(
+        step: u64,
+        evaluations: u64,
+        errors: &[f64],
+        best_index: usize,
+        mean_len: f64,
+        mean_effective_len: f64,
+    ) -> StepReport {
+        let mut finite: Vec<f64> = errors.iter().copied().filter(|e| e.is_finite()).collect();
+        finite.sort_by(f64::total_cmp);
+        let quantile = |q: f64| -> f64 {
+            if finite.is_empty() {
+                return f64::NAN;
+            }
+            let pos = q * (finite.len() - 1) as f64;
+            let lo = pos.floor() as usize;
+            let hi = pos.ceil() as usize;
+            finite[lo] + (finite[hi] - finite[lo]) * (pos - lo as f64)
+        };
+        let mean = if finite.is_empty() {
+            f64::NAN
+        } else {
+            finite.iter().sum::<f64>() / finite.len() as f64
+        };
+        StepReport {
+            step,
+            evaluations,
+            best: errors.get(best_index).map_or(f64::INFINITY, |&e| rank_key(e)),
+            best_index,
+            mean,
+            quartiles: [quantile(0.25), quantile(0.5), quantile(0.75)],
+            finite: finite.len(),
+            mean_len,
+            mean_effective_len,
+        }
+    }
+}
+
 /// A running evolution.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -455,22 +496,6 @@ impl Evolution {
 
     /// Statistics of the current population.
     pub fn report(&self) -> StepReport {
-        let mut finite: Vec<f64> = self.errors.iter().copied().filter(|e| e.is_finite()).collect();
-        finite.sort_by(f64::total_cmp);
-        let quantile = |q: f64| -> f64 {
-            if finite.is_empty() {
-                return f64::NAN;
-            }
-            let pos = q * (finite.len() - 1) as f64;
-            let lo = pos.floor() as usize;
-            let hi = pos.ceil() as usize;
-            finite[lo] + (finite[hi] - finite[lo]) * (pos - lo as f64)
-        };
-        let mean = if finite.is_empty() {
-            f64::NAN
-        } else {
-            finite.iter().sum::<f64>() / finite.len() as f64
-        };
         let n = self.population.len().max(1) as f64;
         let mean_len = self.population.iter().map(|p| p.len()).sum::<usize>() as f64 / n;
         let mean_effective_len = self
@@ -479,18 +504,14 @@ impl Evolution {
             .map(|p| p.effective(&self.machine).map_or(0, |e| e.len()))
             .sum::<usize>() as f64
             / n;
-        let (_, best) = self.best();
-        StepReport {
-            step: self.steps,
-            evaluations: self.evaluations,
-            best,
-            best_index: self.best_index(),
-            mean,
-            quartiles: [quantile(0.25), quantile(0.5), quantile(0.75)],
-            finite: finite.len(),
+        StepReport::of_errors(
+            self.steps,
+            self.evaluations,
+            &self.errors,
+            self.best_index(),
             mean_len,
             mean_effective_len,
-        }
+        )
     }
 
     /// A checkpoint as JSON.

@@ -13,6 +13,8 @@
 //! `[-range, range]` rounded to 3 decimals, so that printed programs stay readable. Mutation of
 //! a constant changes which entry an instruction points at.
 
+use std::collections::HashSet;
+
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
@@ -153,13 +155,15 @@ impl MachineSpec {
             Kind::I32 if !self.constants.is_empty() => return Err(MachineError::IntConstants),
             _ => {}
         }
-        let mut names: Vec<String> = Vec::with_capacity(self.register_count());
-        for r in 0..self.register_count() {
-            let name = self.register_name(r as u8);
-            if names.contains(&name) {
-                return Err(MachineError::DuplicateName(name));
+        // Calculation-register names are chosen to differ from each other and from every
+        // input and output name (see `calc_name`), so only outputs and inputs can clash;
+        // checking just those (in register order) finds the same first duplicate without
+        // building every name, which the JIT's per-program checks would pay for.
+        let mut names: HashSet<&str> = HashSet::with_capacity(self.register_count());
+        for name in self.outputs.iter().chain(&self.inputs) {
+            if !names.insert(name) {
+                return Err(MachineError::DuplicateName(name.clone()));
             }
-            names.push(name);
         }
         Ok(())
     }

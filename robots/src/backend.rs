@@ -5,6 +5,7 @@
 
 use std::sync::Arc;
 
+use evojit_engine::tree::TreeEvaluator;
 use evojit_engine::{BackendKind, Evaluator};
 
 /// Machine values every backend supports (i32 and f32).
@@ -13,4 +14,9 @@ pub use evojit_jit::JitValue as MachineValue;
 /// The evaluator for `kind` on machine values `T`.
 pub fn evaluator<T: MachineValue>(kind: BackendKind) -> Arc<dyn Evaluator<T>> {
     evojit_jit::evaluator::<T>(kind)
+}
+
+/// The expression-tree evaluator for `kind` (tree symbolic regression).
+pub fn tree_evaluator(kind: BackendKind) -> Arc<dyn TreeEvaluator> {
+    evojit_jit::tree::tree_evaluator(kind)
 }

@@ -13,8 +13,10 @@ use anyhow::Context;
 use evojit_engine::data::Dataset;
 use evojit_engine::model::Model;
 use evojit_engine::regress::{
-    Fitted, Problem, ProblemSource, RegressConfig, RegressOptions, RegressResult, run_linear,
+    Fitted, Problem, ProblemSource, RegressConfig, RegressOptions, RegressResult, Representation,
+    run_linear, run_tree,
 };
+use evojit_engine::tree::TreeModel;
 use evojit_engine::{BackendKind, Cases, Kind, Program, StepReport};
 use serde::Serialize;
 
@@ -69,15 +71,22 @@ pub fn run(
         }
         Ok(())
     };
-    let (result, fitted) = match config.machine.kind {
-        Kind::I32 => run_linear::<i32>(
+    let (result, fitted) = match (config.representation, config.machine.kind) {
+        (Representation::Tree, _) => run_tree(
+            &config,
+            &problem,
+            backend::tree_evaluator(config.backend),
+            interrupt,
+            &mut observe,
+        )?,
+        (Representation::Linear, Kind::I32) => run_linear::<i32>(
             &config,
             &problem,
             backend::evaluator(config.backend),
             interrupt,
             &mut observe,
         )?,
-        Kind::F32 => run_linear::<f32>(
+        (Representation::Linear, Kind::F32) => run_linear::<f32>(
             &config,
             &problem,
             backend::evaluator(config.backend),
@@ -134,12 +143,16 @@ fn draw_fit(
 }
 
 /// A saved model's predictions on a CSV file (the model's input columns, by name), with
-/// the name of its output column.
+/// the name of its output column. The model file's `format` says whether it is a linear
+/// program (`evojit-model`) or a tree (`evojit-tree-model`).
 pub fn predict(
     model_path: &Path,
     data: &Path,
     backend: BackendKind,
 ) -> error::Result<(String, Vec<f64>)> {
+    if is_tree_model(model_path) {
+        return predict_tree(model_path, data, backend);
+    }
     let model = Model::load(model_path).user_err()?;
     let columns = Dataset::read_columns(data, &model.machine.inputs).user_err()?;
     let name = model.machine.outputs.first().cloned().unwrap_or_else(|| "y".into());
@@ -148,6 +161,51 @@ pub fn predict(
         Kind::F32 => predict_with::<f32>(&model, &columns, backend)?,
     };
     Ok((name, predictions))
+}
+
+/// Whether the file declares the tree format (anything else, unreadable files included,
+/// is left to the linear loader and its errors).
+fn is_tree_model(path: &Path) -> bool {
+    #[derive(serde::Deserialize)]
+    struct Format {
+        format: Option<String>,
+    }
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| serde_json::from_str::<Format>(&t).ok())
+        .and_then(|f| f.format)
+        .is_some_and(|f| f == evojit_engine::tree::model::FORMAT)
+}
+
+fn predict_tree(
+    model_path: &Path,
+    data: &Path,
+    backend: BackendKind,
+) -> error::Result<(String, Vec<f64>)> {
+    let (model, tree) = TreeModel::load(model_path).user_err()?;
+    let set = &model.primitive_set;
+    if set.representation != evojit_engine::tree::Representation::Expression {
+        return Err(Error::user(format!(
+            "{}: representation: '{}' models act in a world; `evojit eval` applies expression models",
+            model_path.display(),
+            set.representation.name()
+        )));
+    }
+    let columns = Dataset::read_columns(data, &set.terminals).user_err()?;
+    let cases = Cases::<f32>::from_f64(&columns, &[])
+        .map_err(|e| Error::Internal(anyhow::anyhow!("{e}")))?;
+    let raw = backend::tree_evaluator(backend).predict(set, &tree, &cases);
+    let name = evojit_engine::regress::config::output_name(&set.terminals);
+    Ok((name, scaled(raw.into_iter().map(f64::from), model.scale)))
+}
+
+/// Applies a model's linear scaling `a + b·v`.
+fn scaled(raw: impl Iterator<Item = f64>, scale: Option<(f64, f64)>) -> Vec<f64> {
+    raw.map(|v| match scale {
+        Some((a, b)) => a + b * v,
+        None => v,
+    })
+    .collect()
 }
 
 fn predict_with<T: MachineValue>(
@@ -161,11 +219,5 @@ fn predict_with<T: MachineValue>(
     let program = Program::new(model.code.clone());
     let raw = evaluator.predict(&model.machine, &program, &cases);
     let col = raw.into_iter().next().unwrap_or_default();
-    Ok(col
-        .into_iter()
-        .map(|v| match model.scale {
-            Some((a, b)) => a + b * v.to_f64(),
-            None => v.to_f64(),
-        })
-        .collect())
+    Ok(scaled(col.into_iter().map(|v| v.to_f64()), model.scale))
 }

@@ -248,3 +248,145 @@ fn list_names_the_builtin_problems() {
         assert!(text.contains(name), "list lacks {name}");
     }
 }
+
+fn tree_run(dir: &Path, backend: &str, threads: &str) -> serde_json::Value {
+    json(&evojit(&[
+        "regress",
+        "--problem",
+        "koza-1",
+        "--representation",
+        "tree",
+        "--seed",
+        "1",
+        "--backend",
+        backend,
+        "--threads",
+        threads,
+        "--json",
+        "--out",
+        dir.to_str().unwrap(),
+    ]))
+}
+
+/// Tree GP on koza-1: test R² ≥ 0.999, and the same seed gives the same run on the
+/// interpreter and the JIT, with one thread or two; the tree model file evaluates to the same
+/// predictions on both backends.
+#[test]
+fn koza1_trees_reach_test_r2_on_every_backend_and_thread_count() {
+    let dir = temp_dir("tree");
+    let runs: Vec<serde_json::Value> = [("interp", "1"), ("jit", "2"), ("auto", "1")]
+        .iter()
+        .map(|(b, t)| tree_run(&dir.join(format!("{b}-{t}")), b, t))
+        .collect();
+    let first = &runs[0];
+    assert_eq!(first["representation"], "tree");
+    let r2_test = first["r2_test"].as_f64().unwrap();
+    assert!(r2_test >= 0.999, "test R² {r2_test}");
+    for r in &runs[1..] {
+        for key in ["error", "r2_train", "r2_test", "generations", "evaluations", "program"] {
+            assert_eq!(r[key], first[key], "{key} differs between {} and interp", r["backend"]);
+        }
+    }
+    assert!(first["interpreted"].as_u64().unwrap() > 0);
+    assert!(runs[1]["compiled"].as_u64().unwrap() > 0, "the jit backend compiles trees");
+    let model = PathBuf::from(first["model"].as_str().unwrap());
+    let saved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    assert_eq!(saved["format"], "evojit-tree-model");
+    assert_eq!(saved["representation"], "expression");
+    assert_eq!(
+        saved["nodes"].as_array().map(Vec::len),
+        first["length"].as_u64().map(|n| n as usize)
+    );
+    let test_csv = dir.join("interp-1").join("test.csv");
+    let eval = |backend| {
+        evojit(&["eval", model.to_str().unwrap(), test_csv.to_str().unwrap(), "--backend", backend])
+    };
+    let (interp, jit) = (eval("interp"), eval("jit"));
+    assert!(interp.status.success(), "{}", String::from_utf8_lossy(&interp.stderr));
+    assert_eq!(interp.stdout, jit.stdout, "interp and jit tree predictions differ");
+    assert!(String::from_utf8_lossy(&interp.stdout).starts_with("y_out\n"));
+}
+
+#[test]
+fn bad_tree_flags_are_user_errors() {
+    let k = ["regress", "--problem", "koza-1", "--representation"];
+    let with = |extra: &[&str]| evojit(&[&k[..], extra].concat());
+    user_error(&with(&["forest"]), &["forest", "linear, tree"]);
+    user_error(&with(&["tree", "--machine", "i32"]), &["machine i32", "f32"]);
+    user_error(&with(&["tree", "--max-len", "20"]), &["max_len", "max_size"]);
+    user_error(&with(&["tree", "--batch", "4"]), &["batch"]);
+    user_error(&with(&["linear", "--max-size", "20"]), &["max_size"]);
+    user_error(&with(&["tree", "--max-size", "5000"]), &["max-size"]);
+    user_error(&with(&["tree", "--ops", "add,add"]), &["ops", "'add'", "twice"]);
+}
+
+/// Malformed tree models and primitive sets that break their own rules: exit 2, naming the
+/// file and the field.
+#[test]
+fn bad_tree_model_files_are_user_errors() {
+    let dir = temp_dir("tree-model");
+    let data = write(&dir, "d.csv", "x\n1\n2\n");
+    let good = serde_json::json!({
+        "format": "evojit-tree-model", "version": 1, "representation": "expression",
+        "primitive_set": {
+            "representation": "expression",
+            "functions": [{"name": "add", "arity": 2, "kind": {"op": "add"}},
+                          {"name": "sin", "arity": 1, "kind": {"op": "sin"}}],
+            "terminals": ["x"], "constants": [0.5], "head": []
+        },
+        "nodes": ["add", "x", "sin", "#0"], "scale": [1.0, 2.0]
+    });
+    let ok = write(&dir, "ok.json", &good.to_string());
+    let out = evojit(&["eval", ok.to_str().unwrap(), data.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // The machine's own sin (engine::approx), exactly as the interpreter computes it.
+    let sin = <f32 as evojit_engine::Value>::apply(evojit_engine::Op::Sin, 0.5, 0.0);
+    let expect = |x: f32| 1.0 + 2.0 * f64::from(x + sin);
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout),
+        format!("y_out\n{}\n{}\n", expect(1.0), expect(2.0))
+    );
+
+    let cases: [(&str, &str, serde_json::Value, &[&str]); 6] = [
+        ("node.json", "/nodes/1", serde_json::json!("z"), &["nodes[1]", "'z'"]),
+        ("const.json", "/nodes/3", serde_json::json!("#7"), &["nodes[3]", "#7"]),
+        ("short.json", "/nodes", serde_json::json!(["add", "x"]), &["nodes", "missing"]),
+        (
+            "arity.json",
+            "/primitive_set/functions/1/arity",
+            serde_json::json!(2),
+            &["primitive_set.functions[1].arity", "'sin' takes 1"],
+        ),
+        (
+            "head.json",
+            "/primitive_set/head",
+            serde_json::json!(["cos"]),
+            &["primitive_set.head[0]", "'cos'"],
+        ),
+        (
+            "repr.json",
+            "/representation",
+            serde_json::json!("control"),
+            &["representation", "expression"],
+        ),
+    ];
+    for (name, pointer, value, needles) in cases {
+        let mut bad = good.clone();
+        *bad.pointer_mut(pointer).unwrap() = value;
+        let p = write(&dir, name, &bad.to_string());
+        let mut want = vec![name];
+        want.extend_from_slice(needles);
+        user_error(&evojit(&["eval", p.to_str().unwrap(), data.to_str().unwrap()]), &want);
+    }
+    let garbage = write(&dir, "garbage.json", r#"{"format": "evojit-tree-model", "version": "#);
+    user_error(
+        &evojit(&["eval", garbage.to_str().unwrap(), data.to_str().unwrap()]),
+        &["garbage.json"],
+    );
+    let other_cols = write(&dir, "other.csv", "z\n1\n");
+    user_error(
+        &evojit(&["eval", ok.to_str().unwrap(), other_cols.to_str().unwrap()]),
+        &["other.csv", "'x'"],
+    );
+}

@@ -13,6 +13,7 @@ use crate::evolve::GpParams;
 use crate::fitness::{FitnessSpec, Metric};
 use crate::isa::Op;
 use crate::machine::{ConstantTable, Kind, MachineSpec};
+use crate::tree::{Limits, PrimitiveSet, TreeOperators, TreeParams};
 
 use super::RegressError;
 use super::problem::Problem;
@@ -33,6 +34,46 @@ pub const DEFAULT_FLOAT_OPS: [Op; 4] = [Op::Add, Op::Sub, Op::Mul, Op::Aq];
 pub const CONSTANTS: usize = 64;
 pub const CONSTANT_RANGE: f32 = 10.0;
 
+/// Tree GP defaults, Operon-like (see `docs/trees.md`): a generational population of 1000
+/// under tournaments of 5 with one elite, trees of at most 50 nodes and depth 10, a ramped
+/// half-and-half start of depths 2..=5, crossover 0.9 with Koza's 90/10 point choice, and a
+/// mutation (point or subtree, half each) on a quarter of the children.
+pub const TREE_POPULATION: usize = 1000;
+pub const TREE_TOURNAMENT: usize = 5;
+pub const TREE_MAX_SIZE: usize = 50;
+pub const TREE_MAX_DEPTH: usize = 10;
+
+/// Which genome a regression run evolves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Representation {
+    /// Linear GP on the register machine (Nordin's steady state).
+    #[default]
+    Linear,
+    /// Tree GP on expression trees of the f32 machine's operations (generational).
+    Tree,
+}
+
+impl Representation {
+    pub const fn name(self) -> &'static str {
+        match self {
+            Representation::Linear => "linear",
+            Representation::Tree => "tree",
+        }
+    }
+}
+
+impl std::str::FromStr for Representation {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "linear" => Ok(Representation::Linear),
+            "tree" => Ok(Representation::Tree),
+            other => Err(format!("unknown representation '{other}' (allowed: linear, tree)")),
+        }
+    }
+}
+
 /// What the caller chooses. `Default` gives the documented defaults.
 ///
 /// Steady-state batching: regression runs use the engine's automatic batch (population / 8
@@ -40,6 +81,8 @@ pub const CONSTANT_RANGE: f32 = 10.0;
 /// Some(1)` gives Nordin's sequential algorithm exactly.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RegressOptions {
+    /// Linear programs (default) or trees.
+    pub representation: Representation,
     /// Register machine; default i32 for integer-valued data, else f32.
     pub machine: Option<Kind>,
     /// Function set by name (e.g. `add`, `sin`); default [`DEFAULT_FLOAT_OPS`] on f32, the
@@ -50,7 +93,11 @@ pub struct RegressOptions {
     /// Linear scaling (f32 with mse only); on by default.
     pub scaling: bool,
     pub population: Option<usize>,
+    /// Linear programs: most instructions.
     pub max_len: Option<usize>,
+    /// Trees: most nodes and largest depth (default [`TREE_MAX_SIZE`], [`TREE_MAX_DEPTH`]).
+    pub max_size: Option<usize>,
+    pub max_depth: Option<usize>,
     /// Disjoint steady-state tournaments scored together (`None`: automatic).
     pub batch: Option<usize>,
     pub backend: BackendKind,
@@ -66,12 +113,15 @@ pub struct RegressOptions {
 impl Default for RegressOptions {
     fn default() -> Self {
         RegressOptions {
+            representation: Representation::Linear,
             machine: None,
             ops: None,
             metric: None,
             scaling: true,
             population: None,
             max_len: None,
+            max_size: None,
+            max_depth: None,
             batch: None,
             backend: BackendKind::Auto,
             seed: 1,
@@ -87,11 +137,17 @@ impl Default for RegressOptions {
 #[derive(Clone, Debug, Serialize)]
 pub struct RegressConfig {
     pub problem: String,
+    pub representation: Representation,
     pub train_source: String,
     pub test_source: Option<String>,
     pub machine: MachineSpec,
     pub fitness: FitnessSpec,
+    /// The linear run's parameters (for a tree run: unused, the defaults).
     pub gp: GpParams,
+    /// Tree runs: the primitive set (the machine's inputs, operations and constant table)
+    /// and the generational parameters.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tree: Option<TreeRun>,
     pub backend: BackendKind,
     pub seed: u64,
     pub generations: Option<u64>,
@@ -102,7 +158,15 @@ pub struct RegressConfig {
     pub test_rows: usize,
 }
 
-fn output_name(inputs: &[String]) -> String {
+/// What a tree run evolves with.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TreeRun {
+    pub primitive_set: PrimitiveSet,
+    pub params: TreeParams,
+}
+
+/// The name of a model's output column: `y_out`, with `_` appended until no input has it.
+pub fn output_name(inputs: &[String]) -> String {
     let mut name = "y_out".to_string();
     while inputs.contains(&name) {
         name.push('_');
@@ -141,7 +205,28 @@ impl RegressConfig {
         problem: &Problem,
     ) -> Result<RegressConfig, RegressError> {
         let train: &Dataset = &problem.train;
-        let kind = options.machine.unwrap_or(if train.integer { Kind::I32 } else { Kind::F32 });
+        let tree = options.representation == Representation::Tree;
+        if tree {
+            if options.machine == Some(Kind::I32) {
+                return Err(RegressError::input(
+                    "machine i32: trees are expressions of the f32 machine's operations; use machine f32",
+                ));
+            }
+            for (given, field) in [
+                (options.max_len.is_some(), "max_len: linear programs only (trees: max_size)"),
+                (options.batch.is_some(), "batch: linear programs only (trees are generational)"),
+            ] {
+                if given {
+                    return Err(RegressError::input(format!("representation tree: {field}")));
+                }
+            }
+        } else if options.max_size.is_some() || options.max_depth.is_some() {
+            return Err(RegressError::input(
+                "representation linear: max_size and max_depth are tree limits (linear programs: max_len)",
+            ));
+        }
+        let kind =
+            options.machine.unwrap_or(if train.integer && !tree { Kind::I32 } else { Kind::F32 });
         if kind == Kind::I32 && !train.is_integer_valued() {
             return Err(RegressError::input(format!(
                 "machine i32: {} has non-integer values; use machine f32",
@@ -173,14 +258,17 @@ impl RegressConfig {
             linear_scaling: kind.is_float() && metric == Metric::Mse && options.scaling,
         };
         let mut gp = GpParams { population: DEFAULT_POPULATION, ..GpParams::default() };
-        if let Some(p) = options.population {
-            gp.population = p;
+        if !tree {
+            if let Some(p) = options.population {
+                gp.population = p;
+            }
+            if let Some(m) = options.max_len {
+                gp.max_len = m;
+            }
+            gp.batch = options.batch;
+            gp.validate().map_err(RegressError::input)?;
         }
-        if let Some(m) = options.max_len {
-            gp.max_len = m;
-        }
-        gp.batch = options.batch;
-        gp.validate().map_err(RegressError::input)?;
+        let tree = tree.then(|| tree_run(options, &machine)).transpose()?;
         if !(options.target_r2.is_finite() && options.target_r2 <= 1.0) {
             return Err(RegressError::input(format!(
                 "target_r2 = {}: must be a number up to 1",
@@ -199,11 +287,13 @@ impl RegressConfig {
             && options.time_limit.is_none();
         Ok(RegressConfig {
             problem: problem.name.clone(),
+            representation: options.representation,
             train_source: problem.train_source.clone(),
             test_source: problem.test_source.clone(),
             machine,
             fitness,
             gp,
+            tree,
             backend: options.backend,
             seed: options.seed,
             generations: if no_budget { Some(DEFAULT_GENERATIONS) } else { options.generations },
@@ -214,4 +304,32 @@ impl RegressConfig {
             test_rows: problem.test.as_ref().map_or(0, Dataset::rows),
         })
     }
+}
+
+/// The primitive set and parameters of a tree run on `machine` (f32): its inputs as
+/// variables, its operations as functions, its constant table as constants.
+fn tree_run(options: &RegressOptions, machine: &MachineSpec) -> Result<TreeRun, RegressError> {
+    let primitive_set =
+        PrimitiveSet::expression(&machine.ops, machine.inputs.clone(), machine.constants.clone());
+    let limits = Limits {
+        max_size: options.max_size.unwrap_or(TREE_MAX_SIZE),
+        max_depth: options.max_depth.unwrap_or(TREE_MAX_DEPTH),
+    };
+    let params = TreeParams {
+        population: options.population.unwrap_or(TREE_POPULATION),
+        tournament_size: TREE_TOURNAMENT,
+        elitism: 1,
+        init_min_depth: 2,
+        init_max_depth: 5,
+        operators: TreeOperators {
+            limits,
+            crossover_rate: 0.9,
+            function_rate: 0.9,
+            mutation_rate: 0.25,
+            point_rate: 0.5,
+            mutation_depth: 4,
+        },
+    };
+    params.validate(&primitive_set).map_err(|e| RegressError::input(e.to_string()))?;
+    Ok(TreeRun { primitive_set, params })
 }

@@ -20,6 +20,8 @@ use super::RegressError;
 use super::config::RegressConfig;
 use super::problem::Problem;
 use super::search::{Fitted, LinearSearch, Search};
+use super::tree_search::TreeSearch;
+use crate::tree::TreeEvaluator;
 
 /// Why a run stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -130,5 +132,18 @@ pub fn run_linear<T: Value>(
     observer: &mut Observer<'_>,
 ) -> Result<(RegressResult, Fitted), RegressError> {
     let mut search = LinearSearch::new(config, problem, evaluator)?;
+    drive(&mut search, config, interrupt, observer)
+}
+
+/// Tree GP on `problem` with `evaluator` (the tree backend of `config.backend`, chosen by
+/// the caller): [`TreeSearch::new`] then [`drive`].
+pub fn run_tree(
+    config: &RegressConfig,
+    problem: &Problem,
+    evaluator: Arc<dyn TreeEvaluator>,
+    interrupt: Option<&AtomicBool>,
+    observer: &mut Observer<'_>,
+) -> Result<(RegressResult, Fitted), RegressError> {
+    let mut search = TreeSearch::new(config, problem, evaluator)?;
     drive(&mut search, config, interrupt, observer)
 }

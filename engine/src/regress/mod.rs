@@ -9,7 +9,8 @@
 //!   full [`RegressConfig`] that a results header echoes.
 //! * [`search`]: the seam for representations: a [`Search`] advances one generation
 //!   equivalent at a time and reports its best model as a [`Fitted`]. [`LinearSearch`] is
-//!   linear GP on the register machine; a tree representation implements the same trait.
+//!   linear GP on the register machine; [`TreeSearch`] (in [`tree_search`]) is tree GP
+//!   on expression trees, the same trait.
 //! * [`driver`]: the loop with its stopping rules (budget, time, target R², interrupt) and
 //!   the [`RegressResult`].
 
@@ -17,14 +18,17 @@ pub mod config;
 pub mod driver;
 pub mod problem;
 pub mod search;
+pub mod tree_search;
 
 pub use config::{
     CONSTANT_RANGE, CONSTANTS, DEFAULT_FLOAT_OPS, DEFAULT_GENERATIONS, DEFAULT_POPULATION,
-    RegressConfig, RegressOptions, TARGET_R2,
+    RegressConfig, RegressOptions, Representation, TARGET_R2, TREE_MAX_DEPTH, TREE_MAX_SIZE,
+    TREE_POPULATION, TREE_TOURNAMENT, TreeRun,
 };
-pub use driver::{Observer, RegressResult, Stop, drive, run_linear};
+pub use driver::{Observer, RegressResult, Stop, drive, run_linear, run_tree};
 pub use problem::{Problem, ProblemSource};
 pub use search::{Fitted, LinearSearch, Search};
+pub use tree_search::TreeSearch;
 
 /// Why a regression cannot run. `Input` errors are the caller's to fix (a bad file, name or
 /// value) and name what is wrong; `Internal` ones are not.

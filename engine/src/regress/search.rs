@@ -2,8 +2,9 @@
 //!
 //! A [`Search`] owns its population, its objective on the training data and the test data;
 //! the driver only steps it, reads its best error and asks for the final [`Fitted`] model.
-//! [`LinearSearch`] is the linear register-machine GP of this crate; a tree-GP search
-//! implements the same trait and plugs into the same driver, results folder and CLI.
+//! [`LinearSearch`] is the linear register-machine GP of this crate; the tree-GP search
+//! ([`super::tree_search::TreeSearch`]) implements the same trait and plugs into the same
+//! driver, results folder and CLI.
 
 use std::sync::Arc;
 
@@ -12,7 +13,7 @@ use crate::data::Dataset;
 use crate::disasm;
 use crate::evaluator::{EvalStats, Evaluator};
 use crate::evolve::{Evolution, StepReport};
-use crate::fitness;
+use crate::fitness::{self, TargetStats};
 use crate::machine::{Kind, Value};
 use crate::model::Model;
 use crate::objective::Regression;
@@ -67,7 +68,7 @@ pub struct LinearSearch<T: Value> {
     evaluator: Arc<dyn Evaluator<T>>,
 }
 
-fn cases<T: Value>(d: &Dataset) -> Result<Cases<T>, RegressError> {
+pub(super) fn cases<T: Value>(d: &Dataset) -> Result<Cases<T>, RegressError> {
     Cases::from_f64(&d.columns, &d.target).map_err(|e| RegressError::Internal(e.to_string()))
 }
 
@@ -97,16 +98,16 @@ impl<T: Value> LinearSearch<T> {
     pub fn evolution(&self) -> &Evolution {
         &self.evolution
     }
+}
 
-    fn solved_at(&self, error: f64) -> bool {
-        let sst = self.train.target.sst();
-        match (self.config.machine.kind, self.config.fitness.linear_scaling) {
-            (Kind::I32, _) => error == 0.0,
-            (_, true) => {
-                sst > 0.0 && 1.0 - error * self.train.target.n as f64 / sst >= self.config.target_r2
-            }
-            _ => false,
-        }
+/// Whether a best training `error` meets the run's target: zero error on an integer
+/// machine, training R² ≥ `target_r2` under linear scaling (mse), never otherwise.
+pub(super) fn solved_at(config: &RegressConfig, target: &TargetStats, error: f64) -> bool {
+    let sst = target.sst();
+    match (config.machine.kind, config.fitness.linear_scaling) {
+        (Kind::I32, _) => error == 0.0,
+        (_, true) => sst > 0.0 && 1.0 - error * target.n as f64 / sst >= config.target_r2,
+        _ => false,
     }
 }
 
@@ -128,7 +129,7 @@ impl<T: Value> Search for LinearSearch<T> {
     }
 
     fn solved(&self) -> bool {
-        self.solved_at(self.evolution.best().1)
+        solved_at(&self.config, &self.train.target, self.evolution.best().1)
     }
 
     fn fitted(&self) -> Fitted {

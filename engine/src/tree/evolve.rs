@@ -137,6 +137,8 @@ pub struct TreeEvolution {
     pub population: Vec<Tree>,
     pub errors: Vec<f64>,
     pub generation: usize,
+    /// Trees scored so far (the initial population, then every child).
+    pub evaluations: u64,
     rng: Xoshiro256PlusPlus,
     selection: Box<dyn Selection>,
     variation: Box<dyn TreeVariation>,
@@ -185,6 +187,7 @@ impl TreeEvolution {
         Ok(TreeEvolution {
             params,
             set,
+            evaluations: population.len() as u64,
             population,
             errors,
             generation: 0,
@@ -211,6 +214,7 @@ impl TreeEvolution {
         }
         let refs: Vec<&Tree> = children.iter().map(|(_, t)| t).collect();
         let errors = objective.errors(&self.set, &refs);
+        self.evaluations += refs.len() as u64;
         for ((slot, tree), e) in children.into_iter().zip(errors) {
             self.population[slot] = tree;
             self.errors[slot] = e;
@@ -220,12 +224,18 @@ impl TreeEvolution {
 
     /// The best member (first of equals) and its error.
     pub fn best(&self) -> (&Tree, f64) {
+        let best = self.best_index();
+        (&self.population[best], self.errors[best])
+    }
+
+    /// The index of the best member (first of equals; NaN counts as the worst).
+    pub fn best_index(&self) -> usize {
         let mut best = 0;
         for (i, &e) in self.errors.iter().enumerate() {
             if rank_key(e) < rank_key(self.errors[best]) {
                 best = i;
             }
         }
-        (&self.population[best], self.errors[best])
+        best
     }
 }

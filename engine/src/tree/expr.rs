@@ -11,11 +11,14 @@
 //! Two paths, one semantics: a scalar stack machine (one case at a time) and a batched one
 //! that runs every node over a block of [`BLOCK`] cases (the fair baseline for the JIT).
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use rayon::prelude::*;
 
 use super::genome::{Node, Tree};
 use super::primitives::{FunctionKind, PrimitiveSet};
 use crate::cases::Cases;
+use crate::evaluator::EvalStats;
 use crate::fitness::{self, FitnessSpec, LaneSums, Score, TargetStats};
 use crate::interp::BLOCK;
 use crate::isa::Op;
@@ -250,6 +253,11 @@ pub trait TreeEvaluator: Send + Sync {
 
     /// The prediction of one tree on every case (zeros if it is not an expression of `set`).
     fn predict(&self, set: &PrimitiveSet, tree: &Tree, cases: &Cases<f32>) -> Vec<f32>;
+
+    /// Trees interpreted and compiled so far (backends that count).
+    fn stats(&self) -> EvalStats {
+        EvalStats::default()
+    }
 }
 
 /// The reference interpreter as a [`TreeEvaluator`] (batched path; trees in parallel).
@@ -301,5 +309,45 @@ impl TreeEvaluator for TreeInterpreter {
             Ok(p) => p.predict_batched(cases),
             Err(_) => vec![0.0; cases.len()],
         }
+    }
+}
+
+/// The reference interpreter counting the trees it scores (for run statistics: the
+/// regression driver reports them as `interpreted`).
+#[derive(Debug, Default)]
+pub struct CountingInterpreter {
+    pub interp: TreeInterpreter,
+    scored: AtomicU64,
+}
+
+impl CountingInterpreter {
+    pub fn new(interp: TreeInterpreter) -> CountingInterpreter {
+        CountingInterpreter { interp, scored: AtomicU64::new(0) }
+    }
+}
+
+impl TreeEvaluator for CountingInterpreter {
+    fn name(&self) -> &'static str {
+        self.interp.name()
+    }
+
+    fn score(
+        &self,
+        set: &PrimitiveSet,
+        trees: &[&Tree],
+        cases: &Cases<f32>,
+        target: &TargetStats,
+        spec: &FitnessSpec,
+    ) -> Vec<Score> {
+        self.scored.fetch_add(trees.len() as u64, Ordering::Relaxed);
+        self.interp.score(set, trees, cases, target, spec)
+    }
+
+    fn predict(&self, set: &PrimitiveSet, tree: &Tree, cases: &Cases<f32>) -> Vec<f32> {
+        self.interp.predict(set, tree, cases)
+    }
+
+    fn stats(&self) -> EvalStats {
+        EvalStats { interpreted: self.scored.load(Ordering::Relaxed), ..EvalStats::default() }
     }
 }

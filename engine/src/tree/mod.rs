@@ -22,7 +22,7 @@ pub mod variation;
 
 pub use control::World;
 pub use evolve::{ExprObjective, TreeEvolution, TreeObjective, TreeParams, TreeRunError};
-pub use expr::{Postfix, TreeEvaluator, TreeInterpreter};
+pub use expr::{CountingInterpreter, Postfix, TreeEvaluator, TreeInterpreter};
 pub use genome::{Limits, Node, Tree, TreeError};
 pub use model::{TreeModel, TreeModelError};
 pub use primitives::{Function, FunctionKind, PrimitiveSet, Representation, SetError};

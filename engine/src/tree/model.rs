@@ -1,6 +1,6 @@
 //! The model file of a tree: the representation, the primitive set and the nodes (prefix
 //! order, as primitive names; constant `k` of the set's table is written `#k`), plus an
-//! optional linear scaling. Loading checks everything and names the file and field of any
+//! optional linear scaling, and for people an optional formula and provenance. Loading checks everything and names the file and field of any
 //! problem; it never panics on malformed input.
 
 use std::path::Path;
@@ -27,6 +27,12 @@ pub struct TreeModel {
     /// Expression models fitted with linear scaling: the prediction is `a + b·f`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scale: Option<(f64, f64)>,
+    /// For people: the infix formula (sympy syntax; `nodes` are the authority).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expression: Option<String>,
+    /// Free-form provenance: problem, seed, R², ...
+    #[serde(default, skip_serializing_if = "serde_json::Value::is_null")]
+    pub meta: serde_json::Value,
 }
 
 /// Why a model file was rejected: `<file>: <field>: <reason>`.
@@ -48,7 +54,14 @@ impl TreeModel {
             primitive_set: set.clone(),
             nodes: (0..tree.len()).map(|i| tree.token(i, set)).collect(),
             scale,
+            expression: None,
+            meta: serde_json::Value::Null,
         }
+    }
+
+    /// The same model with its formula and provenance filled in.
+    pub fn with_meta(self, expression: Option<String>, meta: serde_json::Value) -> TreeModel {
+        TreeModel { expression, meta, ..self }
     }
 
     pub fn to_json(&self) -> String {

@@ -12,8 +12,10 @@
 //! `0 + c` (`c ≠ 0`) or `0 × c` (`c = ±0`). A tree that is a single variable becomes
 //! `x + (−0.0)`, which is `x` for every `x`.
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use evojit_engine::cases::Cases;
-use evojit_engine::evaluator::Evaluator;
+use evojit_engine::evaluator::{EvalStats, Evaluator};
 use evojit_engine::fitness::{FitnessSpec, Score, TargetStats};
 use evojit_engine::isa::{self, Instr, MAX_REGISTERS, Op, Operand};
 use evojit_engine::machine::{Kind, MachineSpec};
@@ -22,7 +24,7 @@ use evojit_engine::tree::expr::{TreeEvaluator, TreeInterpreter};
 use evojit_engine::tree::genome::{Node, Tree};
 use evojit_engine::tree::primitives::{FunctionKind, PrimitiveSet, Representation};
 
-use crate::linear::JitEvaluator;
+use crate::linear::{AutoEvaluator, JitEvaluator};
 
 /// Why a tree or set has no linear translation (the evaluator then interprets it).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -222,17 +224,72 @@ pub fn translate(
     Ok(Program::new(translate_instrs(tree, set, machine)?.iter().map(isa::encode).collect()))
 }
 
+/// Scores trees through a linear evaluator: translates each tree, scores the translations
+/// in one batch, and interprets (counting into `fallback`) the trees without one.
+fn score_through(
+    linear: &dyn Evaluator<f32>,
+    fallback: &AtomicU64,
+    set: &PrimitiveSet,
+    trees: &[&Tree],
+    cases: &Cases<f32>,
+    target: &TargetStats,
+    spec: &FitnessSpec,
+) -> Vec<Score> {
+    let interp = TreeInterpreter::default();
+    let Ok(machine) = machine_for(set) else {
+        fallback.fetch_add(trees.len() as u64, Ordering::Relaxed);
+        return interp.score(set, trees, cases, target, spec);
+    };
+    let programs: Vec<Option<Program>> =
+        trees.iter().map(|t| translate(t, set, &machine).ok()).collect();
+    let ok: Vec<&Program> = programs.iter().flatten().collect();
+    let mut compiled = linear.score(&machine, &ok, cases, target, spec).into_iter();
+    trees
+        .iter()
+        .zip(&programs)
+        .map(|(t, p)| match p {
+            Some(_) => compiled.next().expect("one score per program"),
+            None => {
+                fallback.fetch_add(1, Ordering::Relaxed);
+                interp.score(set, &[*t], cases, target, spec)[0]
+            }
+        })
+        .collect()
+}
+
+/// One tree's predictions through a linear evaluator (interpreted without a translation).
+fn predict_through(
+    linear: &dyn Evaluator<f32>,
+    fallback: &AtomicU64,
+    set: &PrimitiveSet,
+    tree: &Tree,
+    cases: &Cases<f32>,
+) -> Vec<f32> {
+    match machine_for(set).and_then(|m| translate(tree, set, &m).map(|p| (m, p))) {
+        Ok((m, p)) => linear.predict(&m, &p, cases).swap_remove(0),
+        Err(_) => {
+            fallback.fetch_add(1, Ordering::Relaxed);
+            TreeInterpreter::default().predict(set, tree, cases)
+        }
+    }
+}
+
+fn with_fallback(mut stats: EvalStats, fallback: &AtomicU64) -> EvalStats {
+    stats.interpreted += fallback.load(Ordering::Relaxed);
+    stats
+}
+
 /// Expression trees compiled to native code: always compiles (through [`JitEvaluator`]),
 /// interpreting only the trees that have no translation. Bit-identical to
 /// [`TreeInterpreter`].
 pub struct TreeJit {
     pub jit: JitEvaluator,
-    interp: TreeInterpreter,
+    fallback: AtomicU64,
 }
 
 impl TreeJit {
     pub fn new() -> TreeJit {
-        TreeJit { jit: JitEvaluator::new(), interp: TreeInterpreter::default() }
+        TreeJit { jit: JitEvaluator::new(), fallback: AtomicU64::new(0) }
     }
 }
 
@@ -255,28 +312,59 @@ impl TreeEvaluator for TreeJit {
         target: &TargetStats,
         spec: &FitnessSpec,
     ) -> Vec<Score> {
-        let Ok(machine) = machine_for(set) else {
-            return self.interp.score(set, trees, cases, target, spec);
-        };
-        let programs: Vec<Option<Program>> =
-            trees.iter().map(|t| translate(t, set, &machine).ok()).collect();
-        let ok: Vec<&Program> = programs.iter().flatten().collect();
-        let mut compiled =
-            Evaluator::<f32>::score(&self.jit, &machine, &ok, cases, target, spec).into_iter();
-        trees
-            .iter()
-            .zip(&programs)
-            .map(|(t, p)| match p {
-                Some(_) => compiled.next().expect("one score per program"),
-                None => self.interp.score(set, &[*t], cases, target, spec)[0],
-            })
-            .collect()
+        score_through(&self.jit, &self.fallback, set, trees, cases, target, spec)
     }
 
     fn predict(&self, set: &PrimitiveSet, tree: &Tree, cases: &Cases<f32>) -> Vec<f32> {
-        match machine_for(set).and_then(|m| translate(tree, set, &m).map(|p| (m, p))) {
-            Ok((m, p)) => Evaluator::<f32>::predict(&self.jit, &m, &p, cases).swap_remove(0),
-            Err(_) => self.interp.predict(set, tree, cases),
-        }
+        predict_through(&self.jit, &self.fallback, set, tree, cases)
+    }
+
+    fn stats(&self) -> EvalStats {
+        with_fallback(Evaluator::<f32>::stats(&self.jit), &self.fallback)
+    }
+}
+
+/// Expression trees through [`AutoEvaluator`] (`--backend auto`): each translation is
+/// compiled when its break-even model says compiling pays on these cases, and interpreted
+/// by the linear interpreter otherwise (the same values either way).
+pub struct TreeAuto {
+    pub auto: AutoEvaluator,
+    fallback: AtomicU64,
+}
+
+impl TreeAuto {
+    pub fn new() -> TreeAuto {
+        TreeAuto { auto: AutoEvaluator::new(), fallback: AtomicU64::new(0) }
+    }
+}
+
+impl Default for TreeAuto {
+    fn default() -> Self {
+        TreeAuto::new()
+    }
+}
+
+impl TreeEvaluator for TreeAuto {
+    fn name(&self) -> &'static str {
+        "tree-auto"
+    }
+
+    fn score(
+        &self,
+        set: &PrimitiveSet,
+        trees: &[&Tree],
+        cases: &Cases<f32>,
+        target: &TargetStats,
+        spec: &FitnessSpec,
+    ) -> Vec<Score> {
+        score_through(&self.auto, &self.fallback, set, trees, cases, target, spec)
+    }
+
+    fn predict(&self, set: &PrimitiveSet, tree: &Tree, cases: &Cases<f32>) -> Vec<f32> {
+        predict_through(&self.auto, &self.fallback, set, tree, cases)
+    }
+
+    fn stats(&self) -> EvalStats {
+        with_fallback(Evaluator::<f32>::stats(&self.auto), &self.fallback)
     }
 }

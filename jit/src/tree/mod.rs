@@ -7,4 +7,19 @@ pub mod diff;
 pub mod expr;
 
 pub use control::{CompiledControl, ControlCompiler};
-pub use expr::{TranslateError, TreeJit, machine_for, translate};
+pub use expr::{TranslateError, TreeAuto, TreeJit, machine_for, translate};
+
+use std::sync::Arc;
+
+use evojit_engine::evaluator::BackendKind;
+use evojit_engine::tree::{CountingInterpreter, TreeEvaluator};
+
+/// The expression-tree evaluator for a configured backend (`--backend interp|jit|auto`):
+/// the reference tree interpreter, [`TreeJit`] or [`TreeAuto`].
+pub fn tree_evaluator(kind: BackendKind) -> Arc<dyn TreeEvaluator> {
+    match kind {
+        BackendKind::Interp => Arc::new(CountingInterpreter::default()),
+        BackendKind::Jit => Arc::new(TreeJit::new()),
+        BackendKind::Auto => Arc::new(TreeAuto::new()),
+    }
+}

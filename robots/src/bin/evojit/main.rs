@@ -43,7 +43,7 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Symbolic regression on a built-in problem or a CSV file.
-    Regress(regress::RegressArgs),
+    Regress(Box<regress::RegressArgs>),
     /// List the built-in symbolic-regression problems.
     List,
     /// Measure interpreter and JIT throughput, compile cost, break-even and thread scaling.

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 use clap::Args;
-use evojit_engine::regress::{ProblemSource, RegressOptions, Stop, TARGET_R2};
+use evojit_engine::regress::{ProblemSource, RegressOptions, Representation, Stop, TARGET_R2};
 use evojit_engine::{BackendKind, Kind, Metric, data};
 use evojit_robots::error::{self, Error};
 use evojit_robots::lifecycle::Progress;
@@ -31,6 +31,10 @@ pub struct RegressArgs {
     /// Test data (same columns as --data).
     #[arg(long, requires = "data")]
     pub test: Option<PathBuf>,
+    /// Genome: linear (register-machine programs) or tree (expression trees, generational
+    /// Operon-like defaults: population 1000, at most 50 nodes, depth 10; docs/trees.md).
+    #[arg(long, default_value = "linear", value_parser = parse_representation)]
+    pub representation: Representation,
     /// Register machine: i32 (the paper's) or f32. Default: i32 for integer problems, else f32.
     #[arg(long, value_parser = parse_kind)]
     pub machine: Option<Kind>,
@@ -62,6 +66,12 @@ pub struct RegressArgs {
     /// Maximum program length in instructions (1..=1024).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
     pub max_len: Option<u64>,
+    /// Trees: most nodes per tree (1..=4096; default 50).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=4096))]
+    pub max_size: Option<u64>,
+    /// Trees: largest depth, the root at depth 0 (0..=256; default 10).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=256))]
+    pub max_depth: Option<u64>,
     /// Error measure: sae (sum of absolute errors) or mse. Default: sae on i32, mse on f32.
     #[arg(long, value_parser = parse_metric)]
     pub metric: Option<Metric>,
@@ -92,6 +102,10 @@ pub struct EvalArgs {
     /// Evaluation backend.
     #[arg(long, default_value = "interp", value_parser = parse_backend)]
     pub backend: BackendKind,
+}
+
+fn parse_representation(s: &str) -> Result<Representation, String> {
+    s.parse()
 }
 
 fn parse_kind(s: &str) -> Result<Kind, String> {
@@ -128,12 +142,15 @@ impl RegressArgs {
 
     fn options(&self) -> RegressOptions {
         RegressOptions {
+            representation: self.representation,
             machine: self.machine,
             ops: self.ops.clone(),
             metric: self.metric,
             scaling: !self.no_scaling,
             population: self.population.map(|p| p as usize),
             max_len: self.max_len.map(|m| m as usize),
+            max_size: self.max_size.map(|m| m as usize),
+            max_depth: self.max_depth.map(|m| m as usize),
             batch: self.batch.map(|b| b as usize),
             backend: self.backend,
             seed: self.seed,
@@ -240,8 +257,8 @@ fn fmt_r2(r: Option<f64>) -> String {
 fn print_report(run: &RegressRun, w: &mut Out) -> error::Result<()> {
     let r = &run.result;
     w.line(&format!(
-        "problem      {} (seed {}, {} machine, {} backend)",
-        r.problem, r.seed, r.machine, r.backend
+        "problem      {} (seed {}, {} representation, {} machine, {} backend)",
+        r.problem, r.seed, r.representation, r.machine, r.backend
     ))?;
     w.line(&format!(
         "result       {} after {} generations, {} evaluations, {:.2} s ({:.0} evaluations/s)",
@@ -257,12 +274,20 @@ fn print_report(run: &RegressRun, w: &mut Out) -> error::Result<()> {
         fmt_r2(r.r2_train),
         fmt_r2(r.r2_test)
     ))?;
-    w.line(&format!("length       {} instructions, {} effective", r.length, r.effective_length))?;
+    let tree = r.representation == Representation::Tree.name();
+    if tree {
+        w.line(&format!("size         {} nodes", r.length))?;
+    } else {
+        w.line(&format!(
+            "length       {} instructions, {} effective",
+            r.length, r.effective_length
+        ))?;
+    }
     w.line(&format!(
         "backend      {} programs interpreted, {} compiled",
         r.interpreted, r.compiled
     ))?;
-    w.line("program (effective instructions):")?;
+    w.line(if tree { "tree (prefix s-expression):" } else { "program (effective instructions):" })?;
     for line in r.program.lines() {
         w.line(&format!("    {line}"))?;
     }

@@ -1,0 +1,190 @@
+//! Tree GP as a regression [`Search`]: the generational algorithm of [`crate::tree`] on
+//! expression trees over the f32 machine's operations, scored through a [`TreeEvaluator`]
+//! (the reference interpreter or the JIT, chosen by the caller from `config.backend`).
+//!
+//! Fitness and linear scaling are the linear search's: the same [`FitnessSpec`] and the same
+//! reduction, so a tree and a linear program with the same predictions score the same. One
+//! step is one generation (population-many children less the elites).
+
+use std::sync::Arc;
+
+use crate::cases::Cases;
+use crate::disasm;
+use crate::evaluator::EvalStats;
+use crate::evolve::StepReport;
+use crate::fitness::{self, Score, TargetStats};
+use crate::tree::evolve::{ExprObjective, TreeEvolution};
+use crate::tree::expr::{Postfix, TreeEvaluator};
+use crate::tree::genome::Tree;
+use crate::tree::model::TreeModel;
+
+use super::RegressError;
+use super::config::{RegressConfig, TreeRun};
+use super::problem::Problem;
+use super::search::{Fitted, Search, cases, solved_at};
+
+/// Tree GP on one regression problem.
+pub struct TreeSearch {
+    config: RegressConfig,
+    run: TreeRun,
+    evolution: TreeEvolution,
+    train: Cases<f32>,
+    train_target: TargetStats,
+    test: Option<Cases<f32>>,
+    evaluator: Arc<dyn TreeEvaluator>,
+}
+
+impl TreeSearch {
+    /// The initial ramped half-and-half population of `config` (drawn from its seed), scored.
+    pub fn new(
+        config: &RegressConfig,
+        problem: &Problem,
+        evaluator: Arc<dyn TreeEvaluator>,
+    ) -> Result<TreeSearch, RegressError> {
+        let run = config.tree.clone().ok_or_else(|| {
+            RegressError::Internal("a tree search needs a config resolved for trees".into())
+        })?;
+        let train = cases::<f32>(&problem.train)?;
+        let test = problem.test.as_ref().map(cases::<f32>).transpose()?;
+        let train_target = TargetStats::of(&train);
+        let objective = ExprObjective {
+            evaluator: evaluator.as_ref(),
+            cases: &train,
+            target: train_target,
+            spec: config.fitness,
+        };
+        let evolution = TreeEvolution::new(
+            run.params.clone(),
+            run.primitive_set.clone(),
+            config.seed,
+            &objective,
+        )
+        .map_err(RegressError::input)?;
+        Ok(TreeSearch {
+            config: config.clone(),
+            run,
+            evolution,
+            train,
+            train_target,
+            test,
+            evaluator,
+        })
+    }
+
+    pub fn evolution(&self) -> &TreeEvolution {
+        &self.evolution
+    }
+
+    fn score(&self, tree: &Tree) -> Score {
+        let set = &self.run.primitive_set;
+        self.evaluator
+            .score(set, &[tree], &self.train, &self.train_target, &self.config.fitness)
+            .into_iter()
+            .next()
+            .unwrap_or(Score::WORST)
+    }
+
+    /// Scaled predictions of `tree` on `cases` and their R².
+    fn predict(
+        &self,
+        tree: &Tree,
+        cases: &Cases<f32>,
+        scale: Option<(f64, f64)>,
+    ) -> (Vec<f64>, Option<f64>) {
+        let raw = self.evaluator.predict(&self.run.primitive_set, tree, cases);
+        let pred: Vec<f64> = raw
+            .into_iter()
+            .map(|v| match scale {
+                Some((a, b)) => a + b * f64::from(v),
+                None => f64::from(v),
+            })
+            .collect();
+        let y: Vec<f64> = cases.target.iter().map(|&v| f64::from(v)).collect();
+        let r2 = fitness::r_squared(&pred, &y);
+        (pred, r2)
+    }
+}
+
+impl Search for TreeSearch {
+    fn representation(&self) -> &'static str {
+        "tree"
+    }
+
+    fn step(&mut self) -> StepReport {
+        let objective = ExprObjective {
+            evaluator: self.evaluator.as_ref(),
+            cases: &self.train,
+            target: self.train_target,
+            spec: self.config.fitness,
+        };
+        self.evolution.step(&objective);
+        self.report()
+    }
+
+    fn report(&self) -> StepReport {
+        let e = &self.evolution;
+        let n = e.population.len().max(1) as f64;
+        let mean_len = e.population.iter().map(Tree::len).sum::<usize>() as f64 / n;
+        StepReport::of_errors(
+            e.generation as u64,
+            e.evaluations,
+            &e.errors,
+            e.best_index(),
+            mean_len,
+            mean_len,
+        )
+    }
+
+    fn evaluations(&self) -> u64 {
+        self.evolution.evaluations
+    }
+
+    fn solved(&self) -> bool {
+        solved_at(&self.config, &self.train_target, self.evolution.best().1)
+    }
+
+    fn fitted(&self) -> Fitted {
+        let (best, error) = self.evolution.best();
+        let set = &self.run.primitive_set;
+        let scale = self.score(best).scale;
+        let (train_predictions, r2_train) = self.predict(best, &self.train, scale);
+        let (test_predictions, r2_test) = match &self.test {
+            Some(t) => {
+                let (p, r) = self.predict(best, t, scale);
+                (Some(p), r)
+            }
+            None => (None, None),
+        };
+        let expression = Postfix::new(best, set)
+            .ok()
+            .and_then(|p| disasm::postfix_expression(&p.steps, &set.terminals, scale));
+        let model = TreeModel::new(set, best, scale).with_meta(
+            expression.clone(),
+            serde_json::json!({
+                "problem": self.config.problem,
+                "seed": self.config.seed,
+                "fitness": self.config.fitness,
+                "error": error,
+                "r2_train": r2_train,
+                "r2_test": r2_test,
+            }),
+        );
+        Fitted {
+            error,
+            r2_train,
+            r2_test,
+            length: best.len(),
+            effective_length: best.len(),
+            program: best.to_sexpr(set),
+            expression,
+            train_predictions,
+            test_predictions,
+            // A model is plain data; serialising it cannot fail.
+            model: serde_json::to_value(&model).unwrap_or_default(),
+        }
+    }
+
+    fn eval_stats(&self) -> EvalStats {
+        self.evaluator.stats()
+    }
+}

@@ -1,0 +1,107 @@
+//! Tree symbolic regression as a library: the tree search through the regression driver
+//! (thread-count independence, the model it writes), the infix formula of a tree, and the
+//! machine-name check the JIT runs per program.
+
+use evojit_engine::disasm;
+use evojit_engine::isa::Op;
+use evojit_engine::machine::{MachineError, MachineSpec};
+use evojit_engine::regress::{
+    Problem, ProblemSource, RegressConfig, RegressOptions, Representation, TreeSearch, drive,
+};
+use evojit_engine::tree::expr::{Postfix, Step};
+use evojit_engine::tree::genome::{Node, Tree};
+use evojit_engine::tree::primitives::PrimitiveSet;
+use evojit_engine::tree::{CountingInterpreter, TreeModel};
+use std::sync::Arc;
+
+fn koza1_run(threads: usize) -> (f64, String, u64, serde_json::Value) {
+    let source = ProblemSource::Builtin { name: "koza-1".into(), train_rows: None };
+    let options = RegressOptions {
+        representation: Representation::Tree,
+        generations: Some(5),
+        seed: 3,
+        ..RegressOptions::default()
+    };
+    let problem = Problem::load(&source, options.seed).unwrap();
+    let config = RegressConfig::resolve(&options, &problem).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut search =
+            TreeSearch::new(&config, &problem, Arc::new(CountingInterpreter::default())).unwrap();
+        let (result, fitted) = drive(&mut search, &config, None, &mut |_| Ok(())).unwrap();
+        assert_eq!(result.representation, "tree");
+        assert_eq!(result.interpreted, result.evaluations + 1, "every tree, plus the fit");
+        (result.error, result.program, result.evaluations, fitted.model)
+    })
+}
+
+#[test]
+fn tree_search_is_the_same_on_one_thread_or_two() {
+    let one = koza1_run(1);
+    assert_eq!(one, koza1_run(2));
+    // Five generations of 1000 less the elite, after the initial 1000.
+    assert_eq!(one.2, 1000 + 5 * 999);
+    let text = serde_json::to_string(&one.3).unwrap();
+    let (model, tree) = TreeModel::from_json(&text, "model.json").unwrap();
+    assert!(model.expression.is_some() && model.scale.is_some());
+    assert_eq!(tree.to_sexpr(&model.primitive_set), one.1);
+}
+
+#[test]
+fn tree_config_rejects_linear_only_choices() {
+    let source = ProblemSource::Builtin { name: "koza-1".into(), train_rows: None };
+    let problem = Problem::load(&source, 1).unwrap();
+    let tree = RegressOptions { representation: Representation::Tree, ..Default::default() };
+    let err = |o: &RegressOptions| RegressConfig::resolve(o, &problem).unwrap_err().to_string();
+    assert!(err(&RegressOptions { max_len: Some(9), ..tree.clone() }).contains("max_len"));
+    assert!(err(&RegressOptions { population: Some(1), ..tree.clone() }).contains("population"));
+    assert!(err(&RegressOptions { max_size: Some(0), ..tree.clone() }).contains("limits.max_size"));
+    assert!(err(&RegressOptions { max_depth: Some(3), ..Default::default() }).contains("tree"));
+    let ok = RegressConfig::resolve(&tree, &problem).unwrap();
+    let run = ok.tree.unwrap();
+    assert_eq!(run.params.population, 1000);
+    assert_eq!(run.primitive_set.terminals, vec!["x".to_string()]);
+}
+
+#[test]
+fn postfix_expression_prints_the_tree() {
+    let set = PrimitiveSet::expression(
+        &[Op::Add, Op::Mul, Op::Sin, Op::Aq],
+        vec!["x".into(), "y".into()],
+        vec![2.0],
+    );
+    // (add (mul x #0) (sin (aq y x)))
+    let tree = Tree::new(vec![
+        Node::Func(0),
+        Node::Func(1),
+        Node::Term(0),
+        Node::Const(0),
+        Node::Func(2),
+        Node::Func(3),
+        Node::Term(1),
+        Node::Term(0),
+    ]);
+    let p = Postfix::new(&tree, &set).unwrap();
+    let names = set.terminals.clone();
+    assert_eq!(
+        disasm::postfix_expression(&p.steps, &names, None).unwrap(),
+        "x * 2 + sin(y / sqrt(1 + (x)**2))"
+    );
+    assert_eq!(
+        disasm::postfix_expression(&p.steps, &names, Some((1.5, -2.0))).unwrap(),
+        "1.5 + (-2)*(x * 2 + sin(y / sqrt(1 + (x)**2)))"
+    );
+    assert_eq!(disasm::postfix_expression(&[Step::Op(Op::Add)], &names, None), None);
+    assert_eq!(disasm::postfix_expression(&[Step::Var(2)], &names, None), None);
+}
+
+#[test]
+fn machine_names_must_differ() {
+    let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let m = MachineSpec::float(names(&["a", "b"]), names(&["y"]), vec![1.0]);
+    assert!(m.validate().is_ok(), "inputs named like calculation registers are renamed around");
+    let dup = MachineSpec::float(names(&["x", "y", "x"]), names(&["out"]), vec![1.0]);
+    assert!(matches!(dup.validate(), Err(MachineError::DuplicateName(n)) if n == "x"));
+    let clash = MachineSpec::float(names(&["y"]), names(&["y"]), vec![1.0]);
+    assert!(matches!(clash.validate(), Err(MachineError::DuplicateName(n)) if n == "y"));
+}
