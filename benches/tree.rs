@@ -3,7 +3,9 @@
 //! * `tree-expr/<backend>`: fused scaled-MSE fitness of 32 random expression trees (ramped
 //!   half-and-half, at most 150 nodes, `+ − × ÷ sin cos exp log sqrt abs aq`) over 10 000
 //!   cases: the batched interpreter, the JIT including translation and compilation
-//!   (`TreeJit::score`), and the compiled code alone. Throughput: tree nodes × cases.
+//!   (`TreeJit::score`), and the same compiled code alone (what `TreeJit::score` compiles:
+//!   the settings for one call on 10 000 cases). Throughput: tree nodes × cases. The same
+//!   workload against Operon: `scripts/operon/eval_rate.sh`.
 //! * `tree-control/step`: 100 steps of a 150-node box-pushing control program through its
 //!   compiled step function, sensor outcomes varying per step. Throughput: steps.
 //!
@@ -14,45 +16,23 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use evojit_engine::Cases;
 use evojit_engine::fitness::{FitnessSpec, TargetStats};
-use evojit_engine::isa::Op;
 use evojit_engine::tree::create::{self, Method};
 use evojit_engine::tree::expr::{TreeEvaluator, TreeInterpreter};
-use evojit_engine::tree::genome::{Limits, Tree};
+use evojit_engine::tree::genome::Tree;
 use evojit_engine::tree::primitives::PrimitiveSet;
 use evojit_jit::linear::evaluator::fused_entry;
 use evojit_jit::tree::expr::{machine_for, translate_instrs};
 use evojit_jit::tree::{ControlCompiler, TreeJit};
-use evojit_jit::workload::Xoshiro256PlusPlus;
+use evojit_jit::workload::{self, Xoshiro256PlusPlus};
 use rand::{RngExt, SeedableRng};
 
 const CASES: usize = 10_000;
 
 fn expr(c: &mut Criterion) {
-    let ops = [
-        Op::Add,
-        Op::Sub,
-        Op::Mul,
-        Op::Div,
-        Op::Sin,
-        Op::Cos,
-        Op::Exp,
-        Op::Log,
-        Op::Sqrt,
-        Op::Abs,
-        Op::Aq,
-    ];
-    let set =
-        PrimitiveSet::expression(&ops, vec!["x0".into(), "x1".into()], vec![0.5, 1.0, 2.0, -3.0]);
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
-    let trees = create::ramped_half_and_half(&set, &Limits::default(), 32, 3, 9, &mut rng);
+    let (set, trees, cases) = workload::expression_trees(32, CASES, 11);
     let refs: Vec<&Tree> = trees.iter().collect();
     let nodes: usize = trees.iter().map(Tree::len).sum();
-    let col = |rng: &mut Xoshiro256PlusPlus| -> Vec<f32> {
-        (0..CASES).map(|_| rng.random_range(-4.0f32..4.0)).collect()
-    };
-    let cases = Cases::new(vec![col(&mut rng), col(&mut rng)], col(&mut rng)).unwrap();
     let target = TargetStats::of(&cases);
     let spec = FitnessSpec::scaled_mse();
     let interp = TreeInterpreter::default();
@@ -61,10 +41,8 @@ fn expr(c: &mut Criterion) {
     let codes: Vec<_> =
         trees.iter().map(|t| translate_instrs(t, &set, &machine).unwrap()).collect();
     let code_refs: Vec<&[_]> = codes.iter().map(Vec::as_slice).collect();
-    let compiled = jit
-        .jit
-        .compile_for_calls::<f32>(&machine, &code_refs, fused_entry(&spec), CASES, 1000)
-        .unwrap();
+    let compiled =
+        jit.jit.compile_for_cases::<f32>(&machine, &code_refs, fused_entry(&spec), CASES).unwrap();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     let mut g = c.benchmark_group("tree-expr");
     g.sample_size(10)

@@ -7,9 +7,12 @@
 use std::time::{Duration, Instant};
 
 use evojit_engine::cases::Cases;
-use evojit_engine::isa::{Instr, Operand};
+use evojit_engine::isa::{Instr, Op, Operand};
 use evojit_engine::machine::{Kind, MachineSpec};
-use rand::RngExt;
+use evojit_engine::tree::create;
+use evojit_engine::tree::genome::{Limits, Tree};
+use evojit_engine::tree::primitives::PrimitiveSet;
+use rand::{RngExt, SeedableRng};
 pub use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::linear::JitValue;
@@ -86,6 +89,38 @@ pub fn random_cases<T: JitValue>(
     let mut col = || (0..n).map(|_| T::from_f64(rng.random_range(-4.0..4.0))).collect::<Vec<T>>();
     let inputs = (0..machine.inputs.len()).map(|_| col()).collect();
     Cases::new(inputs, col()).expect("equal columns")
+}
+
+/// The expression-tree workload of the `tree` bench and the Operon comparison: `count`
+/// random trees (ramped half-and-half, depths 3..=9, at most 150 nodes, every f32
+/// operation: `+ − × ÷ sin cos exp log sqrt abs aq`, variables `x0`, `x1`, four constants)
+/// and `cases` cases uniform in [−4, 4), all drawn from `seed`.
+pub fn expression_trees(
+    count: usize,
+    cases: usize,
+    seed: u64,
+) -> (PrimitiveSet, Vec<Tree>, Cases<f32>) {
+    let ops = [
+        Op::Add,
+        Op::Sub,
+        Op::Mul,
+        Op::Div,
+        Op::Sin,
+        Op::Cos,
+        Op::Exp,
+        Op::Log,
+        Op::Sqrt,
+        Op::Abs,
+        Op::Aq,
+    ];
+    let set =
+        PrimitiveSet::expression(&ops, vec!["x0".into(), "x1".into()], vec![0.5, 1.0, 2.0, -3.0]);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let trees = create::ramped_half_and_half(&set, &Limits::default(), count, 3, 9, &mut rng);
+    let mut col = || (0..cases).map(|_| rng.random_range(-4.0f32..4.0)).collect::<Vec<f32>>();
+    let inputs = vec![col(), col()];
+    let data = Cases::new(inputs, col()).expect("equal columns");
+    (set, trees, data)
 }
 
 /// Mean seconds per call of `f`, running it for about `budget` (at least twice).

@@ -127,26 +127,25 @@ impl Postfix {
             .collect()
     }
 
-    /// Runs the block of up to [`BLOCK`] cases at `start`; the result is `stack[0]`.
+    /// Runs the block of up to [`BLOCK`] cases at `start`; the result is `stack[0][..n]`
+    /// (lanes past the block's `n` cases are neither computed nor read).
     fn run_block(&self, cases: &Cases<f32>, start: usize, stack: &mut [[f32; BLOCK]]) {
         let n = (cases.len() - start).min(BLOCK);
         let mut top = 0usize;
         for s in &self.steps {
             match *s {
                 Step::Var(k) => {
-                    let slot = &mut stack[top];
-                    slot[..n].copy_from_slice(&cases.inputs[k][start..start + n]);
-                    slot[n..].fill(0.0);
+                    stack[top][..n].copy_from_slice(&cases.inputs[k][start..start + n]);
                     top += 1;
                 }
                 Step::Const(c) => {
-                    stack[top] = [c; BLOCK];
+                    stack[top][..n].fill(c);
                     top += 1;
                 }
-                Step::Op(op) if op.is_unary() => unary_block(op, &mut stack[top - 1]),
+                Step::Op(op) if op.is_unary() => unary_block(op, &mut stack[top - 1][..n]),
                 Step::Op(op) => {
                     let (lo, hi) = stack.split_at_mut(top - 1);
-                    binary_block(op, &mut lo[top - 2], &hi[0]);
+                    binary_block(op, &mut lo[top - 2][..n], &hi[0][..n]);
                     top -= 1;
                 }
             }
@@ -194,7 +193,7 @@ impl Postfix {
 }
 
 #[inline(always)]
-fn unary_block(op: Op, a: &mut [f32; BLOCK]) {
+fn unary_block(op: Op, a: &mut [f32]) {
     macro_rules! each {
         ($op:expr) => {
             for v in a.iter_mut() {
@@ -214,12 +213,12 @@ fn unary_block(op: Op, a: &mut [f32; BLOCK]) {
 }
 
 #[inline(always)]
-fn binary_block(op: Op, a: &mut [f32; BLOCK], b: &[f32; BLOCK]) {
+fn binary_block(op: Op, a: &mut [f32], b: &[f32]) {
     // One loop per operation, so each is a tight vectorisable loop.
     macro_rules! each {
         ($op:expr) => {
-            for k in 0..BLOCK {
-                a[k] = f32::apply($op, a[k], b[k]);
+            for (x, &y) in a.iter_mut().zip(b) {
+                *x = f32::apply($op, *x, y);
             }
         };
     }

@@ -24,7 +24,7 @@ use evojit_engine::tree::expr::{TreeEvaluator, TreeInterpreter};
 use evojit_engine::tree::genome::{Node, Tree};
 use evojit_engine::tree::primitives::{FunctionKind, PrimitiveSet, Representation};
 
-use crate::linear::{AutoEvaluator, JitEvaluator};
+use crate::linear::{AutoEvaluator, JitEvaluator, Tier};
 
 /// Why a tree or set has no linear translation (the evaluator then interprets it).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -326,7 +326,8 @@ impl TreeEvaluator for TreeJit {
 
 /// Expression trees through [`AutoEvaluator`] (`--backend auto`): each translation is
 /// compiled when its break-even model says compiling pays on these cases, and interpreted
-/// by the linear interpreter otherwise (the same values either way).
+/// by the linear interpreter otherwise; on case counts where nothing would compile, the
+/// tree interpreter scores the trees directly (the same values every way).
 pub struct TreeAuto {
     pub auto: AutoEvaluator,
     fallback: AtomicU64,
@@ -335,6 +336,14 @@ pub struct TreeAuto {
 impl TreeAuto {
     pub fn new() -> TreeAuto {
         TreeAuto { auto: AutoEvaluator::new(), fallback: AtomicU64::new(0) }
+    }
+
+    /// Whether no tree can be compiled on `cases` cases: at or below both tiers' minimum
+    /// case count the break-even model never compiles, so translating would only feed the
+    /// linear interpreter what the tree interpreter computes directly (the same values).
+    fn never_compiles(&self, cases: usize) -> bool {
+        let min = |tier| self.auto.model(Kind::F32, tier).0;
+        cases as u64 <= min(Tier::X86).min(min(Tier::Cranelift))
     }
 }
 
@@ -357,10 +366,18 @@ impl TreeEvaluator for TreeAuto {
         target: &TargetStats,
         spec: &FitnessSpec,
     ) -> Vec<Score> {
+        if self.never_compiles(cases.len()) {
+            self.fallback.fetch_add(trees.len() as u64, Ordering::Relaxed);
+            return TreeInterpreter::default().score(set, trees, cases, target, spec);
+        }
         score_through(&self.auto, &self.fallback, set, trees, cases, target, spec)
     }
 
     fn predict(&self, set: &PrimitiveSet, tree: &Tree, cases: &Cases<f32>) -> Vec<f32> {
+        if self.never_compiles(cases.len()) {
+            self.fallback.fetch_add(1, Ordering::Relaxed);
+            return TreeInterpreter::default().predict(set, tree, cases);
+        }
         predict_through(&self.auto, &self.fallback, set, tree, cases)
     }
 
