@@ -50,7 +50,7 @@ fn args() -> Result<Args, String> {
             other => return Err(format!("unknown flag {other}")),
         }
     }
-    if a.trees == 0 || a.cases == 0 || !(a.seconds > 0.0) {
+    if a.trees == 0 || a.cases == 0 || !a.seconds.is_finite() || a.seconds <= 0.0 {
         return Err("--trees, --cases and --seconds must be positive".into());
     }
     Ok(a)

@@ -97,6 +97,7 @@ def main():
     close = np.isclose(mine, result, rtol=1e-3, atol=1e-5) & both
     agree = close.sum() / max(both.sum(), 1)
     same_nonfinite = (~np.isfinite(mine) == ~np.isfinite(result)).mean()
+    trees_agree = int(((close | ~both).mean(axis=1) >= 0.999).sum())
 
     secs = per_pass(args.seconds, lambda: op.EvaluateTrees(trees, ds, rng, result, 1))
     operon_rate = nodes * rows / secs
@@ -104,7 +105,8 @@ def main():
     print(f"python {platform.python_version()}, pyoperon {op.__version__ if hasattr(op, '__version__') else '0.6.2'}, "
           f"numpy {np.__version__}; {len(trees)} trees, {nodes} nodes, {rows} rows, one thread")
     print(f"check: Operon's predictions match evojit's interpreter on {100 * agree:.2f} % of the "
-          f"{both.sum()} finite entries (rtol 1e-3); finiteness agrees on {100 * same_nonfinite:.2f} %")
+          f"{both.sum()} finite entries (rtol 1e-3); finiteness agrees on {100 * same_nonfinite:.2f} %; "
+          f"{trees_agree} of {len(trees)} trees agree on at least 99.9 % of the rows")
     print()
     print("| evaluator | median seconds per pass | node evaluations / s | vs Operon |")
     print("| --- | ---: | ---: | ---: |")
