@@ -100,19 +100,7 @@ pub fn expression_trees(
     cases: usize,
     seed: u64,
 ) -> (PrimitiveSet, Vec<Tree>, Cases<f32>) {
-    let ops = [
-        Op::Add,
-        Op::Sub,
-        Op::Mul,
-        Op::Div,
-        Op::Sin,
-        Op::Cos,
-        Op::Exp,
-        Op::Log,
-        Op::Sqrt,
-        Op::Abs,
-        Op::Aq,
-    ];
+    let ops: Vec<Op> = Op::ALL.into_iter().filter(|o| !o.is_integer_only()).collect();
     let set =
         PrimitiveSet::expression(&ops, vec!["x0".into(), "x1".into()], vec![0.5, 1.0, 2.0, -3.0]);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);

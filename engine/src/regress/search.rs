@@ -100,6 +100,23 @@ impl<T: Value> LinearSearch<T> {
     }
 }
 
+/// The `meta` of a model file: where the model comes from and how well it fits.
+pub(super) fn provenance(
+    config: &RegressConfig,
+    error: f64,
+    r2_train: Option<f64>,
+    r2_test: Option<f64>,
+) -> serde_json::Value {
+    serde_json::json!({
+        "problem": config.problem,
+        "seed": config.seed,
+        "fitness": config.fitness,
+        "error": error,
+        "r2_train": r2_train,
+        "r2_test": r2_test,
+    })
+}
+
 /// Whether a best training `error` meets the run's target: zero error on an integer
 /// machine, training R² ≥ `target_r2` under linear scaling (mse), never otherwise.
 pub(super) fn solved_at(config: &RegressConfig, target: &TargetStats, error: f64) -> bool {
@@ -154,14 +171,7 @@ impl<T: Value> Search for LinearSearch<T> {
             machine.clone(),
             best,
             scale,
-            serde_json::json!({
-                "problem": self.config.problem,
-                "seed": self.config.seed,
-                "fitness": self.config.fitness,
-                "error": error,
-                "r2_train": r2_train,
-                "r2_test": r2_test,
-            }),
+            provenance(&self.config, error, r2_train, r2_test),
         );
         Fitted {
             error,

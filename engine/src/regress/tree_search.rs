@@ -21,7 +21,7 @@ use crate::tree::model::TreeModel;
 use super::RegressError;
 use super::config::{RegressConfig, TreeRun};
 use super::problem::Problem;
-use super::search::{Fitted, Search, cases, solved_at};
+use super::search::{Fitted, Search, cases, provenance, solved_at};
 
 /// Tree GP on one regression problem.
 pub struct TreeSearch {
@@ -158,17 +158,8 @@ impl Search for TreeSearch {
         let expression = Postfix::new(best, set)
             .ok()
             .and_then(|p| disasm::postfix_expression(&p.steps, &set.terminals, scale));
-        let model = TreeModel::new(set, best, scale).with_meta(
-            expression.clone(),
-            serde_json::json!({
-                "problem": self.config.problem,
-                "seed": self.config.seed,
-                "fitness": self.config.fitness,
-                "error": error,
-                "r2_train": r2_train,
-                "r2_test": r2_test,
-            }),
-        );
+        let model = TreeModel::new(set, best, scale)
+            .with_meta(expression.clone(), provenance(&self.config, error, r2_train, r2_test));
         Fitted {
             error,
             r2_train,
