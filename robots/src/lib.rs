@@ -17,6 +17,7 @@
 #![forbid(unsafe_code)]
 
 pub mod backend;
+pub mod boxpush;
 pub mod error;
 pub mod families;
 pub mod khepera;

@@ -30,6 +30,7 @@
 
 pub mod arena;
 mod body;
+pub mod boxpush;
 mod broad;
 mod contact;
 pub mod error;

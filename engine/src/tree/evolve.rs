@@ -194,6 +194,50 @@ impl TreeEvolution {
         })
     }
 
+    /// The random stream's current state (a checkpoint saves it with the population).
+    pub fn rng(&self) -> &Xoshiro256PlusPlus {
+        &self.rng
+    }
+
+    /// A run restored from a checkpoint's parts, with [`TreeEvolution::new`]'s selection and
+    /// variation; rejects parts that do not fit the parameters.
+    pub fn from_parts(
+        params: TreeParams,
+        set: PrimitiveSet,
+        population: Vec<Tree>,
+        errors: Vec<f64>,
+        generation: usize,
+        rng: Xoshiro256PlusPlus,
+    ) -> Result<TreeEvolution, TreeRunError> {
+        params.validate(&set)?;
+        let bad = |rule: String| TreeRunError::Param {
+            field: "population",
+            value: population.len().to_string(),
+            rule,
+        };
+        if population.len() != params.population || errors.len() != population.len() {
+            return Err(bad(format!(
+                "{} trees and {} errors restored, the run has {}",
+                population.len(),
+                errors.len(),
+                params.population
+            )));
+        }
+        if let Some((k, e)) = population
+            .iter()
+            .enumerate()
+            .find_map(|(k, t)| t.check_limits(&set, &params.operators.limits).err().map(|e| (k, e)))
+        {
+            return Err(bad(format!("restored tree {k}: {e}")));
+        }
+        let selection = Box::new(GenerationalTournament {
+            size: params.tournament_size,
+            elitism: params.elitism,
+        });
+        let variation = Box::new(params.operators);
+        Ok(TreeEvolution { params, set, population, errors, generation, rng, selection, variation })
+    }
+
     /// One generation: select, vary, score the offspring, replace.
     pub fn step(&mut self, objective: &dyn TreeObjective) {
         let n = self.population.len();

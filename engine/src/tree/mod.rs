@@ -15,6 +15,7 @@ pub mod control;
 pub mod create;
 pub mod evolve;
 pub mod expr;
+pub mod flat;
 pub mod genome;
 pub mod model;
 pub mod primitives;

@@ -1,0 +1,87 @@
+//! The GP stage's part of the experiment files (`[gp]`, shared by `boxpush-gp` and the
+//! GP+RL experiments) and the `boxpush-gp` file itself.
+//!
+//! Every table rejects unknown keys; [`GpSection::validate`] checks ranges and names the
+//! field (`gp.tree.population = 1: must be in 2..=10000000`).
+
+use evojit_engine::BackendKind;
+use evojit_engine::tree::{PrimitiveSet, TreeParams, TreeRunError};
+use evojit_sim::boxpush::{IdealParams, StartSpec};
+use serde::{Deserialize, Serialize};
+
+pub const GP_KEY: &str = "boxpush-gp";
+
+/// `[gp]`: the ideal simulator, the trials and the tree GP.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GpSection {
+    /// Evaluation backend of the control programs: `interp`, `jit` or `auto`.
+    pub backend: BackendKind,
+    pub generations: usize,
+    /// Random starts per fitness evaluation, redrawn every generation.
+    pub trials: usize,
+    /// Actions per trial at most.
+    pub max_steps: usize,
+    /// A trial also ends, failed, after this many moves that did not move the box (0: only
+    /// the goal and `max_steps` end a trial). Programs that circle forever stop early.
+    pub idle_limit: usize,
+    pub tree: TreeParams,
+    pub world: IdealParams,
+    pub start: StartSpec,
+}
+
+impl GpSection {
+    pub fn validate(&self) -> Result<(), String> {
+        let set = PrimitiveSet::box_pushing();
+        self.tree.validate(&set).map_err(|e| match e {
+            TreeRunError::Limits(l) => format!("gp.tree.operators.{l}"),
+            other => format!("gp.{other}"),
+        })?;
+        if !(1..=100_000).contains(&self.generations) {
+            return Err(format!("gp.generations = {}: must be in 1..=100000", self.generations));
+        }
+        if !(1..=100_000).contains(&self.trials) {
+            return Err(format!("gp.trials = {}: must be in 1..=100000", self.trials));
+        }
+        if !(1..=100_000).contains(&self.max_steps) {
+            return Err(format!("gp.max_steps = {}: must be in 1..=100000", self.max_steps));
+        }
+        self.world.validate("gp.world")?;
+        self.start.validate("gp.start")
+    }
+}
+
+/// `[run]` of `boxpush-gp`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GpRun {
+    pub seed: u64,
+    /// Generations between checkpoints.
+    pub checkpoint_every: usize,
+    /// Fresh random trials for the final success rate.
+    pub fresh_trials: usize,
+}
+
+/// The `boxpush-gp` experiment file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GpConfig {
+    pub experiment: String,
+    pub run: GpRun,
+    pub gp: GpSection,
+}
+
+impl GpConfig {
+    pub fn validate(&self) -> Result<(), String> {
+        if self.run.checkpoint_every == 0 {
+            return Err("run.checkpoint_every = 0: must be at least 1 generation".into());
+        }
+        if !(1..=100_000).contains(&self.run.fresh_trials) {
+            return Err(format!(
+                "run.fresh_trials = {}: must be in 1..=100000",
+                self.run.fresh_trials
+            ));
+        }
+        self.gp.validate()
+    }
+}

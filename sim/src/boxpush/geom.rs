@@ -1,0 +1,112 @@
+//! The plane of the box-pushing task: a 2-vector, a scene (robot pose, box, goal) and the
+//! random starting scenes of the seeds' trials.
+
+use rand::RngExt;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::{Deserialize, Serialize};
+
+/// A point or direction on the plane (metres).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct V2 {
+    pub x: f64,
+    pub y: f64,
+}
+
+impl V2 {
+    pub const fn new(x: f64, y: f64) -> V2 {
+        V2 { x, y }
+    }
+    /// The unit vector at `angle` radians from the x axis.
+    pub fn unit(angle: f64) -> V2 {
+        let (s, c) = angle.sin_cos();
+        V2 { x: c, y: s }
+    }
+    pub fn add(self, o: V2) -> V2 {
+        V2::new(self.x + o.x, self.y + o.y)
+    }
+    pub fn sub(self, o: V2) -> V2 {
+        V2::new(self.x - o.x, self.y - o.y)
+    }
+    pub fn scale(self, k: f64) -> V2 {
+        V2::new(self.x * k, self.y * k)
+    }
+    pub fn dot(self, o: V2) -> f64 {
+        self.x * o.x + self.y * o.y
+    }
+    /// z of the 3-D cross product: positive when `o` is to the left of `self`.
+    pub fn cross(self, o: V2) -> f64 {
+        self.x * o.y - self.y * o.x
+    }
+    pub fn norm2(self) -> f64 {
+        self.dot(self)
+    }
+    pub fn norm(self) -> f64 {
+        self.norm2().sqrt()
+    }
+    /// `self` rotated by the angle whose cosine and sine are `c`, `s`.
+    pub fn rotate(self, c: f64, s: f64) -> V2 {
+        V2::new(c * self.x - s * self.y, s * self.x + c * self.y)
+    }
+    /// The left normal (`self` turned 90° counter-clockwise).
+    pub fn left(self) -> V2 {
+        V2::new(-self.y, self.x)
+    }
+}
+
+/// Where everything is: the robot's centre and heading (a unit vector), the box's and the
+/// goal's centres.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Scene {
+    pub robot: V2,
+    pub heading: V2,
+    pub box_at: V2,
+    pub goal: V2,
+}
+
+impl Scene {
+    /// `p` in the robot's frame: (ahead, to the left).
+    pub fn local(&self, p: V2) -> (f64, f64) {
+        let d = p.sub(self.robot);
+        (d.dot(self.heading), self.heading.cross(d))
+    }
+}
+
+/// How trials start (seed 001 §2.2.2: "the robot and the box are randomly placed"): the goal
+/// at the origin, the box at a uniform distance in `box_distance` from it in a uniform
+/// direction, the robot at a uniform distance in `robot_distance` from the box in a uniform
+/// direction, heading uniform.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartSpec {
+    pub box_distance: [f64; 2],
+    pub robot_distance: [f64; 2],
+}
+
+impl StartSpec {
+    /// `field = value: rule` for a spec no scene can be drawn from.
+    pub fn validate(&self, field: &str) -> Result<(), String> {
+        for (name, r) in
+            [("box_distance", self.box_distance), ("robot_distance", self.robot_distance)]
+        {
+            if !(r[0].is_finite() && r[1].is_finite() && 0.0 <= r[0] && r[0] <= r[1]) {
+                return Err(format!(
+                    "{field}.{name} = [{}, {}]: need finite 0 <= min <= max (metres)",
+                    r[0], r[1]
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// A random scene.
+    pub fn draw(&self, rng: &mut Xoshiro256PlusPlus) -> Scene {
+        let tau = std::f64::consts::TAU;
+        let mut between = |r: [f64; 2]| r[0] + (r[1] - r[0]) * rng.random::<f64>();
+        let db = between(self.box_distance);
+        let dr = between(self.robot_distance);
+        let box_at = V2::unit(rng.random::<f64>() * tau).scale(db);
+        let robot = box_at.add(V2::unit(rng.random::<f64>() * tau).scale(dr));
+        let heading = V2::unit(rng.random::<f64>() * tau);
+        Scene { robot, heading, box_at, goal: V2::new(0.0, 0.0) }
+    }
+}

@@ -1,0 +1,276 @@
+//! The GP stage's ideal simulator (seed 001 §2.2.2, Fig. 3): the robot a circle, a box, a
+//! goal; moves go exactly straight, turns turn exactly on the spot. The seeds' two transfer
+//! rules are the only box physics:
+//!
+//! 1. the box moves forward when the robot, going ahead, comes in contact with it: it is
+//!    pushed along the direction of motion until it just touches the robot again;
+//! 2. a box near the centre (in the `box_ahead` area) stays there when the robot turns: it
+//!    turns with the robot about the robot's centre.
+//!
+//! The trial is done when the box overlaps the goal area. Besides the GP's three actions the
+//! simulator has ideal retreats (the RL+RL baseline's simulator learns over the real robot's
+//! six actions, seed 001 §2.4).
+
+use serde::{Deserialize, Serialize};
+
+use super::geom::Scene;
+use super::view::{Camera, LostMemory, Seen, ViewSpec};
+
+/// The ideal world's dimensions, moves and camera.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IdealParams {
+    pub robot_radius: f64,
+    pub box_radius: f64,
+    pub goal_radius: f64,
+    /// Metres per move.
+    pub step: f64,
+    /// Degrees per turn.
+    pub turn_deg: f64,
+    /// The `box_ahead` area: the box centre at most this far beyond touching distance ...
+    pub ahead_reach: f64,
+    /// ... and at most this far to the side of the robot's axis.
+    pub ahead_half_width: f64,
+    pub box_view: ViewSpec,
+    pub goal_view: ViewSpec,
+}
+
+impl IdealParams {
+    /// `field.name = value: rule` for parameters that are not a world.
+    pub fn validate(&self, field: &str) -> Result<(), String> {
+        for (name, v) in [
+            ("robot_radius", self.robot_radius),
+            ("box_radius", self.box_radius),
+            ("goal_radius", self.goal_radius),
+            ("step", self.step),
+            ("turn_deg", self.turn_deg),
+            ("ahead_half_width", self.ahead_half_width),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{field}.{name} = {v}: must be finite and > 0"));
+            }
+        }
+        if !(self.ahead_reach.is_finite() && self.ahead_reach >= 0.0) {
+            return Err(format!("{field}.ahead_reach = {}: must be >= 0", self.ahead_reach));
+        }
+        self.box_view.validate(&format!("{field}.box_view"))?;
+        self.goal_view.validate(&format!("{field}.goal_view"))
+    }
+}
+
+/// An ideal move: `advance` steps along the heading (negative: back), then `turn` turns
+/// (positive: left).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Move {
+    pub advance: f64,
+    pub turn: f64,
+}
+
+impl Move {
+    pub const FORWARD: Move = Move { advance: 1.0, turn: 0.0 };
+    pub const TURN_LEFT: Move = Move { advance: 0.0, turn: 1.0 };
+    pub const TURN_RIGHT: Move = Move { advance: 0.0, turn: -1.0 };
+    pub const RETREAT: Move = Move { advance: -1.0, turn: 0.0 };
+    pub const RETREAT_LEFT: Move = Move { advance: -1.0, turn: 1.0 };
+    pub const RETREAT_RIGHT: Move = Move { advance: -1.0, turn: -1.0 };
+}
+
+/// One trial of the ideal world. The camera's classes are computed after every move, so
+/// sensing is a lookup.
+#[derive(Clone, Debug)]
+pub struct IdealSim {
+    pub scene: Scene,
+    touch: f64,
+    goal_touch2: f64,
+    step: f64,
+    turn: (f64, f64),
+    ahead_reach: f64,
+    ahead_half_width: f64,
+    box_cam: Camera,
+    goal_cam: Camera,
+    box_mem: LostMemory,
+    goal_mem: LostMemory,
+    box_seen: Seen,
+    goal_seen: Seen,
+    ahead: bool,
+    idle: usize,
+}
+
+impl IdealSim {
+    pub fn new(p: &IdealParams, scene: Scene) -> IdealSim {
+        let (s, c) = p.turn_deg.to_radians().sin_cos();
+        let goal_touch = p.box_radius + p.goal_radius;
+        let mut sim = IdealSim {
+            scene,
+            touch: p.robot_radius + p.box_radius,
+            goal_touch2: goal_touch * goal_touch,
+            step: p.step,
+            turn: (c, s),
+            ahead_reach: p.ahead_reach,
+            ahead_half_width: p.ahead_half_width,
+            box_cam: Camera::new(&p.box_view),
+            goal_cam: Camera::new(&p.goal_view),
+            box_mem: LostMemory::default(),
+            goal_mem: LostMemory::default(),
+            box_seen: Seen::Lost { into_left: None },
+            goal_seen: Seen::Lost { into_left: None },
+            ahead: false,
+            idle: 0,
+        };
+        sim.perceive();
+        sim
+    }
+
+    /// The same world from another starting scene (memories cleared), without rebuilding
+    /// the cameras.
+    pub fn reset(&mut self, scene: Scene) {
+        self.scene = scene;
+        self.box_mem = LostMemory::default();
+        self.goal_mem = LostMemory::default();
+        self.idle = 0;
+        self.perceive();
+    }
+
+    fn perceive(&mut self) {
+        let sc = self.scene;
+        self.box_seen = self.box_cam.see(&sc, sc.box_at, &mut self.box_mem);
+        self.goal_seen = self.goal_cam.see(&sc, sc.goal, &mut self.goal_mem);
+        let (ahead, left) = sc.local(sc.box_at);
+        self.ahead = ahead > 0.0
+            && ahead <= self.touch + self.ahead_reach
+            && left.abs() <= self.ahead_half_width;
+    }
+
+    /// Carries out one ideal move.
+    pub fn act(&mut self, m: Move) {
+        let box_before = self.scene.box_at;
+        if m.advance != 0.0 {
+            let u =
+                if m.advance > 0.0 { self.scene.heading } else { self.scene.heading.scale(-1.0) };
+            self.scene.robot =
+                self.scene.robot.add(self.scene.heading.scale(m.advance * self.step));
+            // Rule 1 (and its mirror for a retreat into the box): pushed along the motion.
+            let d = self.scene.box_at.sub(self.scene.robot);
+            if d.norm2() < self.touch * self.touch {
+                let (along, side) = (d.dot(u), u.cross(d));
+                let t = -along + (self.touch * self.touch - side * side).max(0.0).sqrt();
+                self.scene.box_at = self.scene.box_at.add(u.scale(t));
+            }
+        }
+        if m.turn != 0.0 {
+            let (c, s) = (self.turn.0, self.turn.1 * m.turn.signum());
+            let turns = m.turn.abs().round().max(1.0) as usize;
+            for _ in 0..turns {
+                // Rule 2: a box near the centre turns with the robot.
+                if self.ahead {
+                    let d = self.scene.box_at.sub(self.scene.robot);
+                    self.scene.box_at = self.scene.robot.add(d.rotate(c, s));
+                }
+                self.scene.heading = self.scene.heading.rotate(c, s);
+            }
+        }
+        self.idle = if self.scene.box_at == box_before { self.idle + 1 } else { 0 };
+        self.perceive();
+    }
+
+    /// Moves since the box last moved.
+    pub fn idle(&self) -> usize {
+        self.idle
+    }
+
+    pub fn box_seen(&self) -> Seen {
+        self.box_seen
+    }
+    pub fn goal_seen(&self) -> Seen {
+        self.goal_seen
+    }
+    /// The box is in the `box_ahead` area.
+    pub fn box_ahead(&self) -> bool {
+        self.ahead
+    }
+    /// The box overlaps the goal area.
+    pub fn reached(&self) -> bool {
+        self.scene.box_at.sub(self.scene.goal).norm2() < self.goal_touch2
+    }
+    /// Centre distance from the box to the goal.
+    pub fn box_goal_distance(&self) -> f64 {
+        self.scene.box_at.sub(self.scene.goal).norm()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::geom::V2;
+    use super::*;
+
+    fn params() -> IdealParams {
+        let view = ViewSpec {
+            fov_half_deg: 60.0,
+            center_half_deg: 15.0,
+            bands: vec![],
+            straight: None,
+            lost_memory: 3,
+        };
+        IdealParams {
+            robot_radius: 0.15,
+            box_radius: 0.08,
+            goal_radius: 0.2,
+            step: 0.1,
+            turn_deg: 30.0,
+            ahead_reach: 0.1,
+            ahead_half_width: 0.08,
+            box_view: view.clone(),
+            goal_view: view,
+        }
+    }
+
+    fn scene(box_at: V2) -> Scene {
+        Scene {
+            robot: V2::new(0.0, 0.0),
+            heading: V2::new(1.0, 0.0),
+            box_at,
+            goal: V2::new(2.0, 0.0),
+        }
+    }
+
+    #[test]
+    fn forward_into_the_box_pushes_it_forward() {
+        let mut sim = IdealSim::new(&params(), scene(V2::new(0.3, 0.0)));
+        assert!(sim.box_ahead());
+        sim.act(Move::FORWARD);
+        // Touching after the push: robot at 0.1, box at 0.1 + 0.23.
+        assert!((sim.scene.box_at.x - 0.33).abs() < 1e-12, "{:?}", sim.scene);
+        assert_eq!(sim.scene.box_at.y, 0.0);
+        for _ in 0..14 {
+            sim.act(Move::FORWARD);
+        }
+        assert!(sim.reached(), "{}", sim.box_goal_distance());
+    }
+
+    #[test]
+    fn a_box_ahead_turns_with_the_robot_and_others_stay() {
+        let mut sim = IdealSim::new(&params(), scene(V2::new(0.3, 0.0)));
+        sim.act(Move::TURN_LEFT);
+        let (ahead, left) = sim.scene.local(sim.scene.box_at);
+        assert!((ahead - 0.3).abs() < 1e-12 && left.abs() < 1e-12);
+        let mut far = IdealSim::new(&params(), scene(V2::new(1.0, 0.0)));
+        assert!(!far.box_ahead());
+        far.act(Move::TURN_LEFT);
+        assert_eq!(far.scene.box_at, V2::new(1.0, 0.0));
+    }
+
+    #[test]
+    fn turning_away_loses_the_box_into_its_side() {
+        let mut sim = IdealSim::new(&params(), scene(V2::new(1.0, 0.3)));
+        assert!(matches!(sim.box_seen(), Seen::In { dir: super::super::Dir::Left, .. }));
+        for _ in 0..3 {
+            sim.act(Move::TURN_RIGHT);
+        }
+        assert_eq!(sim.box_seen(), Seen::Lost { into_left: Some(true) });
+        let mut sim2 = IdealSim::new(&params(), scene(V2::new(1.0, 0.3)));
+        for _ in 0..5 {
+            sim2.act(Move::TURN_RIGHT);
+        }
+        assert_eq!(sim2.box_seen(), Seen::Lost { into_left: None }, "memory expired");
+    }
+}
