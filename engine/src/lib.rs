@@ -27,6 +27,7 @@ pub mod neural;
 pub mod objective;
 pub mod program;
 pub mod regress;
+pub mod rl;
 pub mod selection;
 pub mod tree;
 pub mod variation;
