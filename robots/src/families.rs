@@ -9,4 +9,6 @@ pub fn registry() -> Registry {
         .with::<ControlFamily>()
         .with::<MemoryFamily>()
         .with::<crate::boxpush::gp_family::GpFamily>()
+        .with::<crate::boxpush::real_family::AiboFamily>()
+        .with::<crate::boxpush::real_family::HoapFamily>()
 }

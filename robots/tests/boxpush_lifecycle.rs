@@ -108,3 +108,68 @@ fn gp_stage_malformed_file() {
     malformed("gp-bad2", &small_gp(), "max_size", "0", "gp.tree.operators.limits.max_size");
     malformed("gp-bad3", &small_gp(), "turn_deg", "-3.0", "gp.world.turn_deg");
 }
+
+const AIBO: &str = include_str!("../experiments/aibo-gprl.toml");
+const HOAP: &str = include_str!("../experiments/hoap-gprl.toml");
+
+/// A GP+RL experiment small enough for a test.
+fn small_real(text: &str) -> String {
+    let text = with(
+        text,
+        &[
+            ("population", "40"),
+            ("generations", "2"),
+            ("trials", "8"),
+            ("chunk_steps", "100"),
+            ("learn_steps", "250"),
+            ("count", "3"),
+            ("candidates", "8"),
+            ("screen_repeats", "2"),
+            ("test_repeats", "2"),
+        ],
+    );
+    if text.contains("sim_steps") { with(&text, &[("sim_steps", "3000")]) } else { text }
+}
+
+#[test]
+fn aibo_lifecycle_and_table() {
+    // Units: 2 generations, situations, RL+RL's simulator, 3 + 3 learning chunks, tests.
+    let s = lifecycle("aibo", &small_real(AIBO), "5", &["model.json", "tables.json"]);
+    assert_eq!(s["experiment"], "aibo");
+    assert_eq!(s["progress"], 11.0);
+    assert_eq!(s["situations"], 3);
+    let (g, r) = (s["gprl_better"].as_u64().unwrap(), s["rlrl_better"].as_u64().unwrap());
+    assert!(g + r <= 3, "{s}");
+    let row = &s["table"][0];
+    for m in ["gprl", "rlrl"] {
+        let steps = row[m]["after"]["steps"].as_f64().unwrap();
+        assert!((1.0..=60.0).contains(&steps), "{m}: {row}");
+    }
+    let dq = s["dq"].as_array().unwrap();
+    assert_eq!(dq.len(), 2);
+    for m in dq {
+        assert!(m["steps"].as_u64().unwrap() >= 250, "learnt the configured steps: {m}");
+        let updates: u64 = m["bins"].as_array().unwrap().iter().map(|b| b.as_u64().unwrap()).sum();
+        assert!(updates > 0, "Fig. 6 has updates: {m}");
+    }
+}
+
+#[test]
+fn hoap_lifecycle_and_table() {
+    let s = lifecycle("hoap", &small_real(HOAP), "4", &["model.json", "tables.json"]);
+    assert_eq!(s["experiment"], "hoap");
+    assert_eq!(s["situations"], 3);
+    assert!(s["after_better"].as_u64().unwrap() <= 3);
+    let row = &s["table"][0]["gprl"];
+    assert!(
+        row["before"]["transitions"].as_f64().unwrap() <= row["before"]["steps"].as_f64().unwrap()
+    );
+}
+
+#[test]
+fn real_experiments_malformed_files() {
+    malformed("aibo-bad", &small_real(AIBO), "lambda", "1.5", "rl.lambda");
+    malformed("aibo-bad2", &small_real(AIBO), "move_forward", "[\"fly\"]", "nodes.move_forward[0]");
+    malformed("hoap-bad", &small_real(HOAP), "methods", "[\"rlrl\"]", "run.methods[0]");
+    malformed("hoap-bad2", &small_real(HOAP), "hold_keep_turn", "2.0", "robot.body.hold_keep_turn");
+}

@@ -6,10 +6,16 @@
 //! * [`config`]: the experiment files' GP part and `boxpush-gp`;
 //! * [`gp`]: the ideal world as a control program's world, the fitness, the GP stage;
 //! * [`gp_family`]: the GP stage as an experiment family;
-//! * [`render`], [`stats`]: pictures and batch statistics.
+//! * [`real_config`], [`learn`], [`real_family`]: the real robots' experiments (`aibo`,
+//!   `hoap`): the RL stage, the RL+RL baseline, the tests;
+//! * [`render`], [`stats`], [`tables`]: pictures, statistics, the papers' tables.
 
 pub mod config;
 pub mod gp;
 pub mod gp_family;
+pub mod learn;
+pub mod real_config;
+pub mod real_family;
 pub mod render;
 pub mod stats;
+pub mod tables;

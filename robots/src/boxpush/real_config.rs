@@ -1,0 +1,234 @@
+//! The GP+RL experiment files (`aibo`, `hoap`): the GP stage (`[gp]`, as in `boxpush-gp`),
+//! the real robot (`[robot]`: body, actions, cameras, starts), which real actions each action
+//! node's Q-table may select (`[nodes]`, seed 001 Table 1 / seed 004 Table 2), the learning
+//! (`[rl]`), the test situations (`[situations]`) and, for AIBO, the RL+RL baseline
+//! (`[rlrl]`, seed 001 §2.4).
+
+use evojit_engine::rl::RlParams;
+use evojit_sim::boxpush::{RealParams, StartSpec, ViewSpec};
+use serde::{Deserialize, Serialize};
+
+use super::config::GpSection;
+
+pub const AIBO_KEY: &str = "aibo";
+pub const HOAP_KEY: &str = "hoap";
+
+/// `[run]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RealRun {
+    pub seed: u64,
+    /// Learning steps per log record (and checkpoint).
+    pub chunk_steps: usize,
+    /// `gprl`, `rlrl` (AIBO only): which methods learn and are tested.
+    pub methods: Vec<String>,
+}
+
+/// `[robot]`: the real robot, where its trials start and when they end.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSection {
+    #[serde(flatten)]
+    pub params: RealParams,
+    pub start: StartSpec,
+    /// Actions per episode at most.
+    pub max_steps: usize,
+    /// An episode also ends (failed) when the robot or the box is farther than this from
+    /// the goal (seed 004: "until the robot protruded from the field").
+    pub field_radius: f64,
+    /// Names of the box bands, for tables (e.g. `["near", "middle", "far"]`).
+    pub box_bands: Vec<String>,
+    pub goal_bands: Vec<String>,
+}
+
+/// `[nodes]`: the real actions each action node's Q-table selects from, the preferred one
+/// first (it gets the biased initial value).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodesSection {
+    pub move_forward: Vec<String>,
+    pub turn_left: Vec<String>,
+    pub turn_right: Vec<String>,
+    /// Seed 004 Table 2 (*2): in the box's centre classes the preferred column of each node
+    /// (in `move_forward, turn_left, turn_right` order) is this one instead.
+    #[serde(default)]
+    pub center_preferred: Option<[usize; 3]>,
+    /// The biased initial value of the preferred action (seed 001: 0.0001; others 0).
+    pub preferred_value: f64,
+}
+
+/// `[rl]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RlSection {
+    #[serde(flatten)]
+    pub params: RlParams,
+    /// Exploration: ε-greedy with this ε while learning (tests are greedy).
+    pub epsilon: f64,
+    /// Real learning steps (seed 001: ~4000 in ten hours; seed 004: ~1800 in six).
+    pub learn_steps: usize,
+}
+
+/// `[situations]`: the test situations and the learning episodes' starts.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SituationsSection {
+    pub count: usize,
+    /// Random starts screened for hard ones.
+    pub candidates: usize,
+    /// Noisy runs of the initial program per candidate.
+    pub screen_repeats: usize,
+    /// A candidate is hard if the initial program's mean steps exceed this (failures count
+    /// `max_steps`); the hardest are taken if fewer qualify.
+    pub hard_steps: f64,
+    /// ... and it reaches the goal in at least this share of the screening runs (hard, not
+    /// hopeless: the papers' situations were completed before learning).
+    pub min_success: f64,
+    /// Greedy test runs per situation before/after learning.
+    pub test_repeats: usize,
+    /// Share of learning episodes that start from one of the situations (the rest start at
+    /// random).
+    pub situation_share: f64,
+    /// Only starts where both box and goal are in view (seed 004 §4).
+    #[serde(default)]
+    pub both_visible: bool,
+}
+
+/// `[rlrl]`: Q-learning in the ideal simulator with distance bands (144 states), then on the
+/// real robot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RlRlSection {
+    pub sim_steps: usize,
+    pub sim_max_steps: usize,
+    pub sim_epsilon: f64,
+    pub box_view: ViewSpec,
+    pub goal_view: ViewSpec,
+}
+
+/// An `aibo` or `hoap` experiment file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RealConfig {
+    pub experiment: String,
+    pub run: RealRun,
+    pub gp: GpSection,
+    pub robot: RobotSection,
+    pub nodes: NodesSection,
+    pub rl: RlSection,
+    pub situations: SituationsSection,
+    #[serde(default)]
+    pub rlrl: Option<RlRlSection>,
+}
+
+impl RealConfig {
+    pub fn validate(&self) -> Result<(), String> {
+        self.gp.validate()?;
+        let r = &self.robot;
+        r.params.validate("robot")?;
+        r.start.validate("robot.start")?;
+        if !(1..=10_000).contains(&r.max_steps) {
+            return Err(format!("robot.max_steps = {}: must be in 1..=10000", r.max_steps));
+        }
+        if !(r.field_radius.is_finite() && r.field_radius > 0.0) {
+            return Err(format!("robot.field_radius = {}: must be > 0", r.field_radius));
+        }
+        let n = &self.nodes;
+        for (name, list) in [
+            ("move_forward", &n.move_forward),
+            ("turn_left", &n.turn_left),
+            ("turn_right", &n.turn_right),
+        ] {
+            if list.is_empty() {
+                return Err(format!("nodes.{name}: at least one real action"));
+            }
+            for (k, a) in list.iter().enumerate() {
+                if r.params.action(a).is_none() {
+                    let names: Vec<&str> =
+                        r.params.actions.iter().map(|a| a.name.as_str()).collect();
+                    return Err(format!(
+                        "nodes.{name}[{k}] = \"{a}\": not an action of robot.actions (allowed: {})",
+                        names.join(", ")
+                    ));
+                }
+            }
+        }
+        if let Some(c) = n.center_preferred {
+            let lens = [n.move_forward.len(), n.turn_left.len(), n.turn_right.len()];
+            if let Some(k) = (0..3).find(|&k| c[k] >= lens[k]) {
+                return Err(format!(
+                    "nodes.center_preferred[{k}] = {}: the node has {} actions",
+                    c[k], lens[k]
+                ));
+            }
+        }
+        if !(n.preferred_value.is_finite()) {
+            return Err(format!("nodes.preferred_value = {}: must be finite", n.preferred_value));
+        }
+        self.rl.params.validate("rl")?;
+        if !(0.0..=1.0).contains(&self.rl.epsilon) {
+            return Err(format!("rl.epsilon = {}: must be in 0..=1", self.rl.epsilon));
+        }
+        if !(1..=10_000_000).contains(&self.rl.learn_steps) {
+            return Err(format!(
+                "rl.learn_steps = {}: must be in 1..=10000000",
+                self.rl.learn_steps
+            ));
+        }
+        if self.run.chunk_steps == 0 {
+            return Err("run.chunk_steps = 0: must be at least 1".into());
+        }
+        let s = &self.situations;
+        for (name, v) in [
+            ("count", s.count),
+            ("candidates", s.candidates),
+            ("screen_repeats", s.screen_repeats),
+            ("test_repeats", s.test_repeats),
+        ] {
+            if !(1..=100_000).contains(&v) {
+                return Err(format!("situations.{name} = {v}: must be in 1..=100000"));
+            }
+        }
+        if s.count > s.candidates {
+            return Err(format!(
+                "situations.count = {}: more than situations.candidates = {}",
+                s.count, s.candidates
+            ));
+        }
+        if !(0.0..=1.0).contains(&s.min_success) {
+            return Err(format!("situations.min_success = {}: must be in 0..=1", s.min_success));
+        }
+        if !(0.0..=1.0).contains(&s.situation_share) {
+            return Err(format!(
+                "situations.situation_share = {}: must be in 0..=1",
+                s.situation_share
+            ));
+        }
+        if self.run.methods.is_empty() {
+            return Err("run.methods: at least one of \"gprl\", \"rlrl\"".into());
+        }
+        for (k, m) in self.run.methods.iter().enumerate() {
+            let ok = m == "gprl" || (m == "rlrl" && self.experiment == AIBO_KEY);
+            if !ok {
+                let allowed = if self.experiment == AIBO_KEY { "gprl, rlrl" } else { "gprl" };
+                return Err(format!("run.methods[{k}] = \"{m}\": allowed: {allowed}"));
+            }
+        }
+        if self.run.methods.iter().any(|m| m == "rlrl") {
+            let Some(rl) = &self.rlrl else {
+                return Err(
+                    "rlrl: run.methods has \"rlrl\" but the file has no [rlrl] table".into()
+                );
+            };
+            rl.box_view.validate("rlrl.box_view")?;
+            rl.goal_view.validate("rlrl.goal_view")?;
+            if rl.sim_steps == 0 || rl.sim_max_steps == 0 {
+                return Err("rlrl.sim_steps, rlrl.sim_max_steps: must be at least 1".into());
+            }
+            if !(0.0..=1.0).contains(&rl.sim_epsilon) {
+                return Err(format!("rlrl.sim_epsilon = {}: must be in 0..=1", rl.sim_epsilon));
+            }
+        }
+        Ok(())
+    }
+}
