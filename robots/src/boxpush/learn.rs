@@ -160,8 +160,8 @@ impl World for RealWorld<'_, '_> {
         let r2 = self.cfg.robot.field_radius * self.cfg.robot.field_radius;
         let sc = &self.robot.scene;
         self.robot.reached()
-            || sc.robot.sub(sc.goal).norm2() > r2
-            || sc.box_at.sub(sc.goal).norm2() > r2
+            || sc.robot.minus(sc.goal).norm2() > r2
+            || sc.box_at.minus(sc.goal).norm2() > r2
     }
 }
 

@@ -21,10 +21,10 @@ impl V2 {
         let (s, c) = angle.sin_cos();
         V2 { x: c, y: s }
     }
-    pub fn add(self, o: V2) -> V2 {
+    pub fn plus(self, o: V2) -> V2 {
         V2::new(self.x + o.x, self.y + o.y)
     }
-    pub fn sub(self, o: V2) -> V2 {
+    pub fn minus(self, o: V2) -> V2 {
         V2::new(self.x - o.x, self.y - o.y)
     }
     pub fn scale(self, k: f64) -> V2 {
@@ -66,7 +66,7 @@ pub struct Scene {
 impl Scene {
     /// `p` in the robot's frame: (ahead, to the left).
     pub fn local(&self, p: V2) -> (f64, f64) {
-        let d = p.sub(self.robot);
+        let d = p.minus(self.robot);
         (d.dot(self.heading), self.heading.cross(d))
     }
 }
@@ -105,7 +105,7 @@ impl StartSpec {
         let db = between(self.box_distance);
         let dr = between(self.robot_distance);
         let box_at = V2::unit(rng.random::<f64>() * tau).scale(db);
-        let robot = box_at.add(V2::unit(rng.random::<f64>() * tau).scale(dr));
+        let robot = box_at.plus(V2::unit(rng.random::<f64>() * tau).scale(dr));
         let heading = V2::unit(rng.random::<f64>() * tau);
         Scene { robot, heading, box_at, goal: V2::new(0.0, 0.0) }
     }

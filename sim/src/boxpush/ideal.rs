@@ -148,13 +148,13 @@ impl IdealSim {
             let u =
                 if m.advance > 0.0 { self.scene.heading } else { self.scene.heading.scale(-1.0) };
             self.scene.robot =
-                self.scene.robot.add(self.scene.heading.scale(m.advance * self.step));
+                self.scene.robot.plus(self.scene.heading.scale(m.advance * self.step));
             // Rule 1 (and its mirror for a retreat into the box): pushed along the motion.
-            let d = self.scene.box_at.sub(self.scene.robot);
+            let d = self.scene.box_at.minus(self.scene.robot);
             if d.norm2() < self.touch * self.touch {
                 let (along, side) = (d.dot(u), u.cross(d));
                 let t = -along + (self.touch * self.touch - side * side).max(0.0).sqrt();
-                self.scene.box_at = self.scene.box_at.add(u.scale(t));
+                self.scene.box_at = self.scene.box_at.plus(u.scale(t));
             }
         }
         if m.turn != 0.0 {
@@ -163,8 +163,8 @@ impl IdealSim {
             for _ in 0..turns {
                 // Rule 2: a box near the centre turns with the robot.
                 if self.ahead {
-                    let d = self.scene.box_at.sub(self.scene.robot);
-                    self.scene.box_at = self.scene.robot.add(d.rotate(c, s));
+                    let d = self.scene.box_at.minus(self.scene.robot);
+                    self.scene.box_at = self.scene.robot.plus(d.rotate(c, s));
                 }
                 self.scene.heading = self.scene.heading.rotate(c, s);
             }
@@ -190,11 +190,11 @@ impl IdealSim {
     }
     /// The box overlaps the goal area.
     pub fn reached(&self) -> bool {
-        self.scene.box_at.sub(self.scene.goal).norm2() < self.goal_touch2
+        self.scene.box_at.minus(self.scene.goal).norm2() < self.goal_touch2
     }
     /// Centre distance from the box to the goal.
     pub fn box_goal_distance(&self) -> f64 {
-        self.scene.box_at.sub(self.scene.goal).norm()
+        self.scene.box_at.minus(self.scene.goal).norm()
     }
 }
 

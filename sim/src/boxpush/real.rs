@@ -192,19 +192,20 @@ impl RealRobot {
         // The arc: half the turn, the translation, the other half.
         let (s, c) = (turn / 2.0).sin_cos();
         let mid = self.scene.heading.rotate(c, s);
-        self.scene.robot = self.scene.robot.add(mid.scale(fwd)).add(mid.left().scale(lat));
+        self.scene.robot = self.scene.robot.plus(mid.scale(fwd)).plus(mid.left().scale(lat));
         self.scene.heading = mid.rotate(c, s);
         if held && fwd >= 0.0 && !drop {
             let h = self.scene.heading;
             let left = box_left + if fwd > 0.0 { slide } else { 0.0 };
-            self.scene.box_at = self.scene.robot.add(h.scale(box_ahead)).add(h.left().scale(left));
+            self.scene.box_at =
+                self.scene.robot.plus(h.scale(box_ahead)).plus(h.left().scale(left));
         }
         let touch = self.touch();
-        let d = self.scene.box_at.sub(self.scene.robot);
+        let d = self.scene.box_at.minus(self.scene.robot);
         let n2 = d.norm2();
         if n2 < touch * touch {
             let n = if n2 > 1e-18 { d.scale(1.0 / n2.sqrt()) } else { self.scene.heading };
-            self.scene.box_at = self.scene.robot.add(n.scale(touch)).add(n.left().scale(tangent));
+            self.scene.box_at = self.scene.robot.plus(n.scale(touch)).plus(n.left().scale(tangent));
         }
         self.perceive();
     }
@@ -218,10 +219,10 @@ impl RealRobot {
     /// The box overlaps the goal area.
     pub fn reached(&self) -> bool {
         let t = self.params.body.box_radius + self.params.body.goal_radius;
-        self.scene.box_at.sub(self.scene.goal).norm2() < t * t
+        self.scene.box_at.minus(self.scene.goal).norm2() < t * t
     }
     pub fn box_goal_distance(&self) -> f64 {
-        self.scene.box_at.sub(self.scene.goal).norm()
+        self.scene.box_at.minus(self.scene.goal).norm()
     }
     pub fn params(&self) -> &RealParams {
         &self.params

@@ -81,7 +81,7 @@ impl ViewSpec {
             ));
         }
         for (k, w) in self.bands.windows(2).enumerate() {
-            if !(w[0] < w[1]) {
+            if w[0] >= w[1] || w[0].is_nan() || w[1].is_nan() {
                 return Err(format!("{field}.bands[{}] = {}: bands must ascend", k + 1, w[1]));
             }
         }
