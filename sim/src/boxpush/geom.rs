@@ -64,6 +64,17 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// The robot at the origin facing +x, the goal at `(goal_x, 0)`: the scene of the
+    /// simulators' unit tests.
+    pub fn along_x(box_at: V2, goal_x: f64) -> Scene {
+        Scene {
+            robot: V2::new(0.0, 0.0),
+            heading: V2::new(1.0, 0.0),
+            box_at,
+            goal: V2::new(goal_x, 0.0),
+        }
+    }
+
     /// `p` in the robot's frame: (ahead, to the left).
     pub fn local(&self, p: V2) -> (f64, f64) {
         let d = p.minus(self.robot);

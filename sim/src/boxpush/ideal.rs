@@ -225,12 +225,7 @@ mod tests {
     }
 
     fn scene(box_at: V2) -> Scene {
-        Scene {
-            robot: V2::new(0.0, 0.0),
-            heading: V2::new(1.0, 0.0),
-            box_at,
-            goal: V2::new(2.0, 0.0),
-        }
+        Scene::along_x(box_at, 2.0)
     }
 
     #[test]
