@@ -5,5 +5,10 @@ use crate::khepera::family::{ControlFamily, MemoryFamily};
 use crate::lifecycle::Registry;
 
 pub fn registry() -> Registry {
-    Registry::new().with::<ControlFamily>().with::<MemoryFamily>()
+    Registry::new()
+        .with::<ControlFamily>()
+        .with::<MemoryFamily>()
+        .with::<crate::boxpush::gp_family::GpFamily>()
+        .with::<crate::boxpush::real_family::AiboFamily>()
+        .with::<crate::boxpush::real_family::HoapFamily>()
 }

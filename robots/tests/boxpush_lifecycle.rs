@@ -1,0 +1,175 @@
+//! The box-pushing families through the `evojit` binary, on small configs: the JSON summary,
+//! the same log whatever the thread count, interrupt + resume equals an uninterrupted run,
+//! view and plot, and a malformed file (exit 2 naming the field).
+
+#[path = "khepera_common/mod.rs"]
+mod common;
+use common::*;
+
+use std::path::Path;
+
+const GP: &str = include_str!("../experiments/boxpush-gp.toml");
+
+/// A GP stage small enough for a test.
+fn small_gp() -> String {
+    with(
+        GP,
+        &[
+            ("population", "60"),
+            ("generations", "4"),
+            ("trials", "12"),
+            ("fresh_trials", "20"),
+            ("checkpoint_every", "1"),
+        ],
+    )
+}
+
+fn run(file: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--json"];
+    args.extend_from_slice(extra);
+    evojit(&args)
+}
+
+fn summary(stdout: &str) -> serde_json::Value {
+    let last = stdout.lines().last().unwrap_or_default();
+    serde_json::from_str(last).unwrap_or_else(|e| panic!("{e}: {stdout}"))
+}
+
+/// Threads 1 vs 2 give the same log; interrupting and resuming gives the same log and
+/// `compare` files as a straight run; returns the straight run's summary.
+fn lifecycle(name: &str, text: &str, at: &str, compare: &[&str]) -> serde_json::Value {
+    let dir = tmp(name);
+    let file = write(&dir, "x.toml", text);
+    let s = summary(&ok(&run(&file, &dir.join("straight"), &["--threads", "2"])));
+    ok(&run(&file, &dir.join("one"), &["--threads", "1"]));
+    assert_eq!(
+        read(&dir.join("straight/log.ndjson")),
+        read(&dir.join("one/log.ndjson")),
+        "1 vs 2 threads"
+    );
+    let broken = dir.join("broken");
+    let out = run(&file, &broken, &["--interrupt-at", at]);
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    ok(&evojit(&["resume", broken.to_str().unwrap(), "--json"]));
+    for f in std::iter::once("log.ndjson").chain(compare.iter().copied()) {
+        assert_eq!(read(&dir.join("straight").join(f)), read(&broken.join(f)), "{f} after resume");
+    }
+    ok(&evojit(&["plot", dir.join("straight").to_str().unwrap()]));
+    ok(&evojit(&["view", dir.join("straight").to_str().unwrap()]));
+    s
+}
+
+fn malformed(name: &str, text: &str, key: &str, value: &str, field: &str) {
+    let dir = tmp(name);
+    let file = write(&dir, "bad.toml", &with(text, &[(key, value)]));
+    let out = run(&file, &dir.join("res"), &[]);
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(field) && err.contains("bad.toml"), "names file and field: {err}");
+}
+
+#[test]
+fn gp_stage_lifecycle() {
+    let s = lifecycle("gp", &small_gp(), "2", &["model.json", "best.txt"]);
+    assert_eq!(s["experiment"], "boxpush-gp");
+    let rate = s["gp_success_rate"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&rate), "{s}");
+    assert!(s["gp_seconds"].as_f64().unwrap() > 0.0);
+    assert!(
+        s["best_program"].as_str().unwrap().starts_with("(box_where")
+            || s["best_program"].as_str().unwrap().starts_with("(goal_where"),
+        "head rule: {s}"
+    );
+}
+
+#[test]
+fn gp_stage_backends_agree() {
+    // The three runners have one semantics: same seed, same log.
+    let dir = tmp("gp-backends");
+    let logs: Vec<String> = ["interp", "jit", "auto"]
+        .iter()
+        .map(|b| {
+            let f = write(
+                &dir,
+                &format!("{b}.toml"),
+                &with(&small_gp(), &[("backend", &format!("\"{b}\""))]),
+            );
+            ok(&run(&f, &dir.join(b), &[]));
+            read(&dir.join(b).join("log.ndjson"))
+        })
+        .collect();
+    assert_eq!(logs[0], logs[1], "interp vs jit");
+    assert_eq!(logs[0], logs[2], "interp vs auto");
+}
+
+#[test]
+fn gp_stage_malformed_file() {
+    malformed("gp-bad", &small_gp(), "population", "1", "gp.tree.population");
+    malformed("gp-bad2", &small_gp(), "max_size", "0", "gp.tree.operators.limits.max_size");
+    malformed("gp-bad3", &small_gp(), "turn_deg", "-3.0", "gp.world.turn_deg");
+}
+
+const AIBO: &str = include_str!("../experiments/aibo-gprl.toml");
+const HOAP: &str = include_str!("../experiments/hoap-gprl.toml");
+
+/// A GP+RL experiment small enough for a test.
+fn small_real(text: &str) -> String {
+    let text = with(
+        text,
+        &[
+            ("population", "40"),
+            ("generations", "2"),
+            ("trials", "8"),
+            ("chunk_steps", "100"),
+            ("learn_steps", "250"),
+            ("count", "3"),
+            ("candidates", "8"),
+            ("screen_repeats", "2"),
+            ("test_repeats", "2"),
+        ],
+    );
+    if text.contains("sim_steps") { with(&text, &[("sim_steps", "3000")]) } else { text }
+}
+
+#[test]
+fn aibo_lifecycle_and_table() {
+    // Units: 2 generations, situations, RL+RL's simulator, 3 + 3 learning chunks, tests.
+    let s = lifecycle("aibo", &small_real(AIBO), "5", &["model.json", "tables.json"]);
+    assert_eq!(s["experiment"], "aibo");
+    assert_eq!(s["progress"], 11.0);
+    assert_eq!(s["situations"], 3);
+    let (g, r) = (s["gprl_better"].as_u64().unwrap(), s["rlrl_better"].as_u64().unwrap());
+    assert!(g + r <= 3, "{s}");
+    let row = &s["table"][0];
+    for m in ["gprl", "rlrl"] {
+        let steps = row[m]["after"]["steps"].as_f64().unwrap();
+        assert!((1.0..=60.0).contains(&steps), "{m}: {row}");
+    }
+    let dq = s["dq"].as_array().unwrap();
+    assert_eq!(dq.len(), 2);
+    for m in dq {
+        assert!(m["steps"].as_u64().unwrap() >= 250, "learnt the configured steps: {m}");
+        let updates: u64 = m["bins"].as_array().unwrap().iter().map(|b| b.as_u64().unwrap()).sum();
+        assert!(updates > 0, "Fig. 6 has updates: {m}");
+    }
+}
+
+#[test]
+fn hoap_lifecycle_and_table() {
+    let s = lifecycle("hoap", &small_real(HOAP), "4", &["model.json", "tables.json"]);
+    assert_eq!(s["experiment"], "hoap");
+    assert_eq!(s["situations"], 3);
+    assert!(s["after_better"].as_u64().unwrap() <= 3);
+    let row = &s["table"][0]["gprl"];
+    assert!(
+        row["before"]["transitions"].as_f64().unwrap() <= row["before"]["steps"].as_f64().unwrap()
+    );
+}
+
+#[test]
+fn real_experiments_malformed_files() {
+    malformed("aibo-bad", &small_real(AIBO), "lambda", "1.5", "rl.lambda");
+    malformed("aibo-bad2", &small_real(AIBO), "move_forward", "[\"fly\"]", "nodes.move_forward[0]");
+    malformed("hoap-bad", &small_real(HOAP), "methods", "[\"rlrl\"]", "run.methods[0]");
+    malformed("hoap-bad2", &small_real(HOAP), "hold_keep_turn", "2.0", "robot.body.hold_keep_turn");
+}
