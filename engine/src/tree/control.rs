@@ -39,12 +39,19 @@ pub enum ControlError {
     Tree(#[from] super::genome::TreeError),
     #[error("the primitive set is an {0} set, not a control set")]
     NotControl(&'static str),
+    #[error(
+        "function '{0}' passes values between nodes: run the set with tree::valued (the plain control interpreter and the control JIT branch on sensed classes only)"
+    )]
+    Valued(String),
 }
 
 /// Checks that `tree` is a control program of `set`.
 pub fn check(tree: &Tree, set: &PrimitiveSet) -> Result<(), ControlError> {
     if set.representation != Representation::Control {
         return Err(ControlError::NotControl(set.representation.name()));
+    }
+    if let Some(f) = set.functions.iter().find(|f| f.kind.is_valued()) {
+        return Err(ControlError::Valued(f.name.clone()));
     }
     tree.check(set)?;
     Ok(())

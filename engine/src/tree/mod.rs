@@ -9,6 +9,8 @@
 //! * [`evolve`]: the generational algorithm (tournament selection with elitism);
 //! * [`expr`]: the reference expression interpreter and the [`TreeEvaluator`] seam;
 //! * [`control`]: the reference control-program interpreter and the [`World`] trait;
+//! * [`valued`]: the valued control interpreter (IFLTE comparisons, effects, arithmetic:
+//!   every node yields a value), for seed 001 §3.4's path planning;
 //! * [`model`]: the model file of a tree.
 
 pub mod control;
@@ -18,6 +20,7 @@ pub mod expr;
 pub mod genome;
 pub mod model;
 pub mod primitives;
+pub mod valued;
 pub mod variation;
 
 pub use control::World;

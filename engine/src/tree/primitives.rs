@@ -48,6 +48,23 @@ pub enum FunctionKind {
     Branch,
     /// Control sets: runs its arguments left to right (`prog2`, `prog3`).
     Seq,
+    /// Valued control sets (Koza's IFLTE, seed 001 §3.4.1): evaluates arguments 0 and 1 for
+    /// their values, then runs argument 2 if the first is ≤ the second, else argument 3.
+    /// Arity 4. Run by [`super::valued`] only.
+    IfLte,
+    /// Valued control sets: asks the world for effect `k` (the `k`-th effect function of the
+    /// set, e.g. `Data_req`: take a new picture), then runs its arguments in order. Run by
+    /// [`super::valued`] only.
+    Effect,
+}
+
+impl FunctionKind {
+    /// Does a program with this function need the valued interpreter ([`super::valued`])?
+    /// Values flow between nodes for comparisons and arithmetic; the plain control
+    /// interpreter and the control JIT only branch on sensed classes.
+    pub const fn is_valued(self) -> bool {
+        matches!(self, FunctionKind::IfLte | FunctionKind::Effect | FunctionKind::Op(_))
+    }
 }
 
 /// A function primitive.
@@ -209,7 +226,31 @@ impl PrimitiveSet {
                         ));
                     }
                 }
-                (Representation::Control, FunctionKind::Branch | FunctionKind::Seq) => {
+                (Representation::Control, FunctionKind::IfLte) => {
+                    if f.arity != 4 {
+                        return Err(err(
+                            field("arity"),
+                            format!("{}: 'iflte' takes 4 arguments", f.arity),
+                        ));
+                    }
+                }
+                (Representation::Control, FunctionKind::Op(op)) => {
+                    let arity = if op.is_unary() { 1 } else { 2 };
+                    if op.is_integer_only() || f.arity != arity {
+                        return Err(err(
+                            field("arity"),
+                            format!(
+                                "{}: '{}' in a valued control set is an f32 operation of arity {arity}",
+                                f.arity,
+                                op.name()
+                            ),
+                        ));
+                    }
+                }
+                (
+                    Representation::Control,
+                    FunctionKind::Branch | FunctionKind::Seq | FunctionKind::Effect,
+                ) => {
                     if !(1..=MAX_ARITY).contains(&f.arity) {
                         return Err(err(
                             field("arity"),
@@ -221,12 +262,6 @@ impl PrimitiveSet {
                     return Err(err(
                         field("kind"),
                         "an expression set takes operations only (kind: {\"op\": ...})",
-                    ));
-                }
-                (Representation::Control, _) => {
-                    return Err(err(
-                        field("kind"),
-                        "a control set takes 'branch' and 'seq' functions only",
                     ));
                 }
             }
@@ -293,6 +328,26 @@ impl PrimitiveSet {
             ),
             _ => None,
         }
+    }
+
+    /// Indices of the effect functions in order: effect function `k` asks for effect `k`.
+    pub fn effect_of(&self, function: usize) -> Option<usize> {
+        match self.functions.get(function)?.kind {
+            FunctionKind::Effect => Some(
+                self.functions[..function]
+                    .iter()
+                    .filter(|f| f.kind == FunctionKind::Effect)
+                    .count(),
+            ),
+            _ => None,
+        }
+    }
+
+    /// Does the set need the valued interpreter (IFLTE, effects or arithmetic in a control
+    /// set)?
+    pub fn is_valued(&self) -> bool {
+        self.representation == Representation::Control
+            && self.functions.iter().any(|f| f.kind.is_valued())
     }
 
     /// Number of sensors (branch functions) of a control set.
