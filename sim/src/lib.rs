@@ -35,6 +35,7 @@ mod contact;
 pub mod error;
 #[cfg(test)]
 mod exhaustive_tests;
+pub mod eyehand;
 pub mod geometry;
 mod ids;
 pub mod khepera;
