@@ -229,3 +229,103 @@ impl TreeEvolution {
         (&self.population[best], self.errors[best])
     }
 }
+
+/// A tree-GP run between generations, for checkpoints: the population, its errors (as
+/// exact bits) and the generator, so that a resumed run continues exactly as the
+/// uninterrupted one. Selection and variation are not part of it: a resumed run uses those
+/// of [`TreeEvolution::new`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TreeState {
+    pub population: Vec<Tree>,
+    #[serde(with = "crate::exact::f64_vec")]
+    pub errors: Vec<f64>,
+    pub generation: usize,
+    #[serde(with = "crate::exact::rng")]
+    rng: Xoshiro256PlusPlus,
+}
+
+impl TreeEvolution {
+    /// The state a checkpoint keeps.
+    pub fn state(&self) -> TreeState {
+        TreeState {
+            population: self.population.clone(),
+            errors: self.errors.clone(),
+            generation: self.generation,
+            rng: self.rng.clone(),
+        }
+    }
+
+    /// A run restored from [`TreeEvolution::state`]; rejects a state that does not fit the
+    /// parameters and the set (size, trees outside the set or the limits).
+    pub fn from_state(
+        params: TreeParams,
+        set: PrimitiveSet,
+        state: TreeState,
+    ) -> Result<TreeEvolution, TreeRunError> {
+        params.validate(&set)?;
+        let bad = |value: String, rule: &str| TreeRunError::Param {
+            field: "population",
+            value,
+            rule: rule.into(),
+        };
+        if state.population.len() != params.population || state.errors.len() != params.population {
+            return Err(bad(
+                state.population.len().to_string(),
+                "the saved population and errors must have tree.population members",
+            ));
+        }
+        if let Some((k, e)) =
+            state.population.iter().enumerate().find_map(|(k, t)| {
+                t.check_limits(&set, &params.operators.limits).err().map(|e| (k, e))
+            })
+        {
+            return Err(bad(format!("member {k}"), &e.to_string()));
+        }
+        let selection = Box::new(GenerationalTournament {
+            size: params.tournament_size,
+            elitism: params.elitism,
+        });
+        let variation = Box::new(params.operators);
+        Ok(TreeEvolution {
+            params,
+            set,
+            population: state.population,
+            errors: state.errors,
+            generation: state.generation,
+            rng: state.rng,
+            selection,
+            variation,
+        })
+    }
+}
+
+#[cfg(test)]
+mod state_tests {
+    use super::*;
+    use crate::isa::Op;
+    use crate::tree::expr::TreeInterpreter;
+
+    #[test]
+    fn a_restored_state_continues_as_the_uninterrupted_run() {
+        let set = PrimitiveSet::expression(&[Op::Add, Op::Mul], vec!["x".into()], vec![1.0]);
+        let xs: Vec<f32> = (0..20).map(|i| i as f32 / 4.0).collect();
+        let ys: Vec<f32> = xs.iter().map(|x| x * x + 1.0).collect();
+        let cases = Cases::new(vec![xs], ys).unwrap();
+        let interp = TreeInterpreter::default();
+        let obj = ExprObjective::new(&interp, &cases, FitnessSpec::sae());
+        let params = TreeParams { population: 60, elitism: 2, ..TreeParams::default() };
+        let mut a = TreeEvolution::new(params.clone(), set.clone(), 5, &obj).unwrap();
+        a.step(&obj);
+        let text = serde_json::to_string(&a.state()).unwrap();
+        let state: TreeState = serde_json::from_str(&text).unwrap();
+        let mut b = TreeEvolution::from_state(params.clone(), set.clone(), state).unwrap();
+        a.step(&obj);
+        b.step(&obj);
+        assert_eq!(a.state(), b.state());
+        assert_eq!(a.generation, 2);
+        let mut short = b.state();
+        short.population.pop();
+        assert!(TreeEvolution::from_state(params, set, short).is_err());
+    }
+}

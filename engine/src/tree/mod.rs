@@ -24,7 +24,9 @@ pub mod valued;
 pub mod variation;
 
 pub use control::World;
-pub use evolve::{ExprObjective, TreeEvolution, TreeObjective, TreeParams, TreeRunError};
+pub use evolve::{
+    ExprObjective, TreeEvolution, TreeObjective, TreeParams, TreeRunError, TreeState,
+};
 pub use expr::{Postfix, TreeEvaluator, TreeInterpreter};
 pub use genome::{Limits, Node, Tree, TreeError};
 pub use model::{TreeModel, TreeModelError};
