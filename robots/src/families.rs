@@ -5,5 +5,9 @@ use crate::khepera::family::{ControlFamily, MemoryFamily};
 use crate::lifecycle::Registry;
 
 pub fn registry() -> Registry {
-    Registry::new().with::<ControlFamily>().with::<MemoryFamily>()
+    Registry::new()
+        .with::<ControlFamily>()
+        .with::<MemoryFamily>()
+        .with::<crate::subsumption::family::SubsumptionFamily>()
+        .with::<crate::subsumption::family::DirectFamily>()
 }

@@ -29,10 +29,11 @@ pub struct Camera {
 }
 
 impl Default for Camera {
-    /// 80 pixels over 90°: a wide lens, so that the eye can keep the hand and the cylinder
-    /// in one picture from a few decimetres away.
+    /// 400 pixels over 120°: a wide lens, so that the eye can keep the hand and the
+    /// cylinder in one picture from a few decimetres away, with enough pixels that a
+    /// cylinder 1 m away is still 5 pixels wide (width is what distances are assessed from).
     fn default() -> Self {
-        Camera { pixels: 80, fov: std::f64::consts::FRAC_PI_2 }
+        Camera { pixels: 400, fov: 2.0 * std::f64::consts::FRAC_PI_3 }
     }
 }
 
@@ -119,9 +120,9 @@ mod tests {
             line.iter().filter(|&&c| c == Colour::Hand).count()
         };
         let (near, far) = (width(0.35, &mut line), width(0.8, &mut line));
-        // Angular width 2·asin(r/d): 23.1° near (≈ 20 px), 5.7° far (≈ 5 px).
-        assert!((19..=22).contains(&near), "{near}");
-        assert!((4..=6).contains(&far), "{far}");
+        // Angular width 2·asin(r/d): 23.1° near (≈ 77 px), 5.7° far (≈ 19 px).
+        assert!((75..=79).contains(&near), "{near}");
+        assert!((18..=20).contains(&far), "{far}");
         cam.render(&eye, &[disc(0.8)], &mut line);
         assert_eq!(line[cam.pixels / 2], Colour::Hand);
         assert_eq!(line[0], Colour::Wall);

@@ -49,6 +49,6 @@ pub const STEP: f64 = 0.04;
 pub const TURN: f64 = std::f64::consts::PI / 6.0;
 /// The gripper's reach: the cylinder can be gripped when its centre is this close to the
 /// gripper point (just in front of the hand's body).
-pub const GRIP_RANGE: f64 = 0.025;
+pub const GRIP_RANGE: f64 = 0.04;
 /// Distance of the gripper point in front of the hand's centre.
 pub const GRIP_OFFSET: f64 = ROBOT_RADIUS + 0.01;
