@@ -1,0 +1,207 @@
+//! Evolutionary subsumption and its direct baseline through the `evojit` binary, on small
+//! configs: the JSON summary's fields, the results folder, interrupt + resume equals an
+//! uninterrupted run (also across level 1 → level 2), same log with 1 and 2 threads, view
+//! and plot, batch with both methods, and malformed files → exit 2 naming the field.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const SUBSUMPTION: &str = include_str!("../experiments/subsumption.toml");
+const DIRECT: &str = include_str!("../experiments/subsumption-direct.toml");
+
+/// `text` with the value of each `key = ...` line replaced (the key must exist).
+fn with(text: &str, overrides: &[(&str, &str)]) -> String {
+    let mut out = String::new();
+    for line in text.lines() {
+        let key = line.split('=').next().unwrap_or("").trim();
+        match overrides.iter().find(|(k, _)| *k == key && line.contains('=')) {
+            Some((k, v)) => out.push_str(&format!("{k} = {v}\n")),
+            None => {
+                out.push_str(line);
+                out.push('\n');
+            }
+        }
+    }
+    for (k, _) in overrides {
+        assert!(out.lines().any(|l| l.starts_with(&format!("{k} ="))), "no key {k}");
+    }
+    out
+}
+
+/// A small run: both populations tiny, a few generations of each level.
+fn small(text: &str) -> String {
+    with(
+        text,
+        &[
+            ("checkpoint_every", "2"),
+            ("population", "60"),
+            ("generations", "4"),
+            ("ramp", "2"),
+            ("maps", "20"),
+        ],
+    )
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("subsumption").join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn write(dir: &Path, text: &str) -> PathBuf {
+    let p = dir.join("x.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn evojit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_evojit")).args(args).output().expect("run evojit")
+}
+
+fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "status {:?}\nstdout: {}\nstderr: {}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn run(file: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--json"];
+    args.extend_from_slice(extra);
+    evojit(&args)
+}
+
+fn summary(stdout: &str) -> serde_json::Value {
+    serde_json::from_str(stdout.lines().last().unwrap_or_default())
+        .unwrap_or_else(|e| panic!("{e}: {stdout}"))
+}
+
+#[test]
+fn run_reports_the_fields_and_view_and_plot_work() {
+    let dir = tmp("e2e");
+    let file = write(&dir, &small(SUBSUMPTION));
+    let res = dir.join("res");
+    let s = summary(&ok(&run(&file, &res, &[])));
+    for key in [
+        "experiment",
+        "seed",
+        "generations",
+        "success_rate",
+        "best_fitness",
+        "wall_seconds",
+        "results",
+    ] {
+        assert!(s.get(key).is_some(), "summary lacks {key}: {s}");
+    }
+    assert_eq!(s["experiment"], "subsumption");
+    assert_eq!(s["generations"], 4);
+    let rate = s["success_rate"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&rate) && (rate * 20.0).fract() == 0.0, "{rate} of 20 maps");
+    let log = read(&res.join("log.ndjson"));
+    let records: Vec<serde_json::Value> =
+        log.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(records.len(), 8, "4 generations of level 1, then 4 of level 2");
+    assert!(records[..4].iter().all(|r| r["level"] == 1 && r["level1_errors"].is_array()));
+    let cases: Vec<u64> = records[4..].iter().map(|r| r["cases"].as_u64().unwrap()).collect();
+    assert_eq!(cases, vec![1, 5, 10, 10], "fitness cases rise from 1 to 10");
+    for f in ["model.json", "level1.svg", "level2.svg", "trajectory.svg", "summary.json"] {
+        assert!(res.join(f).exists(), "missing {f}");
+    }
+    std::fs::remove_file(res.join("level2.svg")).unwrap();
+    ok(&evojit(&["plot", res.to_str().unwrap()]));
+    assert!(res.join("level2.svg").exists(), "plot redraws");
+    let v = summary(&ok(&evojit(&["view", res.to_str().unwrap(), "--at", "3", "--json"])));
+    assert_eq!(v["map"], 3);
+    assert!(Path::new(v["picture"].as_str().unwrap()).exists());
+    let bad = evojit(&["view", res.to_str().unwrap(), "--at", "999"]);
+    assert_eq!(bad.status.code(), Some(2));
+}
+
+#[test]
+fn resume_equals_uninterrupted_across_the_levels() {
+    let dir = tmp("resume");
+    let file = write(&dir, &small(SUBSUMPTION));
+    ok(&run(&file, &dir.join("straight"), &["--threads", "2"]));
+    ok(&run(&file, &dir.join("one"), &["--threads", "1"]));
+    assert_eq!(
+        read(&dir.join("straight/log.ndjson")),
+        read(&dir.join("one/log.ndjson")),
+        "1 vs 2 threads"
+    );
+    // Interrupted in level 1 and again in level 2.
+    let broken = dir.join("broken");
+    let out = run(&file, &broken, &["--interrupt-at", "3"]);
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut log = read(&broken.join("log.ndjson"));
+    log.push_str("{\"level\":9}\n");
+    std::fs::write(broken.join("log.ndjson"), log).unwrap();
+    let out = evojit(&["resume", broken.to_str().unwrap(), "--interrupt-at", "6", "--json"]);
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    ok(&evojit(&["resume", broken.to_str().unwrap(), "--json"]));
+    for f in ["log.ndjson", "model.json"] {
+        assert_eq!(read(&dir.join("straight").join(f)), read(&broken.join(f)), "{f}");
+    }
+}
+
+#[test]
+fn direct_baseline_runs_and_batch_draws_both_methods() {
+    let dir = tmp("batch");
+    let sub = write(&dir.join(""), &small(SUBSUMPTION));
+    let sub_out = dir.join("sub");
+    ok(&evojit(&[
+        "batch",
+        sub.to_str().unwrap(),
+        "--seeds",
+        "1..2",
+        "--out",
+        sub_out.to_str().unwrap(),
+    ]));
+    let direct_dir = dir.join("d");
+    std::fs::create_dir_all(&direct_dir).unwrap();
+    let direct = write(&direct_dir, &small(DIRECT));
+    let out = dir.join("direct");
+    let text = ok(&evojit(&[
+        "batch",
+        direct.to_str().unwrap(),
+        "--seeds",
+        "1..2",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(text.contains("subsumption-direct succ %") && text.contains("| "), "{text}");
+    assert!(text.contains("paper"), "beside the paper: {text}");
+    let b: serde_json::Value = serde_json::from_str(&read(&out.join("batch.json"))).unwrap();
+    assert_eq!(b["experiment"], "subsumption-direct");
+    assert_eq!(b["success_mean_sd"].as_array().unwrap().len(), 4);
+    let fig = read(&out.join("fig12.svg"));
+    assert!(fig.contains("subsumption-direct") && fig.contains(">subsumption<"), "both methods");
+    let log = read(&out.join("seed1/log.ndjson"));
+    assert!(log.lines().all(|l| l.contains("\"level\":2")), "no level 1 in the baseline");
+}
+
+#[test]
+fn malformed_files_exit_2_naming_the_field() {
+    let dir = tmp("bad");
+    for (text, needle) in [
+        (with(SUBSUMPTION, &[("elite", "0.9")]), "level2.elite = 0.9"),
+        (with(SUBSUMPTION, &[("backend", "\"gpu\"")]), "run.backend"),
+        (with(DIRECT, &[("max_depth", "99")]), "level2.max_depth = 99"),
+        (SUBSUMPTION.replace("[test]", "[test]\nsize = 3"), "unknown field `size`"),
+        (with(SUBSUMPTION, &[("population", "\"many\"")]), "[level1] invalid type"),
+    ] {
+        let file = write(&dir, &text);
+        let out = run(&file, &dir.join("res"), &[]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{needle}: {err}");
+        assert!(err.contains(needle) && err.contains("x.toml"), "{needle}: {err}");
+    }
+}
