@@ -7,7 +7,7 @@
 //! says nothing about its distance: level 0 reports it as not in view (B false, W and D 0),
 //! and the eye has to turn to see it whole.
 
-use evojit_sim::eyehand::Colour;
+use evojit_sim::eyehand::{Blob, Colour};
 
 /// Level 0's six outputs.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -25,6 +25,22 @@ impl Percept {
     pub fn of(line: &[Colour], object: Colour) -> Percept {
         let (w_hand, d_hand) = blob(line, Colour::Hand);
         let (w_obj, d_obj) = blob(line, object);
+        Percept { w_hand, d_hand, w_obj, d_obj, b_hand: w_hand > 0.0, b_obj: w_obj > 0.0 }
+    }
+
+    /// The same from the pixel counts of the hand, the cylinder and the goal post
+    /// ([`evojit_sim::eyehand::EyeHand::blobs`]) in a line of `pixels`: what the trials use,
+    /// since it needs no drawing.
+    pub fn of_blobs(blobs: &[Blob; 3], object: Colour, pixels: usize) -> Percept {
+        let pick = |b: &Blob| {
+            if b.pixels == 0 || b.first == 0 || b.last + 1 == pixels {
+                return (0.0, 0.0);
+            }
+            let centre = b.index_sum as f32 / b.pixels as f32 + 0.5;
+            (b.pixels as f32, centre - pixels as f32 / 2.0)
+        };
+        let (w_hand, d_hand) = pick(&blobs[0]);
+        let (w_obj, d_obj) = pick(&blobs[if object == Colour::Goal { 2 } else { 1 }]);
         Percept { w_hand, d_hand, w_obj, d_obj, b_hand: w_hand > 0.0, b_obj: w_obj > 0.0 }
     }
 
@@ -64,6 +80,21 @@ fn blob(line: &[Colour], colour: Colour) -> (f32, f32) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn blobs_give_the_percept_of_the_drawn_line() {
+        use evojit_sim::eyehand::{EyeHand, Map};
+        use rand::SeedableRng;
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        for _ in 0..300 {
+            let w = EyeHand::new(Map::random(&mut rng));
+            for object in [Colour::Cylinder, Colour::Goal] {
+                let a = Percept::of(&w.scan(), object);
+                let b = Percept::of_blobs(&w.blobs(), object, w.camera.pixels);
+                assert_eq!(a, b);
+            }
+        }
+    }
 
     #[test]
     fn widths_offsets_and_presence() {

@@ -92,7 +92,7 @@ pub fn training_cases(rng: &mut Xoshiro256PlusPlus, n: usize) -> (Cases<f32>, Ca
     let (mut hand, mut obj) = (Vec::with_capacity(n), Vec::with_capacity(n));
     while rows.len() < n {
         let w = EyeHand::new(Map::random(rng));
-        let p = Percept::of(&w.scan(), Colour::Cylinder);
+        let p = Percept::of_blobs(&w.blobs(), Colour::Cylinder, w.camera.pixels);
         if p.b_hand && p.b_obj {
             rows.push(p.inputs());
             let e = w.eye.position();

@@ -16,7 +16,7 @@
 
 use evojit_engine::tree::World;
 use evojit_engine::tree::valued::ValuedWorld;
-use evojit_sim::eyehand::{Action, Colour, EyeHand, Map, Robot, TURN};
+use evojit_sim::eyehand::{Action, EyeHand, Map, Robot, TURN};
 use evojit_sim::{DVec2, Pose};
 
 use super::level0::Percept;
@@ -58,7 +58,6 @@ pub struct Trial<'a> {
     /// Hand-object distance the eye derives from level 1's two distances and the bearings
     /// (law of cosines), cm.
     d_ho: f32,
-    line: Vec<Colour>,
     pub track: Option<Vec<Frame>>,
 }
 
@@ -75,7 +74,6 @@ impl<'a> Trial<'a> {
             percept: Percept::default(),
             assessed: Assessed::default(),
             d_ho: UNKNOWN_CM,
-            line: Vec::new(),
             track: None,
         };
         t.observe();
@@ -84,8 +82,8 @@ impl<'a> Trial<'a> {
 
     /// Takes a picture: levels 0 and 1 on it.
     pub fn observe(&mut self) {
-        self.world.scan_into(&mut self.line);
-        self.percept = Percept::of(&self.line, self.schedule.object());
+        let blobs = self.world.blobs();
+        self.percept = Percept::of_blobs(&blobs, self.schedule.object(), self.world.camera.pixels);
         if let Levels::Subsumption(a) = self.levels {
             self.assessed = a.assess(&self.percept);
             let s = &self.assessed;

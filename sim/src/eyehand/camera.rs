@@ -4,7 +4,6 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::ARENA;
 use crate::geometry::{DVec2, Pose};
 
 /// What a pixel shows. The paper uses "particular colors" so that recognising the hand and
@@ -60,10 +59,14 @@ impl Camera {
     pub fn render(&self, eye: &Pose, discs: &[Disc], out: &mut Vec<Colour>) {
         out.clear();
         let o = eye.position();
-        for k in 0..self.pixels {
-            let a = eye.theta + self.bearing(k);
-            let d = DVec2::new(a.cos(), a.sin());
-            let mut best = wall_distance(o, d);
+        // Ray directions by repeated rotation by one pixel's angle: one sin/cos per picture
+        // instead of one per pixel (400 steps keep the error near 1e-13 rad).
+        let a0 = eye.theta + self.bearing(0);
+        let mut d = DVec2::new(a0.cos(), a0.sin());
+        let (s, c) = (-self.pixel_angle()).sin_cos();
+        for _ in 0..self.pixels {
+            // Walls are behind everything in the arena: a ray that hits no disc sees a wall.
+            let mut best = f64::INFINITY;
             let mut colour = Colour::Wall;
             for disc in discs {
                 if let Some(t) = ray_disc(o, d, disc.centre, disc.radius)
@@ -74,22 +77,110 @@ impl Camera {
                 }
             }
             out.push(colour);
+            d = DVec2::new(c * d.x - s * d.y, s * d.x + c * d.y);
         }
     }
 }
 
-/// Distance along the unit ray `o + t·d` to the square arena's wall.
-fn wall_distance(o: DVec2, d: DVec2) -> f64 {
-    let exit = |p: f64, v: f64| {
-        if v > 1e-12 {
-            (ARENA - p) / v
-        } else if v < -1e-12 {
-            -p / v
-        } else {
-            f64::INFINITY
+/// What the scan line shows of one disc: its pixels (how many, the sum of their indices)
+/// and the first and last of them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Blob {
+    pub pixels: usize,
+    pub index_sum: usize,
+    pub first: usize,
+    pub last: usize,
+}
+
+impl Blob {
+    fn add(&mut self, k: usize) {
+        self.add_range(k, k);
+    }
+
+    /// Adds pixels `a..=b`, which lie after every pixel already added.
+    fn add_range(&mut self, a: usize, b: usize) {
+        if self.pixels == 0 {
+            self.first = a;
         }
-    };
-    exit(o.x, d.x).min(exit(o.y, d.y)).max(0.0)
+        self.pixels += b - a + 1;
+        self.index_sum += (a + b) * (b - a + 1) / 2;
+        self.last = b;
+    }
+}
+
+impl Camera {
+    /// The pixels of each disc in the scan line, as [`Camera::render`] would draw them, in
+    /// time proportional to the pixels the discs cover rather than to the line: each disc
+    /// covers the pixels whose bearing is within `asin(r / d)` of its centre's (a range
+    /// found by arithmetic), and only pixels that two discs cover need a ray to decide which
+    /// is nearer. Needs a field of view of at most 180°.
+    pub fn blobs<const N: usize>(&self, eye: &Pose, discs: &[Disc; N]) -> [Blob; N] {
+        let o = eye.position();
+        let pa = self.pixel_angle();
+        let n = self.pixels as i64;
+        // Pixel index range of each disc (empty: lo > hi).
+        let ranges: [(i64, i64); N] = std::array::from_fn(|i| {
+            let v = discs[i].centre - o;
+            let dist = v.length();
+            if dist <= discs[i].radius {
+                return (0, n - 1);
+            }
+            let beta = crate::geometry::wrap_angle(v.y.atan2(v.x) - eye.theta);
+            let alpha = (discs[i].radius / dist).asin();
+            // Pixel k's bearing is fov/2 − (k + 0.5)·pa.
+            let lo = ((self.fov / 2.0 - beta - alpha) / pa - 0.5).ceil() as i64;
+            let hi = ((self.fov / 2.0 - beta + alpha) / pa - 0.5).floor() as i64;
+            (lo.max(0), hi.min(n - 1))
+        });
+        let mut out = [Blob::default(); N];
+        let (lo, hi) = ranges
+            .iter()
+            .filter(|r| r.0 <= r.1)
+            .fold((n, -1), |(a, b), r| (a.min(r.0), b.max(r.1)));
+        if lo > hi {
+            return out;
+        }
+        // Segments between range ends are covered by a fixed set of discs: one disc takes
+        // its segment whole; where several overlap, a ray per pixel decides.
+        let mut cuts: Vec<i64> =
+            ranges.iter().filter(|r| r.0 <= r.1).flat_map(|r| [r.0, r.1 + 1]).collect();
+        cuts.sort_unstable();
+        cuts.dedup();
+        let (s, c) = (-pa).sin_cos();
+        for w in cuts.windows(2) {
+            let (a, b) = (w[0], w[1] - 1);
+            let covers = |r: &(i64, i64)| r.0 <= a && b <= r.1;
+            match ranges.iter().filter(|r| covers(r)).count() {
+                0 => {}
+                1 => {
+                    let i = ranges.iter().position(covers).expect("one covers");
+                    out[i].add_range(a as usize, b as usize);
+                }
+                _ => {
+                    let a0 = eye.theta + self.bearing(a as usize);
+                    let mut d = DVec2::new(a0.cos(), a0.sin());
+                    for k in a..=b {
+                        let mut owner = None;
+                        let mut best = f64::INFINITY;
+                        for (i, r) in ranges.iter().enumerate() {
+                            if covers(r)
+                                && let Some(t) = ray_disc(o, d, discs[i].centre, discs[i].radius)
+                                && t < best
+                            {
+                                best = t;
+                                owner = Some(i);
+                            }
+                        }
+                        if let Some(i) = owner {
+                            out[i].add(k as usize);
+                        }
+                        d = DVec2::new(c * d.x - s * d.y, s * d.x + c * d.y);
+                    }
+                }
+            }
+        }
+        out
+    }
 }
 
 /// First hit of the unit ray `o + t·d` (t > 0) on the circle around `c`.
@@ -126,6 +217,46 @@ mod tests {
         cam.render(&eye, &[disc(0.8)], &mut line);
         assert_eq!(line[cam.pixels / 2], Colour::Hand);
         assert_eq!(line[0], Colour::Wall);
+    }
+
+    #[test]
+    fn blobs_count_the_pixels_render_draws() {
+        use rand::{RngExt, SeedableRng};
+        let cam = Camera::default();
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(12);
+        let colours = [Colour::Hand, Colour::Cylinder, Colour::Goal];
+        let mut line = Vec::new();
+        let mut seen = 0;
+        for _ in 0..3000 {
+            let mut p = || DVec2::new(rng.random_range(0.05..0.95), rng.random_range(0.05..0.95));
+            let (a, b, c) = (p(), p(), p());
+            let eye = Pose::new(
+                rng.random_range(0.05..0.95),
+                rng.random_range(0.05..0.95),
+                rng.random_range(-3.2..3.2),
+            );
+            let discs = [
+                Disc { centre: a, radius: 0.0275, colour: colours[0] },
+                Disc { centre: b, radius: 0.015, colour: colours[1] },
+                Disc { centre: c, radius: 0.015, colour: colours[2] },
+            ];
+            if discs.iter().any(|d| d.centre.distance(eye.position()) <= d.radius) {
+                continue;
+            }
+            cam.render(&eye, &discs, &mut line);
+            let blobs = cam.blobs(&eye, &discs);
+            for (i, colour) in colours.iter().enumerate() {
+                let ks: Vec<usize> = (0..line.len()).filter(|&k| line[k] == *colour).collect();
+                let b = blobs[i];
+                assert_eq!(b.pixels, ks.len(), "disc {i} eye {eye:?} {discs:?}");
+                assert_eq!(b.index_sum, ks.iter().sum::<usize>());
+                if let (Some(f), Some(l)) = (ks.first(), ks.last()) {
+                    assert_eq!((b.first, b.last), (*f, *l));
+                    seen += 1;
+                }
+            }
+        }
+        assert!(seen > 1000, "{seen} discs in view");
     }
 
     #[test]

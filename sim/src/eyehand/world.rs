@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::camera::{Camera, Colour, Disc};
+use super::camera::{Blob, Camera, Colour, Disc};
 use super::map::Map;
 use super::{
     ARENA, CYLINDER_RADIUS, GOAL_AREA, GOAL_RADIUS, GRIP_OFFSET, GRIP_RANGE, ROBOT_RADIUS, STEP,
@@ -193,7 +193,17 @@ impl EyeHand {
 
     /// [`EyeHand::scan`] into a reused buffer.
     pub fn scan_into(&self, out: &mut Vec<Colour>) {
-        let discs = [
+        self.camera.render(&self.eye, &self.discs(), out);
+    }
+
+    /// The hand's, the cylinder's and the goal post's pixels in the scan line (the same
+    /// pixels [`EyeHand::scan`] draws, found without drawing the line).
+    pub fn blobs(&self) -> [Blob; 3] {
+        self.camera.blobs(&self.eye, &self.discs())
+    }
+
+    fn discs(&self) -> [Disc; 3] {
+        [
             Disc { centre: self.hand.position(), radius: ROBOT_RADIUS, colour: Colour::Hand },
             Disc {
                 centre: self.cylinder_position(),
@@ -201,8 +211,7 @@ impl EyeHand {
                 colour: Colour::Cylinder,
             },
             Disc { centre: self.goal, radius: GOAL_RADIUS, colour: Colour::Goal },
-        ];
-        self.camera.render(&self.eye, &discs, out);
+        ]
     }
 }
 
