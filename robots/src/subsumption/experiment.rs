@@ -196,7 +196,6 @@ impl SubsumptionRun {
         let (best, fitness) = evo.best();
         let success = level2::success_rate(best, &set, levels, &self.test_maps, eye);
         let size = best.len();
-        drop(objective);
         self.level2 = Some(evo);
         Ok(Record {
             level: 2,
