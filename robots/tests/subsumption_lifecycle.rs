@@ -3,30 +3,14 @@
 //! uninterrupted run (also across level 1 → level 2), same log with 1 and 2 threads, view
 //! and plot, batch with both methods, and malformed files → exit 2 naming the field.
 
+mod khepera_common;
+use khepera_common::{evojit, ok, read, with};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 const SUBSUMPTION: &str = include_str!("../experiments/subsumption.toml");
 const DIRECT: &str = include_str!("../experiments/subsumption-direct.toml");
-
-/// `text` with the value of each `key = ...` line replaced (the key must exist).
-fn with(text: &str, overrides: &[(&str, &str)]) -> String {
-    let mut out = String::new();
-    for line in text.lines() {
-        let key = line.split('=').next().unwrap_or("").trim();
-        match overrides.iter().find(|(k, _)| *k == key && line.contains('=')) {
-            Some((k, v)) => out.push_str(&format!("{k} = {v}\n")),
-            None => {
-                out.push_str(line);
-                out.push('\n');
-            }
-        }
-    }
-    for (k, _) in overrides {
-        assert!(out.lines().any(|l| l.starts_with(&format!("{k} ="))), "no key {k}");
-    }
-    out
-}
 
 /// A small run: both populations tiny, a few generations of each level.
 fn small(text: &str) -> String {
@@ -53,25 +37,6 @@ fn write(dir: &Path, text: &str) -> PathBuf {
     let p = dir.join("x.toml");
     std::fs::write(&p, text).unwrap();
     p
-}
-
-fn evojit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_evojit")).args(args).output().expect("run evojit")
-}
-
-fn ok(out: &Output) -> String {
-    assert!(
-        out.status.success(),
-        "status {:?}\nstdout: {}\nstderr: {}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-fn read(p: &Path) -> String {
-    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 fn run(file: &Path, out: &Path, extra: &[&str]) -> Output {
