@@ -11,4 +11,6 @@ pub fn registry() -> Registry {
         .with::<crate::boxpush::gp_family::GpFamily>()
         .with::<crate::boxpush::real_family::AiboFamily>()
         .with::<crate::boxpush::real_family::HoapFamily>()
+        .with::<crate::subsumption::family::SubsumptionFamily>()
+        .with::<crate::subsumption::family::DirectFamily>()
 }

@@ -24,3 +24,4 @@ pub mod khepera;
 pub mod lifecycle;
 pub mod output;
 pub mod regress;
+pub mod subsumption;

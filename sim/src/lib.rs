@@ -36,6 +36,7 @@ mod contact;
 pub mod error;
 #[cfg(test)]
 mod exhaustive_tests;
+pub mod eyehand;
 pub mod geometry;
 mod ids;
 pub mod khepera;

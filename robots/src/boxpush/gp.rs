@@ -21,7 +21,7 @@ use std::time::Instant;
 use evojit_engine::BackendKind;
 use evojit_engine::tree::control::{self, World};
 use evojit_engine::tree::flat::FlatControl;
-use evojit_engine::tree::{PrimitiveSet, Tree, TreeEvolution, TreeObjective};
+use evojit_engine::tree::{PrimitiveSet, Tree, TreeEvolution, TreeObjective, TreeState};
 use evojit_jit::tree::ControlCompiler;
 use evojit_jit::tree::control::CompiledControl;
 use evojit_sim::boxpush::view::coarse;
@@ -232,12 +232,7 @@ impl TreeObjective for Objective<'_> {
 /// The checkpointed state of a GP stage.
 #[derive(Serialize, Deserialize)]
 struct StageState {
-    population: Vec<Tree>,
-    #[serde(with = "evojit_engine::exact::f64_vec")]
-    errors: Vec<f64>,
-    generation: usize,
-    #[serde(with = "evojit_engine::exact::rng")]
-    rng: Xoshiro256PlusPlus,
+    evolution: TreeState,
     seconds: f64,
 }
 
@@ -316,28 +311,20 @@ impl GpStage {
     }
 
     pub fn state(&self) -> anyhow::Result<Json> {
-        let st = StageState {
-            population: self.evo.population.clone(),
-            errors: self.evo.errors.clone(),
-            generation: self.evo.generation,
-            rng: self.evo.rng().clone(),
-            seconds: self.seconds,
-        };
+        let st = StageState { evolution: self.evo.state(), seconds: self.seconds };
         Ok(serde_json::to_value(st)?)
     }
 
     pub fn restore(section: &GpSection, seed: u64, state: &Json) -> anyhow::Result<GpStage> {
         let st: StageState = serde_json::from_value(state.clone())?;
-        if st.generation > section.generations {
-            anyhow::bail!("gp state at generation {} of {}", st.generation, section.generations);
+        let generation = st.evolution.generation;
+        if generation > section.generations {
+            anyhow::bail!("gp state at generation {generation} of {}", section.generations);
         }
-        let evo = TreeEvolution::from_parts(
+        let evo = TreeEvolution::from_state(
             section.tree.clone(),
             PrimitiveSet::box_pushing(),
-            st.population,
-            st.errors,
-            st.generation,
-            st.rng,
+            st.evolution,
         )
         .map_err(|e| anyhow::anyhow!("gp.{e}"))?;
         Ok(GpStage {

@@ -1,0 +1,276 @@
+//! The eye's camera turret: one horizontal scan line of a colour image (seed 001 §3.3.2,
+//! Fig. 9), rendered by casting one ray per pixel from the eye's centre and taking the
+//! colour of the nearest surface: a white wall, the hand, the cylinder or the goal post.
+
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::{DVec2, Pose};
+
+/// What a pixel shows. The paper uses "particular colors" so that recognising the hand and
+/// the objects is trivial; the classes stand for those colours.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Colour {
+    /// The arena's white walls.
+    Wall,
+    Hand,
+    Cylinder,
+    Goal,
+}
+
+/// The scan line's geometry.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Camera {
+    /// Pixels of the scan line, left to right.
+    pub pixels: usize,
+    /// Horizontal field of view (radians).
+    pub fov: f64,
+}
+
+impl Default for Camera {
+    /// 400 pixels over 120°: a wide lens, so that the eye can keep the hand and the
+    /// cylinder in one picture from a few decimetres away, with enough pixels that a
+    /// cylinder 1 m away is still 5 pixels wide (width is what distances are assessed from).
+    fn default() -> Self {
+        Camera { pixels: 400, fov: 2.0 * std::f64::consts::FRAC_PI_3 }
+    }
+}
+
+/// A round object the camera can see.
+#[derive(Clone, Copy, Debug)]
+pub struct Disc {
+    pub centre: DVec2,
+    pub radius: f64,
+    pub colour: Colour,
+}
+
+impl Camera {
+    /// The bearing of pixel `k`'s ray relative to the heading (positive: to the left).
+    pub fn bearing(&self, k: usize) -> f64 {
+        self.fov / 2.0 - (k as f64 + 0.5) * self.fov / self.pixels as f64
+    }
+
+    /// Angle covered by one pixel.
+    pub fn pixel_angle(&self) -> f64 {
+        self.fov / self.pixels as f64
+    }
+
+    /// Renders the scan line seen from `eye` among `discs`.
+    pub fn render(&self, eye: &Pose, discs: &[Disc], out: &mut Vec<Colour>) {
+        out.clear();
+        let o = eye.position();
+        // Ray directions by repeated rotation by one pixel's angle: one sin/cos per picture
+        // instead of one per pixel (400 steps keep the error near 1e-13 rad).
+        let a0 = eye.theta + self.bearing(0);
+        let mut d = DVec2::new(a0.cos(), a0.sin());
+        let (s, c) = (-self.pixel_angle()).sin_cos();
+        for _ in 0..self.pixels {
+            // Walls are behind everything in the arena: a ray that hits no disc sees a wall.
+            let mut best = f64::INFINITY;
+            let mut colour = Colour::Wall;
+            for disc in discs {
+                if let Some(t) = ray_disc(o, d, disc.centre, disc.radius)
+                    && t < best
+                {
+                    best = t;
+                    colour = disc.colour;
+                }
+            }
+            out.push(colour);
+            d = DVec2::new(c * d.x - s * d.y, s * d.x + c * d.y);
+        }
+    }
+}
+
+/// What the scan line shows of one disc: its pixels (how many, the sum of their indices)
+/// and the first and last of them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Blob {
+    pub pixels: usize,
+    pub index_sum: usize,
+    pub first: usize,
+    pub last: usize,
+}
+
+impl Blob {
+    fn add(&mut self, k: usize) {
+        self.add_range(k, k);
+    }
+
+    /// Adds pixels `a..=b`, which lie after every pixel already added.
+    fn add_range(&mut self, a: usize, b: usize) {
+        if self.pixels == 0 {
+            self.first = a;
+        }
+        self.pixels += b - a + 1;
+        self.index_sum += (a + b) * (b - a + 1) / 2;
+        self.last = b;
+    }
+}
+
+impl Camera {
+    /// The pixels of each disc in the scan line, as [`Camera::render`] would draw them, in
+    /// time proportional to the pixels the discs cover rather than to the line: each disc
+    /// covers the pixels whose bearing is within `asin(r / d)` of its centre's (a range
+    /// found by arithmetic), and only pixels that two discs cover need a ray to decide which
+    /// is nearer. Needs a field of view of at most 180°.
+    pub fn blobs<const N: usize>(&self, eye: &Pose, discs: &[Disc; N]) -> [Blob; N] {
+        let o = eye.position();
+        let pa = self.pixel_angle();
+        let n = self.pixels as i64;
+        // Pixel index range of each disc (empty: lo > hi).
+        let ranges: [(i64, i64); N] = std::array::from_fn(|i| {
+            let v = discs[i].centre - o;
+            let dist = v.length();
+            if dist <= discs[i].radius {
+                return (0, n - 1);
+            }
+            let beta = crate::geometry::wrap_angle(v.y.atan2(v.x) - eye.theta);
+            let alpha = (discs[i].radius / dist).asin();
+            // Pixel k's bearing is fov/2 − (k + 0.5)·pa.
+            let lo = ((self.fov / 2.0 - beta - alpha) / pa - 0.5).ceil() as i64;
+            let hi = ((self.fov / 2.0 - beta + alpha) / pa - 0.5).floor() as i64;
+            (lo.max(0), hi.min(n - 1))
+        });
+        let mut out = [Blob::default(); N];
+        let (lo, hi) = ranges
+            .iter()
+            .filter(|r| r.0 <= r.1)
+            .fold((n, -1), |(a, b), r| (a.min(r.0), b.max(r.1)));
+        if lo > hi {
+            return out;
+        }
+        // Segments between range ends are covered by a fixed set of discs: one disc takes
+        // its segment whole; where several overlap, a ray per pixel decides.
+        let mut cuts: Vec<i64> =
+            ranges.iter().filter(|r| r.0 <= r.1).flat_map(|r| [r.0, r.1 + 1]).collect();
+        cuts.sort_unstable();
+        cuts.dedup();
+        let (s, c) = (-pa).sin_cos();
+        for w in cuts.windows(2) {
+            let (a, b) = (w[0], w[1] - 1);
+            let covers = |r: &(i64, i64)| r.0 <= a && b <= r.1;
+            match ranges.iter().filter(|r| covers(r)).count() {
+                0 => {}
+                1 => {
+                    let i = ranges.iter().position(covers).expect("one covers");
+                    out[i].add_range(a as usize, b as usize);
+                }
+                _ => {
+                    let a0 = eye.theta + self.bearing(a as usize);
+                    let mut d = DVec2::new(a0.cos(), a0.sin());
+                    for k in a..=b {
+                        let mut owner = None;
+                        let mut best = f64::INFINITY;
+                        for (i, r) in ranges.iter().enumerate() {
+                            if covers(r)
+                                && let Some(t) = ray_disc(o, d, discs[i].centre, discs[i].radius)
+                                && t < best
+                            {
+                                best = t;
+                                owner = Some(i);
+                            }
+                        }
+                        if let Some(i) = owner {
+                            out[i].add(k as usize);
+                        }
+                        d = DVec2::new(c * d.x - s * d.y, s * d.x + c * d.y);
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// First hit of the unit ray `o + t·d` (t > 0) on the circle around `c`.
+fn ray_disc(o: DVec2, d: DVec2, c: DVec2, r: f64) -> Option<f64> {
+    let oc = c - o;
+    let along = oc.dot(d);
+    let miss = oc.length_squared() - along * along;
+    if along <= 0.0 || miss > r * r {
+        return None;
+    }
+    let half = (r * r - miss).sqrt();
+    let t = along - half;
+    Some(if t > 0.0 { t } else { along + half })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_disc_ahead_fills_the_centre_pixels_with_the_right_width() {
+        let cam = Camera::default();
+        let eye = Pose::new(0.2, 0.5, 0.0);
+        let disc = |x: f64| Disc { centre: DVec2::new(x, 0.5), radius: 0.03, colour: Colour::Hand };
+        let mut line = Vec::new();
+        let width = |x: f64, line: &mut Vec<Colour>| {
+            cam.render(&eye, &[disc(x)], line);
+            line.iter().filter(|&&c| c == Colour::Hand).count()
+        };
+        let (near, far) = (width(0.35, &mut line), width(0.8, &mut line));
+        // Angular width 2·asin(r/d): 23.1° near (≈ 77 px), 5.7° far (≈ 19 px).
+        assert!((75..=79).contains(&near), "{near}");
+        assert!((18..=20).contains(&far), "{far}");
+        cam.render(&eye, &[disc(0.8)], &mut line);
+        assert_eq!(line[cam.pixels / 2], Colour::Hand);
+        assert_eq!(line[0], Colour::Wall);
+    }
+
+    #[test]
+    fn blobs_count_the_pixels_render_draws() {
+        use rand::{RngExt, SeedableRng};
+        let cam = Camera::default();
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(12);
+        let colours = [Colour::Hand, Colour::Cylinder, Colour::Goal];
+        let mut line = Vec::new();
+        let mut seen = 0;
+        for _ in 0..3000 {
+            let mut p = || DVec2::new(rng.random_range(0.05..0.95), rng.random_range(0.05..0.95));
+            let (a, b, c) = (p(), p(), p());
+            let eye = Pose::new(
+                rng.random_range(0.05..0.95),
+                rng.random_range(0.05..0.95),
+                rng.random_range(-3.2..3.2),
+            );
+            let discs = [
+                Disc { centre: a, radius: 0.0275, colour: colours[0] },
+                Disc { centre: b, radius: 0.015, colour: colours[1] },
+                Disc { centre: c, radius: 0.015, colour: colours[2] },
+            ];
+            if discs.iter().any(|d| d.centre.distance(eye.position()) <= d.radius) {
+                continue;
+            }
+            cam.render(&eye, &discs, &mut line);
+            let blobs = cam.blobs(&eye, &discs);
+            for (i, colour) in colours.iter().enumerate() {
+                let ks: Vec<usize> = (0..line.len()).filter(|&k| line[k] == *colour).collect();
+                let b = blobs[i];
+                assert_eq!(b.pixels, ks.len(), "disc {i} eye {eye:?} {discs:?}");
+                assert_eq!(b.index_sum, ks.iter().sum::<usize>());
+                if let (Some(f), Some(l)) = (ks.first(), ks.last()) {
+                    assert_eq!((b.first, b.last), (*f, *l));
+                    seen += 1;
+                }
+            }
+        }
+        assert!(seen > 1000, "{seen} discs in view");
+    }
+
+    #[test]
+    fn nearer_objects_occlude_and_objects_behind_are_unseen() {
+        let cam = Camera::default();
+        let eye = Pose::new(0.5, 0.5, std::f64::consts::FRAC_PI_2);
+        let near = Disc { centre: DVec2::new(0.5, 0.6), radius: 0.02, colour: Colour::Cylinder };
+        let far = Disc { centre: DVec2::new(0.5, 0.8), radius: 0.02, colour: Colour::Goal };
+        let behind = Disc { centre: DVec2::new(0.5, 0.3), radius: 0.05, colour: Colour::Hand };
+        let mut line = Vec::new();
+        cam.render(&eye, &[far, behind, near], &mut line);
+        assert_eq!(line[cam.pixels / 2], Colour::Cylinder);
+        assert!(!line.contains(&Colour::Hand));
+        // The far post peeks out on neither side of the nearer, wider-looking cylinder.
+        assert!(!line.contains(&Colour::Goal));
+    }
+}
