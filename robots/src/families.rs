@@ -5,5 +5,8 @@ use crate::khepera::family::{ControlFamily, MemoryFamily};
 use crate::lifecycle::Registry;
 
 pub fn registry() -> Registry {
-    Registry::new().with::<ControlFamily>().with::<MemoryFamily>()
+    Registry::new()
+        .with::<ControlFamily>()
+        .with::<MemoryFamily>()
+        .with::<crate::sbot::family::SbotFamily>()
 }

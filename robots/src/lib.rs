@@ -23,3 +23,4 @@ pub mod khepera;
 pub mod lifecycle;
 pub mod output;
 pub mod regress;
+pub mod sbot;

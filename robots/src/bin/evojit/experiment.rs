@@ -51,8 +51,8 @@ pub struct ResumeArgs {
 pub struct ViewArgs {
     pub dir: PathBuf,
     /// Replay the snapshot saved at this point (Khepera: simulated minute; default: the
-    /// final model).
-    #[arg(long, value_parser = crate::parse_positive)]
+    /// final model; s-bot: `-g N`, the elite of generation N or the next logged one).
+    #[arg(long, short = 'g', value_parser = crate::parse_non_negative)]
     pub at: Option<f64>,
     #[arg(long)]
     pub json: bool,
