@@ -42,6 +42,11 @@ pub enum FitnessFunction {
     Minimal,
     /// Robot-to-box + robot-to-light + (box-to-light)² proximities (§4.4).
     Designed,
+    /// Ours, for §4.5: the box's progress towards the light, `(d₀ − d) / d₀` per iteration
+    /// (d₀ its distance at the start). Still only the box's proximity to the goal, but
+    /// relative to where the evaluation put it, so the random start distance of the levels
+    /// does not drown the differences between controllers.
+    Progress,
 }
 
 /// One leg of the remote-controlled robot's scripted drive: `iterations` steps with wheel

@@ -104,7 +104,7 @@ impl SbotRun {
         if self.cfg.levelled() {
             r["level"] = json!(self.level);
         }
-        if g % self.cfg.dump_elite_genome_frequency == 0 {
+        if g.is_multiple_of(self.cfg.dump_elite_genome_frequency) {
             r["elite_genome"] = json!(rep.best_genome);
         }
         if let Some(p) = pop {
@@ -126,7 +126,8 @@ impl Experiment for SbotRun {
 
     fn advance(&mut self) -> anyhow::Result<Json> {
         let g = self.generations_done();
-        let pop = (g % self.cfg.dump_pop_genome_frequency == 0)
+        let pop = g
+            .is_multiple_of(self.cfg.dump_pop_genome_frequency)
             .then(|| self.ga.population().genomes.clone());
         let ev = SbotEvaluator {
             cfg: &self.cfg,

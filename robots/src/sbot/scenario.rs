@@ -164,6 +164,8 @@ pub struct Score {
     pub fitness: f64,
     box_start: Option<Pose>,
     box_prev: Option<f64>,
+    /// The box's distance to the light at the start (for the `progress` fitness).
+    box_light_start: f64,
     collisions_start: u64,
     path: f64,
     last: DVec2,
@@ -180,6 +182,7 @@ impl Score {
             fitness: 0.0,
             box_start: b,
             box_prev: b.map(|p| p.theta),
+            box_light_start: b.map_or(1.0, |p| p.position().distance(light(w))).max(1e-3),
             collisions_start: w.collisions(ROBOT0),
             path: 0.0,
             last: w.robot_pose(ROBOT0).position(),
@@ -213,6 +216,9 @@ impl Score {
                 let bl = proximity(cfg, b.distance(light(w)));
                 match cfg.fitness_function {
                     FitnessFunction::Minimal => bl,
+                    FitnessFunction::Progress => {
+                        (self.box_light_start - b.distance(light(w))) / self.box_light_start
+                    }
                     FitnessFunction::Designed => {
                         proximity(cfg, p.distance(b))
                             + proximity(cfg, p.distance(light(w)))

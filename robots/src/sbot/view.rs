@@ -85,6 +85,17 @@ pub fn view(cfg: &SbotExpConfig, dir: &Path, at: Option<f64>) -> error::Result<V
     Ok(ViewResult { generation, level, fitness: r.fitness, success: r.success, picture, animation })
 }
 
+/// (x, y, heading) of an object at a keyframe.
+type Keyframe = (f64, f64, f64);
+
+/// Makes successive headings continuous (no jump at ±π), so the replay turns the short way.
+fn unwrap_angles(track: &mut [Keyframe]) {
+    for i in 1..track.len() {
+        let d = evojit_sim::wrap_angle(track[i].2 - track[i - 1].2);
+        track[i].2 = track[i - 1].2 + d;
+    }
+}
+
 const ROBOT_COLOURS: [&str; 3] = ["#1f4fd0", "#c03030", "#7a2fb0"];
 
 /// The arena, the paths, and the final (static) or moving (animated) objects.
@@ -135,7 +146,7 @@ pub fn svg(cfg: &SbotExpConfig, frames: &[Frame], title: &str, animated: bool) -
             .map(|(i, p)| format!("{}{:.1},{:.1}", if i == 0 { "M" } else { " L" }, x(p.0), y(p.1)))
             .collect()
     };
-    let mut objects: Vec<(String, Vec<(f64, f64, f64)>, &str)> = Vec::new();
+    let mut objects: Vec<(String, Vec<Keyframe>)> = Vec::new();
     let robots = frames.first().map_or(0, |f| f.robots.len());
     let r = s.robot_radius * scale;
     for k in 0..robots {
@@ -152,7 +163,6 @@ pub fn svg(cfg: &SbotExpConfig, frames: &[Frame], title: &str, animated: bool) -
         objects.push((
             shape,
             keys.iter().map(|f| (f.robots[k].x, f.robots[k].y, f.robots[k].theta)).collect(),
-            c,
         ));
     }
     let boxes = frames.first().map_or(0, |f| f.boxes.len());
@@ -172,20 +182,16 @@ pub fn svg(cfg: &SbotExpConfig, frames: &[Frame], title: &str, animated: bool) -
         objects.push((
             shape,
             keys.iter().map(|f| (f.boxes[k].x, f.boxes[k].y, f.boxes[k].theta)).collect(),
-            "green",
         ));
     }
     let lights = frames.first().map_or(0, |f| f.lights.len());
     for k in 0..lights {
         let shape =
             "<circle r=\"7\" fill=\"#ffd700\" stroke=\"#a08000\" stroke-width=\"2\"/>".to_string();
-        objects.push((
-            shape,
-            keys.iter().map(|f| (f.lights[k][0], f.lights[k][1], 0.0)).collect(),
-            "gold",
-        ));
+        objects.push((shape, keys.iter().map(|f| (f.lights[k][0], f.lights[k][1], 0.0)).collect()));
     }
-    for (shape, track, _) in &objects {
+    for (shape, track) in &mut objects {
+        unwrap_angles(track);
         let Some(last) = track.last() else { continue };
         // SVG's y axis points down: angles turn the other way.
         let deg = |t: f64| -t.to_degrees();
