@@ -10,7 +10,7 @@ use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
 use cranelift_codegen::ir::types::{self, Type};
 use cranelift_codegen::ir::{
     AbiParam, BlockArg, ConstantData, Endianness, Function, InstBuilder, MemFlagsData, Signature,
-    Value as V,
+    StackSlot, StackSlotData, StackSlotKind, Value as V,
 };
 use cranelift_codegen::isa::CallConv;
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
@@ -36,8 +36,23 @@ fn mem() -> MemFlagsData {
     MemFlagsData::new().with_notrap()
 }
 
+/// Above this many source values (inputs plus neurons) a group's sanitised inputs and firing
+/// rates are kept in a stack slot and loaded at each use instead of held in registers: with
+/// 16 vector registers, holding them all spills anyway, and the allocator's spills are worse
+/// than one L1 load per weight.
+pub const SPILL_ABOVE: usize = 12;
+
+/// A source value of the weighted sums: in a register, or at a byte offset in the slot.
+#[derive(Clone, Copy)]
+enum Op {
+    Reg(V),
+    Slot(i32),
+}
+
 struct Gen<'a, 'b> {
     b: &'a mut FunctionBuilder<'b>,
+    /// Scratch for the spilled source values (see [`SPILL_ABOVE`]).
+    slot: Option<StackSlot>,
 }
 
 impl Gen<'_, '_> {
@@ -104,58 +119,72 @@ impl Gen<'_, '_> {
         self.add_k(t, 0.5)
     }
 
-    /// `net` of every neuron of `target`: `s = w·v`, then `s = w·v + s`, block by block.
+    /// Keeps `v` as source value number `k` of the group: spilled when the group spills.
+    fn keep(&mut self, v: V, k: usize) -> Op {
+        match self.slot {
+            Some(slot) => {
+                let off = VBYTES * k as i32;
+                self.b.ins().stack_store(types::I64, v, slot, off);
+                Op::Slot(off)
+            }
+            None => Op::Reg(v),
+        }
+    }
+
+    fn get(&mut self, op: Op) -> V {
+        match (op, self.slot) {
+            (Op::Reg(v), _) => v,
+            (Op::Slot(off), Some(slot)) => self.b.ins().stack_load(types::I64, F4, slot, off),
+            (Op::Slot(_), None) => unreachable!("slot operands only exist with a slot"),
+        }
+    }
+
+    /// `net` of neuron `i` of `target`: `s = w·v`, then `s = w·v + s`, block by block.
     fn fold(
         &mut self,
         p: &NetParams,
         target: Layer,
-        x: &[V],
-        z_hidden: &[V],
-        z_output: &[V],
-    ) -> Vec<V> {
+        i: usize,
+        x: &[Op],
+        z_hidden: &[Op],
+        z_output: &[Op],
+    ) -> V {
         let spec = &p.spec;
-        let blocks: Vec<(Source, &Vec<f32>)> = spec
-            .blocks()
-            .iter()
-            .zip(&p.weights)
-            .filter(|(b, _)| b.target == target)
-            .map(|(b, w)| (b.source, w))
-            .collect();
-        (0..spec.layer_size(target))
-            .map(|i| {
-                let mut s: Option<V> = None;
-                for &(source, w) in &blocks {
-                    let v = match source {
-                        Source::Input => x,
-                        Source::Hidden => z_hidden,
-                        Source::Output => z_output,
-                    };
-                    for (j, &vj) in v.iter().enumerate() {
-                        let t = self.mul_k(vj, w[i * v.len() + j]);
-                        s = Some(match s {
-                            None => t,
-                            Some(s) => self.b.ins().fadd(t, s),
-                        });
-                    }
-                }
-                s.expect("every layer with neurons has a non-empty source block")
-            })
-            .collect()
+        let mut s: Option<V> = None;
+        for (b, w) in spec.blocks().iter().zip(&p.weights).filter(|(b, _)| b.target == target) {
+            let v = match b.source {
+                Source::Input => x,
+                Source::Hidden => z_hidden,
+                Source::Output => z_output,
+            };
+            for (j, &op) in v.iter().enumerate() {
+                let vj = self.get(op);
+                let t = self.mul_k(vj, w[i * v.len() + j]);
+                s = Some(match s {
+                    None => t,
+                    Some(s) => self.b.ins().fadd(t, s),
+                });
+            }
+        }
+        s.expect("every layer with neurons has a non-empty source block")
     }
 
     /// One group of four trials at byte offsets `(st, inp, out)` from the block pointers.
+    /// Each neuron's sum and update are emitted together (its state loaded when needed), so
+    /// only the source values live across the sums; the values computed are the same.
     fn group(&mut self, p: &NetParams, ptr: [V; 3], off: [i32; 3]) {
         let spec = &p.spec;
-        let (nh, n) = (spec.num_net_hidden, spec.num_neurons());
-        let x: Vec<V> = (0..spec.num_inputs)
+        let (ni, nh, n) = (spec.num_inputs, spec.num_net_hidden, spec.num_neurons());
+        let x: Vec<Op> = (0..ni)
             .map(|k| {
                 let v = self.b.ins().load(F4, mem(), ptr[1], off[1] + VBYTES * k as i32);
-                self.sanitize(v)
+                let v = self.sanitize(v);
+                self.keep(v, k)
             })
             .collect();
-        let y: Vec<V> = (0..n)
-            .map(|k| self.b.ins().load(F4, mem(), ptr[0], off[0] + VBYTES * k as i32))
-            .collect();
+        let load_y = |g: &mut Self, k: usize| -> V {
+            g.b.ins().load(F4, mem(), ptr[0], off[0] + VBYTES * k as i32)
+        };
         let store_y = |g: &mut Self, k: usize, v: V| {
             g.b.ins().store(mem(), v, ptr[0], off[0] + VBYTES * k as i32);
         };
@@ -163,19 +192,23 @@ impl Gen<'_, '_> {
             g.b.ins().store(mem(), v, ptr[2], off[2] + VBYTES * o as i32);
         };
         if spec.robot_controller_type.is_ctrnn() {
-            let z: Vec<V> = (0..n)
+            // Every firing rate from the current states first: all sums read these.
+            let z: Vec<Op> = (0..n)
                 .map(|k| {
-                    let a = self.add_k(y[k], p.bias[k]);
+                    let y = load_y(self, k);
+                    let a = self.add_k(y, p.bias[k]);
                     let a = self.mul_k(a, p.gain[k]);
-                    self.sigmoid(a)
+                    let zk = self.sigmoid(a);
+                    self.keep(zk, ni + k)
                 })
                 .collect();
-            let mut net = self.fold(p, Layer::Hidden, &x, &z[..nh], &z[nh..]);
-            net.extend(self.fold(p, Layer::Output, &x, &z[..nh], &z[nh..]));
             for k in 0..n {
-                let d = self.b.ins().fsub(net[k], y[k]);
+                let (layer, i) = if k < nh { (Layer::Hidden, k) } else { (Layer::Output, k - nh) };
+                let net = self.fold(p, layer, i, &x, &z[..nh], &z[nh..]);
+                let y = load_y(self, k);
+                let d = self.b.ins().fsub(net, y);
                 let d = self.mul_k(d, p.rate[k]);
-                let yk = self.b.ins().fadd(y[k], d);
+                let yk = self.b.ins().fadd(y, d);
                 store_y(self, k, yk);
                 if k >= nh {
                     let a = self.add_k(yk, p.bias[k]);
@@ -185,18 +218,17 @@ impl Gen<'_, '_> {
                 }
             }
         } else {
-            let net_h = self.fold(p, Layer::Hidden, &x, &[], &[]);
-            let z_h: Vec<V> = net_h
-                .iter()
-                .enumerate()
-                .map(|(k, &yk)| {
+            let z_h: Vec<Op> = (0..nh)
+                .map(|k| {
+                    let yk = self.fold(p, Layer::Hidden, k, &x, &[], &[]);
                     store_y(self, k, yk);
                     let a = self.add_k(yk, p.bias[k]);
-                    self.sigmoid(a)
+                    let zk = self.sigmoid(a);
+                    self.keep(zk, ni + k)
                 })
                 .collect();
-            let net_o = self.fold(p, Layer::Output, &x, &z_h, &[]);
-            for (o, &yk) in net_o.iter().enumerate() {
+            for o in 0..spec.num_outputs {
+                let yk = self.fold(p, Layer::Output, o, &x, &z_h, &[]);
                 store_y(self, nh + o, yk);
                 let a = self.add_k(yk, p.bias[nh + o]);
                 let out = self.sigmoid(a);
@@ -235,7 +267,12 @@ pub fn build(
     let bp = b.block_params(body).to_vec();
     let ptr = [bp[0], bp[1], bp[2]];
     let sizes = [spec.num_neurons(), spec.num_inputs, spec.num_outputs];
-    let mut g = Gen { b: &mut b };
+    let sources = spec.num_inputs + spec.num_neurons();
+    let slot = (sources > SPILL_ABOVE).then(|| {
+        let size = (VBYTES as usize * sources) as u32;
+        b.create_sized_stack_slot(StackSlotData::new(StackSlotKind::ExplicitSlot, size, 4))
+    });
+    let mut g = Gen { b: &mut b, slot };
     for i in 0..interleave {
         let off = sizes.map(|s| VBYTES * (i * s) as i32);
         g.group(p, ptr, off);
