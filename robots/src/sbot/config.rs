@@ -142,20 +142,24 @@ mod defaults {
     pub fn iteration_seconds() -> f64 {
         0.1
     }
+    // Table 1's values, from the GA's own defaults.
+    fn tuci() -> evojit_engine::ga::GaParams {
+        evojit_engine::ga::GaParams::tuci(2, 1)
+    }
     pub fn prop_sel_out() -> f64 {
-        0.2
+        tuci().prop_sel_out
     }
     pub fn num_elite() -> usize {
-        3
+        tuci().num_elite
     }
     pub fn prob_crossover() -> f64 {
-        0.3
+        tuci().prob_crossover
     }
     pub fn prob_mutation() -> f64 {
-        0.15
+        tuci().prob_mutation
     }
     pub fn mutation_sigma() -> f64 {
-        0.1
+        tuci().mutation_sigma
     }
     pub fn fresh_trials() -> u32 {
         200
