@@ -13,4 +13,5 @@ pub fn registry() -> Registry {
         .with::<crate::boxpush::real_family::HoapFamily>()
         .with::<crate::subsumption::family::SubsumptionFamily>()
         .with::<crate::subsumption::family::DirectFamily>()
+        .with::<crate::sbot::family::SbotFamily>()
 }

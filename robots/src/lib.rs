@@ -9,7 +9,10 @@
 //! * [`lifecycle`]: run, checkpoint, resume, view, plot and batch for every experiment
 //!   family, dispatched on the experiment file's `experiment` key.
 //! * [`khepera`]: Nordin & Banzhaf's two Khepera experiments, as two such families;
-//!   [`families`]: the registry of the shipped families.
+//!   [`boxpush`]: Kamio & Iba's GP + RL box pushing (the GP stage, AIBO, HOAP-1);
+//!   [`subsumption`]: Liu & Iba's eye-hand evolutionary subsumption and its direct-GP
+//!   baseline; [`sbot`]: Van Lierde's s-bot experiments (CTRNN / perceptron controllers
+//!   evolved by Tuci's GA); [`families`]: the registry of the shipped families.
 //! * [`regress`]: symbolic-regression runs into a results folder (the driver itself is
 //!   `evojit_engine::regress`).
 //! * [`backend`]: the one place where a configured backend name becomes an evaluator.
@@ -24,4 +27,5 @@ pub mod khepera;
 pub mod lifecycle;
 pub mod output;
 pub mod regress;
+pub mod sbot;
 pub mod subsumption;
