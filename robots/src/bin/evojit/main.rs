@@ -31,8 +31,8 @@ use evojit_robots::error::{self, Error};
                   and writes its results folder and a picture of the fit.\n\n\
                   Symbolic regression: `evojit list`, `evojit regress --problem NAME` or\n\
                   `--data FILE.csv --target COLUMN`, `evojit eval MODEL DATA`.\n\
-                  Experiments: `evojit run robots/experiments/khepera-memory.toml` (or\n\
-                  khepera-direct.toml), then `resume`, `view`, `plot` on its results folder;\n\
+                  Experiments: `evojit run robots/experiments/sbot-light.toml` (every file of\n\
+                  robots/experiments/), then `resume`, `view`, `plot` on its results folder;\n\
                   `evojit batch FILE --seeds 1..10` for the table over seeds."
 )]
 struct Cli {

@@ -237,7 +237,8 @@ pub fn demo(interrupt: &Arc<AtomicBool>, out: &mut Out) -> error::Result<()> {
     out.line(&format!("picture: {}", run.picture.display()))?;
     out.line(
         "next: `evojit --help`; `evojit list` and `evojit regress --problem NAME`; \
-         the robot experiments: `evojit run robots/experiments/khepera-memory.toml`",
+         a robot experiment: `evojit run robots/experiments/sbot-light.toml` \
+         (the others: robots/experiments/)",
     )?;
     if r.stop == Stop::Interrupted {
         return Err(Error::Interrupted);
