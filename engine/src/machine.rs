@@ -36,6 +36,17 @@ impl Kind {
     pub const fn is_float(self) -> bool {
         matches!(self, Kind::F32)
     }
+    /// Whether a machine of this kind may have `op`.
+    pub const fn allows(self, op: Op) -> bool {
+        match self {
+            Kind::I32 => !op.is_float_only(),
+            Kind::F32 => !op.is_integer_only(),
+        }
+    }
+    /// Every operation a machine of this kind may have, in [`Op::ALL`]'s order.
+    pub fn ops(self) -> Vec<Op> {
+        Op::ALL.into_iter().filter(|&op| self.allows(op)).collect()
+    }
     pub const fn name(self) -> &'static str {
         match self {
             Kind::I32 => "i32",
@@ -137,11 +148,7 @@ impl MachineSpec {
             return Err(MachineError::NoOps);
         }
         for (k, op) in self.ops.iter().enumerate() {
-            let allowed = match self.kind {
-                Kind::I32 => !op.is_float_only(),
-                Kind::F32 => !op.is_integer_only(),
-            };
-            if !allowed {
+            if !self.kind.allows(*op) {
                 return Err(MachineError::OpNotAllowed(op.name(), self.kind.name()));
             }
             if self.ops[..k].contains(op) {

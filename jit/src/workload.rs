@@ -7,7 +7,7 @@
 use std::time::{Duration, Instant};
 
 use evojit_engine::cases::Cases;
-use evojit_engine::isa::{Instr, Op, Operand};
+use evojit_engine::isa::{Instr, Operand};
 use evojit_engine::machine::{Kind, MachineSpec};
 use evojit_engine::tree::create;
 use evojit_engine::tree::genome::{Limits, Tree};
@@ -100,7 +100,7 @@ pub fn expression_trees(
     cases: usize,
     seed: u64,
 ) -> (PrimitiveSet, Vec<Tree>, Cases<f32>) {
-    let ops: Vec<Op> = Op::ALL.into_iter().filter(|o| !o.is_integer_only()).collect();
+    let ops = Kind::F32.ops();
     let set =
         PrimitiveSet::expression(&ops, vec!["x0".into(), "x1".into()], vec![0.5, 1.0, 2.0, -3.0]);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);

@@ -5,7 +5,7 @@
 
 use evojit_engine::cases::Cases;
 use evojit_engine::fitness::{FitnessSpec, Metric, Score, TargetStats};
-use evojit_engine::isa::Op;
+use evojit_engine::machine::Kind;
 use evojit_engine::tree::control::{self, World};
 use evojit_engine::tree::create;
 use evojit_engine::tree::expr::{Postfix, TreeEvaluator, TreeInterpreter};
@@ -36,19 +36,7 @@ const EDGE: [f32; 14] = [
 ];
 
 fn expr_set(n_vars: usize) -> PrimitiveSet {
-    let ops = [
-        Op::Add,
-        Op::Sub,
-        Op::Mul,
-        Op::Div,
-        Op::Sin,
-        Op::Cos,
-        Op::Exp,
-        Op::Log,
-        Op::Sqrt,
-        Op::Abs,
-        Op::Aq,
-    ];
+    let ops = Kind::F32.ops();
     let vars = (0..n_vars).map(|k| format!("x{k}")).collect();
     // Finite edge constants (set constants must be finite).
     let consts = EDGE.iter().copied().filter(|c| c.is_finite()).collect();

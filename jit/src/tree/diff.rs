@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 
 use evojit_engine::cases::Cases;
 use evojit_engine::fitness::{Score, TargetStats};
-use evojit_engine::isa::Op;
+use evojit_engine::machine::Kind;
 use evojit_engine::tree::control::{self as reference, World};
 use evojit_engine::tree::expr::{Postfix, TreeEvaluator, TreeInterpreter};
 use evojit_engine::tree::genome::{Limits, Node, Tree};
@@ -120,19 +120,7 @@ pub fn check_expr_bytes(mut data: &[u8]) -> Result<(), String> {
         })
         .chain([0.0, -0.0, 1.0])
         .collect();
-    let ops = [
-        Op::Add,
-        Op::Sub,
-        Op::Mul,
-        Op::Div,
-        Op::Sin,
-        Op::Cos,
-        Op::Exp,
-        Op::Log,
-        Op::Sqrt,
-        Op::Abs,
-        Op::Aq,
-    ];
+    let ops = Kind::F32.ops();
     let set =
         PrimitiveSet::expression(&ops, (0..vars).map(|k| format!("x{k}")).collect(), constants);
     let inputs: Vec<Vec<f32>> = (0..vars).map(|_| (0..n).map(|_| f32_from(d)).collect()).collect();
