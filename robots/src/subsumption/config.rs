@@ -3,6 +3,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use evojit_engine::tree::PrimitiveSet;
+
+use super::level2::{self, Aggregate};
+use super::trial::Rules;
 use crate::lifecycle::Schedule;
 
 /// `experiment` key of evolutionary subsumption.
@@ -80,6 +84,14 @@ pub struct Level2Section {
     pub ramp: usize,
     /// The eye may act this many times the hand's step limit (plus one full scan).
     pub eye_steps: usize,
+    /// The hand's step limit in multiples of its straight-line distance, as path length
+    /// (§3.4.1: "2 times the linear distance"; the unit is unstated).
+    pub step_limit: f64,
+    /// Level 0 sees the gripper (the hand's front half) in a colour of its own; level 2
+    /// gets `IFL_ho` / `IFR_ho`, the direct baseline the readings `W_grip`, `D_grip`.
+    pub heading: bool,
+    /// Fitness over the maps: "max" (§3.4.1) or "mean".
+    pub fitness: String,
 }
 
 impl Default for Level2Section {
@@ -96,6 +108,9 @@ impl Default for Level2Section {
             max_cases: 10,
             ramp: 15,
             eye_steps: 3,
+            step_limit: 2.0,
+            heading: false,
+            fitness: "max".into(),
         }
     }
 }
@@ -179,8 +194,37 @@ impl SubsumptionConfig {
         range("level2.max_cases", l2.max_cases, 1, 1000)?;
         range("level2.ramp", l2.ramp, 0, 10_000)?;
         range("level2.eye_steps", l2.eye_steps, 0, 100)?;
+        if !(l2.step_limit.is_finite() && (1.0..=20.0).contains(&l2.step_limit)) {
+            return Err(format!("level2.step_limit = {}: must be in 1..=20", l2.step_limit));
+        }
+        if l2.fitness != "max" && l2.fitness != "mean" {
+            return Err(format!(
+                "level2.fitness = \"{}\": must be \"max\" or \"mean\"",
+                l2.fitness
+            ));
+        }
         range("test.maps", self.test.maps, 1, 100_000)?;
         Ok(())
+    }
+
+    /// The trial rules of level 2 (and of the direct baseline).
+    pub fn rules(&self) -> Rules {
+        let l2 = &self.level2;
+        Rules { eye_factor: l2.eye_steps, limit: l2.step_limit, heading: l2.heading }
+    }
+
+    /// How a program's distances over the maps make its fitness.
+    pub fn aggregate(&self) -> Aggregate {
+        if self.level2.fitness == "mean" { Aggregate::Mean } else { Aggregate::Max }
+    }
+
+    /// The primitive set of the evolved program (level 2, or the direct baseline's).
+    pub fn level2_set(&self) -> PrimitiveSet {
+        if self.is_direct() {
+            level2::direct_set(self.level2.heading)
+        } else {
+            level2::subsumption_set(self.level2.heading)
+        }
     }
 
     /// Fitness cases of level-2 generation `g` (0-based): 1 at the start, rising evenly to
@@ -223,5 +267,11 @@ mod tests {
         let mut c = config();
         c.run.backend = "gpu".into();
         assert!(c.validate().unwrap_err().starts_with("run.backend"));
+        let mut c = config();
+        c.level2.fitness = "median".into();
+        assert!(c.validate().unwrap_err().starts_with("level2.fitness"));
+        let mut c = config();
+        c.level2.step_limit = 0.5;
+        assert!(c.validate().unwrap_err().starts_with("level2.step_limit"));
     }
 }

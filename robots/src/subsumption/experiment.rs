@@ -134,7 +134,7 @@ impl SubsumptionRun {
     }
 
     pub fn set(&self) -> PrimitiveSet {
-        if self.cfg.is_direct() { level2::direct_set() } else { level2::subsumption_set() }
+        self.cfg.level2_set()
     }
 
     fn levels(&self) -> Levels<'_> {
@@ -175,10 +175,11 @@ impl SubsumptionRun {
         let cases = self.cfg.cases_at(g);
         let maps: Vec<Map> = (0..cases).map(|_| Map::random(&mut self.maps)).collect();
         let set = self.set();
-        let eye = self.cfg.level2.eye_steps;
+        let rules = self.cfg.rules();
         let taken = self.level2.take();
         let levels = self.levels();
-        let objective = PlanObjective { levels, maps: &maps, eye_factor: eye };
+        let aggregate = self.cfg.aggregate();
+        let objective = PlanObjective { levels, maps: &maps, rules, aggregate };
         let evo = match taken {
             None => TreeEvolution::new(
                 level2::params(&self.cfg.level2),
@@ -194,7 +195,7 @@ impl SubsumptionRun {
             }
         };
         let (best, fitness) = evo.best();
-        let success = level2::success_rate(best, &set, levels, &self.test_maps, eye);
+        let success = level2::success_rate(best, &set, levels, &self.test_maps, rules);
         let size = best.len();
         self.level2 = Some(evo);
         Ok(Record {
@@ -278,7 +279,7 @@ impl Experiment for SubsumptionRun {
             &evo.set,
             self.levels(),
             self.test_maps[0],
-            self.cfg.level2.eye_steps,
+            self.cfg.rules(),
             &dir.join("trajectory.svg"),
         )?);
         let level2: Vec<&Record> = self.history.iter().filter(|r| r.level == 2).collect();

@@ -57,7 +57,7 @@ fn view(config: &SubsumptionConfig, dir: &Path, at: Option<f64>) -> error::Resul
     let bad = |what: &str| Error::user(format!("{}: {what}", path.display()));
     let tree: Tree = serde_json::from_value(model["program"].clone())
         .map_err(|e| bad(&format!("program: {e}")))?;
-    let set = if config.is_direct() { level2::direct_set() } else { level2::subsumption_set() };
+    let set = config.level2_set();
     tree.check(&set).map_err(|e| bad(&format!("program: {e}")))?;
     let assessor = if config.is_direct() {
         None
@@ -77,8 +77,8 @@ fn view(config: &SubsumptionConfig, dir: &Path, at: Option<f64>) -> error::Resul
     }
     let k = k as usize;
     let picture = dir.join(format!("view-map{k}.svg"));
-    plot::trajectory(&tree, &set, levels, maps[k], config.level2.eye_steps, &picture)?;
-    let o = level2::run(&tree, &set, levels, maps[k], config.level2.eye_steps, false);
+    plot::trajectory(&tree, &set, levels, maps[k], config.rules(), &picture)?;
+    let o = level2::run(&tree, &set, levels, maps[k], config.rules(), false);
     let lines = vec![
         format!(
             "test map {k}: {}, hand-cylinder distance at the end {:.1} cm",

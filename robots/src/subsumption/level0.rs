@@ -3,6 +3,10 @@
 //! positive to the right) of the hand and of the object, and whether each is in view (`B`).
 //! The object is the cylinder until the hand holds it, then the goal (level 3 says which).
 //!
+//! The hand's front half (its gripper turret) has a colour of its own: level 0 also reports
+//! that part's width and offset (`W_grip`, `D_grip`, within the hand's), from which
+//! [`Percept::facing`] tells which way the hand faces relative to the eye.
+//!
 //! An object that touches the left or right edge of the image is cut off by it, so its width
 //! says nothing about its distance: level 0 reports it as not in view (B false, W and D 0),
 //! and the eye has to turn to see it whole.
@@ -18,30 +22,62 @@ pub struct Percept {
     pub d_obj: f32,
     pub b_hand: bool,
     pub b_obj: bool,
+    /// Pixels of the hand's front half (part of `w_hand`) and their centre's offset.
+    pub w_grip: f32,
+    pub d_grip: f32,
 }
 
 impl Percept {
     /// Processes a scan line, looking for the hand and for `object`.
     pub fn of(line: &[Colour], object: Colour) -> Percept {
-        let (w_hand, d_hand) = blob(line, Colour::Hand);
-        let (w_obj, d_obj) = blob(line, object);
-        Percept { w_hand, d_hand, w_obj, d_obj, b_hand: w_hand > 0.0, b_obj: w_obj > 0.0 }
+        let hand = [Colour::Hand, Colour::Gripper];
+        let (w_hand, d_hand) = blob(line, |c| hand.contains(&c));
+        let (w_grip, d_grip) =
+            if w_hand > 0.0 { blob(line, |c| c == Colour::Gripper) } else { (0.0, 0.0) };
+        let (w_obj, d_obj) = blob(line, |c| c == object);
+        Percept {
+            w_hand,
+            d_hand,
+            w_obj,
+            d_obj,
+            b_hand: w_hand > 0.0,
+            b_obj: w_obj > 0.0,
+            w_grip,
+            d_grip,
+        }
     }
 
     /// The same from the pixel counts of the hand, the cylinder and the goal post
     /// ([`evojit_sim::eyehand::EyeHand::blobs`]) in a line of `pixels`: what the trials use,
     /// since it needs no drawing.
     pub fn of_blobs(blobs: &[Blob; 3], object: Colour, pixels: usize) -> Percept {
+        let offset = |n: usize, sum: usize| {
+            let centre = sum as f32 / n as f32 + 0.5;
+            (n as f32, centre - pixels as f32 / 2.0)
+        };
         let pick = |b: &Blob| {
             if b.pixels == 0 || b.first == 0 || b.last + 1 == pixels {
                 return (0.0, 0.0);
             }
-            let centre = b.index_sum as f32 / b.pixels as f32 + 0.5;
-            (b.pixels as f32, centre - pixels as f32 / 2.0)
+            offset(b.pixels, b.index_sum)
         };
         let (w_hand, d_hand) = pick(&blobs[0]);
+        let (w_grip, d_grip) = if w_hand > 0.0 && blobs[0].front_pixels > 0 {
+            offset(blobs[0].front_pixels, blobs[0].front_sum)
+        } else {
+            (0.0, 0.0)
+        };
         let (w_obj, d_obj) = pick(&blobs[if object == Colour::Goal { 2 } else { 1 }]);
-        Percept { w_hand, d_hand, w_obj, d_obj, b_hand: w_hand > 0.0, b_obj: w_obj > 0.0 }
+        Percept {
+            w_hand,
+            d_hand,
+            w_obj,
+            d_obj,
+            b_hand: w_hand > 0.0,
+            b_obj: w_obj > 0.0,
+            w_grip,
+            d_grip,
+        }
     }
 
     /// The inputs of level 1, in the order of equation (1): W_hand, D_hand, W_obj, D_obj,
@@ -58,19 +94,36 @@ impl Percept {
     }
 }
 
+impl Percept {
+    /// Which way the hand faces, relative to the direction from the hand to the eye
+    /// (radians, counter-clockwise positive; `None` when the hand is not in view). Seen
+    /// from the eye, the front half of a disc turned by ψ from facing the eye covers the
+    /// share (1 + cos ψ) / 2 of its width, on the side it turns to: ψ = ±acos(2f − 1),
+    /// positive when the front lies right of the body's centre in the image.
+    pub fn facing(&self) -> Option<f32> {
+        if !self.b_hand {
+            return None;
+        }
+        let f = (self.w_grip / self.w_hand).clamp(0.0, 1.0);
+        let psi = (2.0 * f - 1.0).acos();
+        Some(if self.w_grip > 0.0 && self.d_grip < self.d_hand { -psi } else { psi })
+    }
+}
+
 /// Names of [`Percept::inputs`].
 pub const INPUTS: [&str; 6] = ["W_hand", "D_hand", "W_obj", "D_obj", "B_hand", "B_obj"];
 
-/// Width and centre offset of the pixels of `colour` (0, 0 when none).
-fn blob(line: &[Colour], colour: Colour) -> (f32, f32) {
+/// Width and centre offset of the pixels of the colours `of` accepts (0, 0 when none, or
+/// when cut off by the image's edge).
+fn blob(line: &[Colour], of: impl Fn(Colour) -> bool) -> (f32, f32) {
     let (mut n, mut sum) = (0usize, 0usize);
     for (k, &c) in line.iter().enumerate() {
-        if c == colour {
+        if of(c) {
             n += 1;
             sum += k;
         }
     }
-    if n == 0 || line.first() == Some(&colour) || line.last() == Some(&colour) {
+    if n == 0 || line.first().is_some_and(|&c| of(c)) || line.last().is_some_and(|&c| of(c)) {
         return (0.0, 0.0);
     }
     let centre = sum as f32 / n as f32 + 0.5;

@@ -216,6 +216,7 @@ mod tests {
                     d_obj: ch.inputs[3][i],
                     b_hand: true,
                     b_obj: true,
+                    ..Percept::default()
                 };
                 let s = a.assess(&p);
                 err[0] += (s.dis_hand - ch.target[i]).abs() as f64 / 200.0;
@@ -224,7 +225,7 @@ mod tests {
             err
         };
         let evolved = error(&Assessor::new(&l.model()).unwrap());
-        let exact = error(&Assessor::new(&tests_support::exact_model()).unwrap());
+        let exact = error(&Assessor::new(&handwritten_model()).unwrap());
         assert!(exact[0] < 5.0 && exact[1] < 5.0, "hand-written model: {exact:?}");
         assert!(
             evolved[0] < 30.0 && evolved[1] < 30.0,
@@ -234,39 +235,35 @@ mod tests {
     }
 }
 
-/// A hand-written level-1 model for tests of the levels above: distance ≈ 2r / (W · pixel
-/// angle), 1050 / W_hand and 570 / W_obj cm with the default camera.
-#[cfg(test)]
-pub mod tests_support {
-    use super::*;
+/// A hand-written level-1 model, for the levels above's tests and upper bounds: distance ≈
+/// 2r / (W · pixel angle), 1050 / W_hand and 570 / W_obj cm with the default camera.
+pub fn handwritten_model() -> Level1Model {
     use evojit_engine::tree::Node;
-
-    pub fn exact_model() -> Level1Model {
-        let set = primitive_set();
-        let c = |v: f32| Node::Const(set.constants.iter().position(|&x| x == v).unwrap() as u16);
-        let f = |name: &str| match set.resolve(name).unwrap() {
-            evojit_engine::tree::primitives::HeadPrimitive::Function(k) => Node::Func(k),
-            evojit_engine::tree::primitives::HeadPrimitive::Terminal(k) => Node::Term(k),
-        };
-        // (div (add 1000 (mul 5 10)) W_hand)
-        let hand =
-            Tree::new(vec![f("div"), f("add"), c(1000.0), f("mul"), c(5.0), c(10.0), f("W_hand")]);
-        // (div (add (mul 100 5) (mul 10 (add 5 2))) W_obj)
-        let obj = Tree::new(vec![
-            f("div"),
-            f("add"),
-            f("mul"),
-            c(100.0),
-            c(5.0),
-            f("mul"),
-            c(10.0),
-            f("add"),
-            c(5.0),
-            c(2.0),
-            f("W_obj"),
-        ]);
-        hand.check(&set).unwrap();
-        obj.check(&set).unwrap();
-        Level1Model { hand, obj }
-    }
+    use evojit_engine::tree::primitives::HeadPrimitive;
+    let set = primitive_set();
+    let c = |v: f32| {
+        Node::Const(set.constants.iter().position(|&x| x == v).expect("a constant") as u16)
+    };
+    let f = |name: &str| match set.resolve(name).expect("a primitive") {
+        HeadPrimitive::Function(k) => Node::Func(k),
+        HeadPrimitive::Terminal(k) => Node::Term(k),
+    };
+    // (div (add 1000 (mul 5 10)) W_hand)
+    let hand =
+        Tree::new(vec![f("div"), f("add"), c(1000.0), f("mul"), c(5.0), c(10.0), f("W_hand")]);
+    // (div (add (mul 100 5) (mul 10 (add 5 2))) W_obj)
+    let obj = Tree::new(vec![
+        f("div"),
+        f("add"),
+        f("mul"),
+        c(100.0),
+        c(5.0),
+        f("mul"),
+        c(10.0),
+        f("add"),
+        c(5.0),
+        c(2.0),
+        f("W_obj"),
+    ]);
+    Level1Model { hand, obj }
 }

@@ -5,8 +5,13 @@
 //! set gives level 2 only eye-centred distances; a comparison of those cannot tell whether
 //! the hand got closer to the cylinder, which the fitness is about).
 //!
+//! With the heading rule ([`Rules::heading`]) level 2 also gets `IFL_ho` and `IFR_ho`:
+//! branches on whether the object lies more than half a turn left (right) of the hand's
+//! heading, as the eye assesses it from the gripper's colour and level 1's distances.
+//!
 //! Fitness (§3.4.1): the largest hand-cylinder distance (cm) over the generation's maps when
-//! the hand has run out of steps (0 once it grips). The number of maps rises from 1 to 10
+//! the hand has run out of steps (0 once it grips); [`Aggregate::Mean`] takes the mean
+//! over the maps instead (a gradient while no program reaches the cylinder on every map). The number of maps rises from 1 to 10
 //! with the generations; the maps are drawn afresh every generation. The success rate
 //! measures the whole task: the share of fresh maps in which the cylinder reaches the goal.
 
@@ -18,7 +23,7 @@ use evojit_sim::eyehand::Map;
 use rayon::prelude::*;
 
 use super::config::Level2Section;
-use super::trial::{Levels, Trial};
+use super::trial::{Levels, Rules, Trial};
 
 /// Safety cap on actions per trial (the world's step limits end trials long before).
 const MAX_ACTIONS: usize = 100_000;
@@ -36,6 +41,12 @@ fn control_functions() -> Vec<Function> {
     ]
 }
 
+/// The bearing branches of the heading rule (sensors 2 and 3).
+fn heading_functions() -> Vec<Function> {
+    let f = |name: &str| Function { name: name.into(), arity: 2, kind: FunctionKind::Branch };
+    vec![f("IFL_ho"), f("IFR_ho")]
+}
+
 fn set_with(readings: &[&str], extra: Vec<Function>) -> PrimitiveSet {
     let mut functions = control_functions();
     functions.extend(extra);
@@ -48,20 +59,40 @@ fn set_with(readings: &[&str], extra: Vec<Function>) -> PrimitiveSet {
     }
 }
 
-/// Level 2's set (evolutionary subsumption).
-pub fn subsumption_set() -> PrimitiveSet {
-    set_with(&["D_hand", "D_obj", "D_ho"], Vec::new())
+/// Level 2's set (evolutionary subsumption); `heading`: with `IFL_ho` and `IFR_ho`.
+pub fn subsumption_set(heading: bool) -> PrimitiveSet {
+    set_with(&["D_hand", "D_obj", "D_ho"], if heading { heading_functions() } else { Vec::new() })
 }
 
 /// The direct baseline's set (§3.4.2: level 0 fixed, one GP does levels 1 and 2): the same
-/// control functions plus arithmetic, over level 0's outputs.
-pub fn direct_set() -> PrimitiveSet {
+/// control functions plus arithmetic, over level 0's outputs (`heading`: also the
+/// gripper's `W_grip`, `D_grip`, from which a program would have to compute the bearing).
+pub fn direct_set(heading: bool) -> PrimitiveSet {
     let ops = [Op::Add, Op::Sub, Op::Mul, Op::Div];
     let extra = ops
         .iter()
         .map(|&op| Function { name: op.name().into(), arity: 2, kind: FunctionKind::Op(op) })
         .collect();
-    set_with(&["W_hand", "D_hand", "W_obj", "D_obj"], extra)
+    let readings = ["W_hand", "D_hand", "W_obj", "D_obj", "W_grip", "D_grip"];
+    set_with(&readings[..if heading { 6 } else { 4 }], extra)
+}
+
+/// How a program's distances on the generation's maps make its fitness.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Aggregate {
+    /// §3.4.1: the largest.
+    Max,
+    /// The mean.
+    Mean,
+}
+
+impl Aggregate {
+    fn of(self, distances: impl Iterator<Item = f64>, n: usize) -> f64 {
+        match self {
+            Aggregate::Max => distances.fold(0.0, f64::max),
+            Aggregate::Mean => distances.sum::<f64>() / n.max(1) as f64,
+        }
+    }
 }
 
 /// The GP parameters of level 2 (and of the direct baseline).
@@ -81,6 +112,25 @@ pub fn params(l2: &Level2Section) -> TreeParams {
     p
 }
 
+/// A program from its prefix text (`(PROG2 Scan MFh)` or `PROG2 Scan MFh`: parentheses
+/// are ignored, the arities give the shape), checked against `set`.
+pub fn parse(set: &PrimitiveSet, text: &str) -> anyhow::Result<Tree> {
+    use evojit_engine::tree::Node;
+    use evojit_engine::tree::primitives::HeadPrimitive;
+    let nodes = text
+        .replace(['(', ')'], " ")
+        .split_whitespace()
+        .map(|t| match set.resolve(t) {
+            Some(HeadPrimitive::Function(f)) => Ok(Node::Func(f)),
+            Some(HeadPrimitive::Terminal(k)) => Ok(Node::Term(k)),
+            None => Err(anyhow::anyhow!("{t}: not a primitive of the set")),
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let tree = Tree::new(nodes);
+    tree.check(set).map_err(|e| anyhow::anyhow!("{text}: {e}"))?;
+    Ok(tree)
+}
+
 /// How one trial ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outcome {
@@ -95,10 +145,10 @@ pub fn run(
     set: &PrimitiveSet,
     levels: Levels,
     map: Map,
-    eye_factor: usize,
+    rules: Rules,
     stop_at_grip: bool,
 ) -> Outcome {
-    let mut trial = Trial::new(map, levels, eye_factor, stop_at_grip);
+    let mut trial = Trial::new(map, levels, rules, stop_at_grip);
     // Trees come from the engine's operators on this set, so they always check.
     let _ = valued::run_trial(tree, set, &mut trial, MAX_ACTIONS);
     Outcome { distance_cm: trial.distance_cm(), delivered: trial.delivered() }
@@ -108,7 +158,8 @@ pub fn run(
 pub struct PlanObjective<'a> {
     pub levels: Levels<'a>,
     pub maps: &'a [Map],
-    pub eye_factor: usize,
+    pub rules: Rules,
+    pub aggregate: Aggregate,
 }
 
 impl TreeObjective for PlanObjective<'_> {
@@ -116,10 +167,11 @@ impl TreeObjective for PlanObjective<'_> {
         trees
             .par_iter()
             .map(|t| {
-                self.maps
+                let d = self
+                    .maps
                     .iter()
-                    .map(|&m| run(t, set, self.levels, m, self.eye_factor, true).distance_cm)
-                    .fold(0.0, f64::max)
+                    .map(|&m| run(t, set, self.levels, m, self.rules, true).distance_cm);
+                self.aggregate.of(d, self.maps.len())
             })
             .collect()
     }
@@ -131,11 +183,11 @@ pub fn success_rate(
     set: &PrimitiveSet,
     levels: Levels,
     maps: &[Map],
-    eye_factor: usize,
+    rules: Rules,
 ) -> f64 {
     let ok: usize = maps
         .par_iter()
-        .map(|&m| usize::from(run(tree, set, levels, m, eye_factor, false).delivered))
+        .map(|&m| usize::from(run(tree, set, levels, m, rules, false).delivered))
         .sum();
     ok as f64 / maps.len().max(1) as f64
 }
@@ -143,29 +195,22 @@ pub fn success_rate(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use evojit_engine::tree::Node;
     use evojit_sim::eyehand::Map;
     use rand::SeedableRng;
 
     fn parse(set: &PrimitiveSet, s: &str) -> Tree {
-        use evojit_engine::tree::primitives::HeadPrimitive;
-        let nodes = s
-            .split_whitespace()
-            .map(|t| match set.resolve(t).unwrap_or_else(|| panic!("{t}")) {
-                HeadPrimitive::Function(f) => Node::Func(f),
-                HeadPrimitive::Terminal(k) => Node::Term(k),
-            })
-            .collect();
-        Tree::new(nodes)
+        super::parse(set, s).unwrap()
     }
 
     #[test]
     fn sets_are_valid_and_the_control_jit_refuses_them() {
-        for s in [subsumption_set(), direct_set()] {
+        for s in
+            [subsumption_set(false), subsumption_set(true), direct_set(false), direct_set(true)]
+        {
             s.validate().unwrap();
             assert!(s.is_valued());
         }
-        let s = subsumption_set();
+        let s = subsumption_set(false);
         let t = parse(&s, "PROG2 Scan MFh");
         assert!(evojit_engine::tree::control::check(&t, &s).is_err());
         assert!(valued::check(&t, &s).is_ok());
@@ -175,21 +220,24 @@ mod tests {
     fn a_hill_climbing_program_beats_a_blind_one() {
         // Look; move the hand and look again; if the hand-object distance did not shrink,
         // turn the hand right.
-        let s = subsumption_set();
+        let s = subsumption_set(false);
         let climb = parse(&s, "PROG2 Scan IFLTE D_ho PROG2 MFh Data_req D_ho MRh Scan");
         let blind = parse(&s, "MFh");
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(4);
         let maps: Vec<Map> = (0..40).map(|_| Map::random(&mut rng)).collect();
-        let model = crate::subsumption::level1::tests_support::exact_model();
+        let model = crate::subsumption::level1::handwritten_model();
         let a = crate::subsumption::level1::Assessor::new(&model).unwrap();
         let l = Levels::Subsumption(&a);
         let mean = |t: &Tree| {
-            maps.iter().map(|&m| run(t, &s, l, m, 3, true).distance_cm).sum::<f64>() / 40.0
+            maps.iter().map(|&m| run(t, &s, l, m, Rules::default(), true).distance_cm).sum::<f64>()
+                / 40.0
         };
         let (c, b) = (mean(&climb), mean(&blind));
         assert!(c < 0.8 * b, "climbing {c:.1} cm vs blind {b:.1} cm");
         let grips = |t: &Tree| {
-            maps.iter().filter(|&&m| run(t, &s, l, m, 3, true).distance_cm == 0.0).count()
+            maps.iter()
+                .filter(|&&m| run(t, &s, l, m, Rules::default(), true).distance_cm == 0.0)
+                .count()
         };
         assert!(grips(&climb) > grips(&blind), "{} vs {}", grips(&climb), grips(&blind));
     }

@@ -5,9 +5,10 @@
 //! fresh limit of twice its straight-line distance to the goal; it puts the cylinder down as
 //! soon as it holds it over the goal area.
 //!
-//! The step limit (§3.4.1): "2 times the linear distance between hand and cylinder", in
-//! moves of the hand (`ceil(2·d / STEP)`); the eye may act `eye_steps` times as often, plus
-//! one full scan, so that a program cannot look around for ever.
+//! The step limit (§3.4.1): "2 times the linear distance between hand and cylinder", read
+//! as path length: the hand may move `ceil(limit·d / STEP)` times (`limit` 2 in the paper;
+//! its unit is unstated, so the factor is a parameter); the eye may act `eye_steps` times
+//! as often, plus one full scan, so that a program cannot look around for ever.
 
 use evojit_sim::eyehand::{Colour, EyeHand, STEP, TURN};
 
@@ -31,6 +32,7 @@ pub struct Scheduler {
     pub eye_steps: usize,
     pub eye_budget: usize,
     eye_factor: usize,
+    limit: f64,
     /// End the trial when the hand grips (level 2's fitness only needs the reach).
     stop_at_grip: bool,
 }
@@ -40,15 +42,15 @@ pub fn full_scan() -> usize {
     (std::f64::consts::TAU / TURN).round() as usize
 }
 
-/// Moves of the hand for twice the straight-line distance `d` (m).
-pub fn budget(d: f64) -> usize {
+/// Moves of the hand for `limit` times the straight-line distance `d` (m).
+pub fn budget(d: f64, limit: f64) -> usize {
     // The epsilon keeps an exact multiple (0.4 / 0.04) from rounding up.
-    ((2.0 * d / STEP - 1e-9).ceil() as usize).max(1)
+    ((limit * d / STEP - 1e-9).ceil() as usize).max(1)
 }
 
 impl Scheduler {
-    pub fn new(world: &EyeHand, eye_factor: usize, stop_at_grip: bool) -> Scheduler {
-        let hand_budget = budget(world.hand_to_cylinder());
+    pub fn new(world: &EyeHand, eye_factor: usize, limit: f64, stop_at_grip: bool) -> Scheduler {
+        let hand_budget = budget(world.hand_to_cylinder(), limit);
         Scheduler {
             phase: Phase::Reach,
             hand_steps: 0,
@@ -56,6 +58,7 @@ impl Scheduler {
             eye_steps: 0,
             eye_budget: eye_factor * hand_budget + full_scan(),
             eye_factor,
+            limit,
             stop_at_grip,
         }
     }
@@ -75,7 +78,7 @@ impl Scheduler {
         match self.phase {
             Phase::Reach if world.pick_up() => {
                 self.phase = Phase::Carry;
-                let more = budget(world.hand_to_goal());
+                let more = budget(world.hand_to_goal(), self.limit);
                 self.hand_budget = self.hand_steps + more;
                 self.eye_budget = self.eye_steps + self.eye_factor * more + full_scan();
                 true
@@ -114,8 +117,9 @@ mod tests {
             goal: DVec2::new(0.8, 0.5),
         };
         let mut w = EyeHand::new(map);
-        let mut s = Scheduler::new(&w, 3, false);
+        let mut s = Scheduler::new(&w, 3, 2.0, false);
         assert_eq!(s.hand_budget, 10);
+        assert_eq!(Scheduler::new(&w, 3, 3.0, false).hand_budget, 15);
         assert_eq!(s.object(), Colour::Cylinder);
         while s.phase == Phase::Reach && !s.done() {
             w.act(Robot::Hand, Action::Forward);
@@ -141,7 +145,7 @@ mod tests {
             goal: DVec2::new(0.8, 0.5),
         };
         let mut w = EyeHand::new(map);
-        let mut s = Scheduler::new(&w, 3, false);
+        let mut s = Scheduler::new(&w, 3, 2.0, false);
         let mut moves = 0;
         while !s.done() {
             w.act(Robot::Hand, Action::Left);

@@ -15,6 +15,7 @@
 //! experiment lifecycle (`robots/experiments/subsumption*.toml`), [`plot`] draws Fig. 10, 12
 //! and 13.
 
+pub mod bounds;
 pub mod config;
 pub mod direct;
 pub mod experiment;

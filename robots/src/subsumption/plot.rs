@@ -10,7 +10,7 @@ use evojit_sim::eyehand::{ARENA, GOAL_AREA, Map};
 use plotters::style::RGBColor;
 
 use super::experiment::Record;
-use super::trial::{Levels, Trial};
+use super::trial::{Levels, Rules, Trial};
 use crate::khepera::render::{Series, plot_svg};
 
 pub const BLUE: RGBColor = RGBColor(31, 119, 180);
@@ -69,10 +69,10 @@ pub fn trajectory(
     set: &PrimitiveSet,
     levels: Levels,
     map: Map,
-    eye_factor: usize,
+    rules: Rules,
     path: &Path,
 ) -> anyhow::Result<PathBuf> {
-    let mut trial = Trial::new(map, levels, eye_factor, false);
+    let mut trial = Trial::new(map, levels, rules, false);
     trial.track = Some(vec![(map.eye, map.hand, map.cylinder)]);
     let _ = valued::run_trial(tree, set, &mut trial, 100_000);
     let track = trial.track.take().unwrap_or_default();

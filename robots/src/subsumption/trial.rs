@@ -2,9 +2,12 @@
 //! level 1, scheduled by level 3, as a [`ValuedWorld`] for the engine's valued interpreter.
 //!
 //! Terminals, in set order: the readings (subsumption: `D_hand`, `D_obj`, `D_ho`; direct:
-//! level 0's `W_hand`, `D_hand`, `W_obj`, `D_obj`), then `Scan`, then the eye's `MFe`,
-//! `MBe`, `MLe`, `MRe` and the hand's `MFh`, `MBh`, `MLh`, `MRh`. Sensors: `IFV_hand` (0) and
-//! `IFV_obj` (1), outcome 0 (the first argument) when valid. Effect 0: `Data_req`.
+//! level 0's `W_hand`, `D_hand`, `W_obj`, `D_obj`, and with [`Rules::heading`] also
+//! `W_grip`, `D_grip`), then `Scan`, then the eye's `MFe`, `MBe`, `MLe`, `MRe` and the
+//! hand's `MFh`, `MBh`, `MLh`, `MRh`. Sensors: `IFV_hand` (0) and `IFV_obj` (1), outcome 0
+//! (the first argument) when valid; with [`Rules::heading`] (subsumption) `IFL_ho` (2) and
+//! `IFR_ho` (3), outcome 0 when the object lies more than half a turn (15°) to the left
+//! (right) of the hand's heading as the eye assesses it. Effect 0: `Data_req`.
 //!
 //! Readings come from the last picture: the eye takes one at the start, on `Data_req`, during
 //! `Scan` and when level 3 switches the object (the paper's "observation – action –
@@ -17,6 +20,7 @@
 use evojit_engine::tree::World;
 use evojit_engine::tree::valued::ValuedWorld;
 use evojit_sim::eyehand::{Action, EyeHand, Map, Robot, TURN};
+use evojit_sim::geometry::wrap_angle;
 use evojit_sim::{DVec2, Pose};
 
 use super::level0::Percept;
@@ -25,6 +29,26 @@ use super::level3::{Phase, Scheduler, full_scan};
 
 /// A value standing for "unknown": farther than anything in the arena (cm).
 pub const UNKNOWN_CM: f32 = 1000.0;
+
+/// The rules of a trial that the experiment file chooses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rules {
+    /// The eye may act this many times the hand's step limit (plus one full scan).
+    pub eye_factor: usize,
+    /// The hand's step limit, in multiples of its straight-line distance to the cylinder
+    /// (then to the goal) as path length (§3.4.1: 2).
+    pub limit: f64,
+    /// Level 0 reports the gripper (the hand's front half), and level 2 gets `IFL_ho` and
+    /// `IFR_ho` (direct: the readings `W_grip`, `D_grip`).
+    pub heading: bool,
+}
+
+impl Default for Rules {
+    /// The first build's rules: limit 2, eye 3 times the hand, no heading.
+    fn default() -> Self {
+        Rules { eye_factor: 3, limit: 2.0, heading: false }
+    }
+}
 
 /// Which controller the program is the top of.
 #[derive(Clone, Copy)]
@@ -35,13 +59,12 @@ pub enum Levels<'a> {
     Direct,
 }
 
-impl Levels<'_> {
-    /// Readings before `Scan` among the terminals.
-    pub fn readings(&self) -> usize {
-        match self {
-            Levels::Subsumption(_) => 3,
-            Levels::Direct => 4,
-        }
+/// Readings before `Scan` among the terminals.
+fn readings(levels: Levels, rules: Rules) -> usize {
+    match levels {
+        Levels::Subsumption(_) => 3,
+        Levels::Direct if rules.heading => 6,
+        Levels::Direct => 4,
     }
 }
 
@@ -52,28 +75,36 @@ pub type Frame = (Pose, Pose, DVec2);
 pub struct Trial<'a> {
     pub world: EyeHand,
     pub levels: Levels<'a>,
+    pub rules: Rules,
     pub schedule: Scheduler,
+    readings: usize,
     percept: Percept,
     assessed: Assessed,
     /// Hand-object distance the eye derives from level 1's two distances and the bearings
     /// (law of cosines), cm.
     d_ho: f32,
+    /// Bearing of the object from the hand's heading the eye derives (radians, left
+    /// positive; `None` unless the hand and the object are valid and `rules.heading`).
+    a_ho: Option<f32>,
     pub track: Option<Vec<Frame>>,
 }
 
 const EYE_ACTIONS: [Action; 4] = [Action::Forward, Action::Backward, Action::Left, Action::Right];
 
 impl<'a> Trial<'a> {
-    pub fn new(map: Map, levels: Levels<'a>, eye_factor: usize, stop_at_grip: bool) -> Trial<'a> {
+    pub fn new(map: Map, levels: Levels<'a>, rules: Rules, stop_at_grip: bool) -> Trial<'a> {
         let world = EyeHand::new(map);
-        let schedule = Scheduler::new(&world, eye_factor, stop_at_grip);
+        let schedule = Scheduler::new(&world, rules.eye_factor, rules.limit, stop_at_grip);
         let mut t = Trial {
             world,
             levels,
+            rules,
             schedule,
+            readings: readings(levels, rules),
             percept: Percept::default(),
             assessed: Assessed::default(),
             d_ho: UNKNOWN_CM,
+            a_ho: None,
             track: None,
         };
         t.observe();
@@ -87,8 +118,8 @@ impl<'a> Trial<'a> {
         if let Levels::Subsumption(a) = self.levels {
             self.assessed = a.assess(&self.percept);
             let s = &self.assessed;
+            let angle = self.world.camera.pixel_angle() as f32;
             self.d_ho = if s.v_hand && s.v_obj {
-                let angle = self.world.camera.pixel_angle() as f32;
                 let dtheta = (self.percept.d_hand - self.percept.d_obj) * angle;
                 let sq = s.dis_hand * s.dis_hand + s.dis_obj * s.dis_obj
                     - 2.0 * s.dis_hand * s.dis_obj * dtheta.cos();
@@ -96,7 +127,18 @@ impl<'a> Trial<'a> {
             } else {
                 UNKNOWN_CM
             };
+            self.a_ho = match self.percept.facing() {
+                Some(psi) if self.rules.heading && s.v_hand && s.v_obj => {
+                    Some(bearing_from_hand(&self.percept, s, psi, angle))
+                }
+                _ => None,
+            };
         }
+    }
+
+    /// The bearing of the object from the hand's heading as the eye assesses it (radians).
+    pub fn a_ho(&self) -> Option<f32> {
+        self.a_ho
     }
 
     fn valid(&self) -> [bool; 2] {
@@ -136,13 +178,34 @@ impl<'a> Trial<'a> {
     }
 }
 
+/// Where the object lies seen from the hand, relative to its heading (radians, left
+/// positive), from the eye's picture: the hand and the object at their bearings (`−D` ×
+/// pixel angle) and assessed distances in the eye's frame, the hand facing `psi` from the
+/// direction back to the eye ([`Percept::facing`]).
+fn bearing_from_hand(p: &Percept, s: &Assessed, psi: f32, pixel_angle: f32) -> f32 {
+    let at = |d: f32, offset: f32| {
+        let b = -offset * pixel_angle;
+        (d * b.cos(), d * b.sin(), b)
+    };
+    let (hx, hy, bh) = at(s.dis_hand, p.d_hand);
+    let (ox, oy, _) = at(s.dis_obj, p.d_obj);
+    let heading = bh + std::f32::consts::PI + psi;
+    wrap_angle(f64::from((oy - hy).atan2(ox - hx) - heading)) as f32
+}
+
 impl World for Trial<'_> {
     fn sense(&self, sensor: usize) -> usize {
-        usize::from(!self.valid()[sensor.min(1)])
+        let half = (TURN / 2.0) as f32;
+        let yes = match sensor {
+            0 | 1 => self.valid()[sensor],
+            2 => self.a_ho.is_some_and(|a| a > half),
+            _ => self.a_ho.is_some_and(|a| a < -half),
+        };
+        usize::from(!yes)
     }
 
     fn act(&mut self, action: usize, _node: usize) {
-        let first = self.levels.readings();
+        let first = self.readings;
         if action == first {
             self.scan();
         } else {
@@ -167,7 +230,7 @@ impl World for Trial<'_> {
 
 impl ValuedWorld for Trial<'_> {
     fn read(&self, terminal: usize) -> Option<f32> {
-        if terminal >= self.levels.readings() {
+        if terminal >= self.readings {
             return None;
         }
         let p = &self.percept;
@@ -181,7 +244,7 @@ impl ValuedWorld for Trial<'_> {
                     _ => UNKNOWN_CM,
                 }
             }
-            Levels::Direct => [p.w_hand, p.d_hand, p.w_obj, p.d_obj][terminal],
+            Levels::Direct => [p.w_hand, p.d_hand, p.w_obj, p.d_obj, p.w_grip, p.d_grip][terminal],
         })
     }
 

@@ -1,6 +1,8 @@
 //! The eye's camera turret: one horizontal scan line of a colour image (seed 001 §3.3.2,
 //! Fig. 9), rendered by casting one ray per pixel from the eye's centre and taking the
 //! colour of the nearest surface: a white wall, the hand, the cylinder or the goal post.
+//! The hand's front half — its gripper turret — has a colour of its own, so that the eye
+//! can tell which way the hand faces (a camera on a real Khepera sees the turret too).
 
 use serde::{Deserialize, Serialize};
 
@@ -15,6 +17,8 @@ pub enum Colour {
     Hand,
     Cylinder,
     Goal,
+    /// The hand's front half (the gripper turret).
+    Gripper,
 }
 
 /// The scan line's geometry.
@@ -42,6 +46,18 @@ pub struct Disc {
     pub centre: DVec2,
     pub radius: f64,
     pub colour: Colour,
+    /// A unit vector: the half of the disc facing it is drawn in [`Colour::Gripper`].
+    pub front: Option<DVec2>,
+}
+
+impl Disc {
+    /// The colour of the disc's surface point `p`.
+    fn colour_at(&self, p: DVec2) -> Colour {
+        match self.front {
+            Some(h) if (p - self.centre).dot(h) > 0.0 => Colour::Gripper,
+            _ => self.colour,
+        }
+    }
 }
 
 impl Camera {
@@ -73,7 +89,7 @@ impl Camera {
                     && t < best
                 {
                     best = t;
-                    colour = disc.colour;
+                    colour = disc.colour_at(o + d * t);
                 }
             }
             out.push(colour);
@@ -83,13 +99,16 @@ impl Camera {
 }
 
 /// What the scan line shows of one disc: its pixels (how many, the sum of their indices)
-/// and the first and last of them.
+/// and the first and last of them; of those, the pixels of its front half (a disc with a
+/// [`Disc::front`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Blob {
     pub pixels: usize,
     pub index_sum: usize,
     pub first: usize,
     pub last: usize,
+    pub front_pixels: usize,
+    pub front_sum: usize,
 }
 
 impl Blob {
@@ -105,6 +124,12 @@ impl Blob {
         self.pixels += b - a + 1;
         self.index_sum += (a + b) * (b - a + 1) / 2;
         self.last = b;
+    }
+
+    /// Pixel `k`, one of the disc's, shows its front half.
+    fn add_front(&mut self, k: usize) {
+        self.front_pixels += 1;
+        self.front_sum += k;
     }
 }
 
@@ -155,6 +180,19 @@ impl Camera {
                 1 => {
                     let i = ranges.iter().position(covers).expect("one covers");
                     out[i].add_range(a as usize, b as usize);
+                    if discs[i].front.is_some() {
+                        // Front or back: where each pixel's ray meets the disc.
+                        let a0 = eye.theta + self.bearing(a as usize);
+                        let mut d = DVec2::new(a0.cos(), a0.sin());
+                        for k in a..=b {
+                            if let Some(t) = ray_disc(o, d, discs[i].centre, discs[i].radius)
+                                && discs[i].colour_at(o + d * t) == Colour::Gripper
+                            {
+                                out[i].add_front(k as usize);
+                            }
+                            d = DVec2::new(c * d.x - s * d.y, s * d.x + c * d.y);
+                        }
+                    }
                 }
                 _ => {
                     let a0 = eye.theta + self.bearing(a as usize);
@@ -173,6 +211,9 @@ impl Camera {
                         }
                         if let Some(i) = owner {
                             out[i].add(k as usize);
+                            if discs[i].colour_at(o + d * best) == Colour::Gripper {
+                                out[i].add_front(k as usize);
+                            }
                         }
                         d = DVec2::new(c * d.x - s * d.y, s * d.x + c * d.y);
                     }
@@ -204,7 +245,12 @@ mod tests {
     fn a_disc_ahead_fills_the_centre_pixels_with_the_right_width() {
         let cam = Camera::default();
         let eye = Pose::new(0.2, 0.5, 0.0);
-        let disc = |x: f64| Disc { centre: DVec2::new(x, 0.5), radius: 0.03, colour: Colour::Hand };
+        let disc = |x: f64| Disc {
+            centre: DVec2::new(x, 0.5),
+            radius: 0.03,
+            colour: Colour::Hand,
+            front: None,
+        };
         let mut line = Vec::new();
         let width = |x: f64, line: &mut Vec<Colour>| {
             cam.render(&eye, &[disc(x)], line);
@@ -226,7 +272,7 @@ mod tests {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(12);
         let colours = [Colour::Hand, Colour::Cylinder, Colour::Goal];
         let mut line = Vec::new();
-        let mut seen = 0;
+        let (mut seen, mut fronts) = (0, 0);
         for _ in 0..3000 {
             let mut p = || DVec2::new(rng.random_range(0.05..0.95), rng.random_range(0.05..0.95));
             let (a, b, c) = (p(), p(), p());
@@ -235,18 +281,27 @@ mod tests {
                 rng.random_range(0.05..0.95),
                 rng.random_range(-3.2..3.2),
             );
+            let facing = rng.random_range(-3.2..3.2f64);
+            let front = Some(DVec2::new(facing.cos(), facing.sin()));
             let discs = [
-                Disc { centre: a, radius: 0.0275, colour: colours[0] },
-                Disc { centre: b, radius: 0.015, colour: colours[1] },
-                Disc { centre: c, radius: 0.015, colour: colours[2] },
+                Disc { centre: a, radius: 0.0275, colour: colours[0], front },
+                Disc { centre: b, radius: 0.015, colour: colours[1], front: None },
+                Disc { centre: c, radius: 0.015, colour: colours[2], front: None },
             ];
             if discs.iter().any(|d| d.centre.distance(eye.position()) <= d.radius) {
                 continue;
             }
             cam.render(&eye, &discs, &mut line);
             let blobs = cam.blobs(&eye, &discs);
+            let gripper: Vec<usize> =
+                (0..line.len()).filter(|&k| line[k] == Colour::Gripper).collect();
+            assert_eq!(blobs[0].front_pixels, gripper.len(), "eye {eye:?} {discs:?}");
+            assert_eq!(blobs[0].front_sum, gripper.iter().sum::<usize>());
+            fronts += usize::from(!gripper.is_empty() && gripper.len() < blobs[0].pixels);
             for (i, colour) in colours.iter().enumerate() {
-                let ks: Vec<usize> = (0..line.len()).filter(|&k| line[k] == *colour).collect();
+                let ks: Vec<usize> = (0..line.len())
+                    .filter(|&k| line[k] == *colour || (i == 0 && line[k] == Colour::Gripper))
+                    .collect();
                 let b = blobs[i];
                 assert_eq!(b.pixels, ks.len(), "disc {i} eye {eye:?} {discs:?}");
                 assert_eq!(b.index_sum, ks.iter().sum::<usize>());
@@ -257,20 +312,50 @@ mod tests {
             }
         }
         assert!(seen > 1000, "{seen} discs in view");
+        assert!(fronts > 100, "{fronts} hands seen with front and back");
     }
 
     #[test]
     fn nearer_objects_occlude_and_objects_behind_are_unseen() {
         let cam = Camera::default();
         let eye = Pose::new(0.5, 0.5, std::f64::consts::FRAC_PI_2);
-        let near = Disc { centre: DVec2::new(0.5, 0.6), radius: 0.02, colour: Colour::Cylinder };
-        let far = Disc { centre: DVec2::new(0.5, 0.8), radius: 0.02, colour: Colour::Goal };
-        let behind = Disc { centre: DVec2::new(0.5, 0.3), radius: 0.05, colour: Colour::Hand };
+        let disc = |y: f64, radius: f64, colour: Colour| Disc {
+            centre: DVec2::new(0.5, y),
+            radius,
+            colour,
+            front: None,
+        };
+        let near = disc(0.6, 0.02, Colour::Cylinder);
+        let far = disc(0.8, 0.02, Colour::Goal);
+        let behind = disc(0.3, 0.05, Colour::Hand);
         let mut line = Vec::new();
         cam.render(&eye, &[far, behind, near], &mut line);
         assert_eq!(line[cam.pixels / 2], Colour::Cylinder);
         assert!(!line.contains(&Colour::Hand));
         // The far post peeks out on neither side of the nearer, wider-looking cylinder.
         assert!(!line.contains(&Colour::Goal));
+    }
+
+    #[test]
+    fn the_front_half_shows_which_way_the_hand_faces() {
+        // Eye at the origin looking along +x, hand 40 cm ahead. Facing the eye: all front;
+        // facing away: no front; facing +y (the eye's left): the front on the left half.
+        let cam = Camera::default();
+        let eye = Pose::new(0.1, 0.5, 0.0);
+        let blob = |facing: f64| {
+            let front = Some(DVec2::new(facing.cos(), facing.sin()));
+            let hand =
+                Disc { centre: DVec2::new(0.5, 0.5), radius: 0.0275, colour: Colour::Hand, front };
+            cam.blobs(&eye, &[hand])[0]
+        };
+        let pi = std::f64::consts::PI;
+        let towards = blob(pi);
+        assert_eq!(towards.front_pixels, towards.pixels);
+        assert_eq!(blob(0.0).front_pixels, 0);
+        let left = blob(pi / 2.0);
+        let centre = |sum: usize, n: usize| sum as f64 / n as f64;
+        assert!(left.front_pixels * 3 > left.pixels && left.front_pixels * 3 < 2 * left.pixels);
+        // Left in the image is the low pixel indices.
+        assert!(centre(left.front_sum, left.front_pixels) < centre(left.index_sum, left.pixels));
     }
 }

@@ -204,13 +204,19 @@ impl EyeHand {
 
     fn discs(&self) -> [Disc; 3] {
         [
-            Disc { centre: self.hand.position(), radius: ROBOT_RADIUS, colour: Colour::Hand },
+            Disc {
+                centre: self.hand.position(),
+                radius: ROBOT_RADIUS,
+                colour: Colour::Hand,
+                front: Some(self.hand.heading()),
+            },
             Disc {
                 centre: self.cylinder_position(),
                 radius: CYLINDER_RADIUS,
                 colour: Colour::Cylinder,
+                front: None,
             },
-            Disc { centre: self.goal, radius: GOAL_RADIUS, colour: Colour::Goal },
+            Disc { centre: self.goal, radius: GOAL_RADIUS, colour: Colour::Goal, front: None },
         ]
     }
 }
@@ -289,7 +295,8 @@ mod tests {
         assert!(w.pick_up());
         w.act(Robot::Hand, Action::Left);
         let line = w.scan();
-        assert!(line.contains(&Colour::Hand) && line.contains(&Colour::Cylinder));
+        assert!(line.contains(&Colour::Hand) || line.contains(&Colour::Gripper));
+        assert!(line.contains(&Colour::Cylinder));
         assert!(line.contains(&Colour::Goal));
     }
 }
