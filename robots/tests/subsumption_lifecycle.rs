@@ -160,6 +160,10 @@ fn malformed_files_exit_2_naming_the_field() {
         (with(SUBSUMPTION, &[("elite", "0.9")]), "level2.elite = 0.9"),
         (with(SUBSUMPTION, &[("backend", "\"gpu\"")]), "run.backend"),
         (with(DIRECT, &[("max_depth", "99")]), "level2.max_depth = 99"),
+        (with(SUBSUMPTION, &[("fitness", "\"median\"")]), "level2.fitness = \"median\""),
+        (with(DIRECT, &[("trial", "\"carry\"")]), "level2.trial = \"carry\""),
+        (with(SUBSUMPTION, &[("step_limit", "0.5")]), "level2.step_limit = 0.5"),
+        (with(SUBSUMPTION, &[("heading", "1")]), "invalid type"),
         (SUBSUMPTION.replace("[test]", "[test]\nsize = 3"), "unknown field `size`"),
         (with(SUBSUMPTION, &[("population", "\"many\"")]), "[level1] invalid type"),
     ] {

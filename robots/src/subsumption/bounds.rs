@@ -51,7 +51,11 @@ pub fn oracle(map: Map, rules: Rules) -> Outcome {
         };
         trial.act(first_hand + action, 0);
     }
-    Outcome { distance_cm: trial.distance_cm(), delivered: trial.delivered() }
+    Outcome {
+        distance_cm: trial.distance_cm(),
+        delivered: trial.delivered(),
+        goal_cm: trial.goal_cm(),
+    }
 }
 
 /// Share of maps gripped and delivered.

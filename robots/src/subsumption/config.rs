@@ -92,6 +92,10 @@ pub struct Level2Section {
     pub heading: bool,
     /// Fitness over the maps: "max" (§3.4.1) or "mean".
     pub fitness: String,
+    /// What a trial's distance measures: "reach" (§3.4.1: hand-cylinder distance when the
+    /// hand runs out of steps) or "deliver" (the whole task: plus the cylinder's distance
+    /// to the goal area).
+    pub trial: String,
 }
 
 impl Default for Level2Section {
@@ -111,6 +115,7 @@ impl Default for Level2Section {
             step_limit: 2.0,
             heading: false,
             fitness: "max".into(),
+            trial: "reach".into(),
         }
     }
 }
@@ -196,6 +201,12 @@ impl SubsumptionConfig {
         range("level2.eye_steps", l2.eye_steps, 0, 100)?;
         if !(l2.step_limit.is_finite() && (1.0..=20.0).contains(&l2.step_limit)) {
             return Err(format!("level2.step_limit = {}: must be in 1..=20", l2.step_limit));
+        }
+        if l2.trial != "reach" && l2.trial != "deliver" {
+            return Err(format!(
+                "level2.trial = \"{}\": must be \"reach\" or \"deliver\"",
+                l2.trial
+            ));
         }
         if l2.fitness != "max" && l2.fitness != "mean" {
             return Err(format!(

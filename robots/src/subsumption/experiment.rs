@@ -179,7 +179,8 @@ impl SubsumptionRun {
         let taken = self.level2.take();
         let levels = self.levels();
         let aggregate = self.cfg.aggregate();
-        let objective = PlanObjective { levels, maps: &maps, rules, aggregate };
+        let deliver = self.cfg.level2.trial == "deliver";
+        let objective = PlanObjective { levels, maps: &maps, rules, aggregate, deliver };
         let evo = match taken {
             None => TreeEvolution::new(
                 level2::params(&self.cfg.level2),

@@ -168,7 +168,7 @@ fn batch(config: &SubsumptionConfig, runs: &[Summary], out: &Path) -> Report {
     let mine = Curves { name: key.clone(), success: success.clone(), fitness: fitness.clone() };
     let theirs = sibling(out, other);
     let mut lines = vec![format!(
-        "{key}: {} runs, Fig. 12 (success rate of the best program on fresh maps) and Fig. 13 (its fitness: max hand-cylinder distance, cm)",
+        "{key}: {} runs, Fig. 12 (success rate of the best program on fresh maps) and Fig. 13 (its fitness on the generation's maps, cm, as level2.fitness and level2.trial define it)",
         runs.len()
     )];
     let header = match &theirs {

@@ -166,5 +166,24 @@ mod tests {
         line[0] = Colour::Hand;
         let r = Percept::of(&line, Colour::Cylinder);
         assert!(!r.b_hand && r.w_hand == 0.0 && r.b_obj);
+        assert_eq!(r.facing(), None);
+    }
+
+    #[test]
+    fn the_gripper_share_and_side_give_the_facing() {
+        let mut line = vec![Colour::Wall; 12];
+        line[2..6].copy_from_slice(&[Colour::Hand, Colour::Hand, Colour::Gripper, Colour::Gripper]);
+        let p = Percept::of(&line, Colour::Cylinder);
+        assert_eq!((p.w_hand, p.w_grip), (4.0, 2.0));
+        // Half the width, on the right: turned a quarter counter-clockwise from the eye.
+        let half_pi = std::f32::consts::FRAC_PI_2;
+        assert!((p.facing().unwrap() - half_pi).abs() < 1e-6);
+        line[2..6].copy_from_slice(&[Colour::Gripper, Colour::Gripper, Colour::Hand, Colour::Hand]);
+        assert!((Percept::of(&line, Colour::Cylinder).facing().unwrap() + half_pi).abs() < 1e-6);
+        line[2..6].fill(Colour::Gripper);
+        assert_eq!(Percept::of(&line, Colour::Cylinder).facing(), Some(0.0));
+        line[2..6].fill(Colour::Hand);
+        let away = Percept::of(&line, Colour::Cylinder).facing().unwrap();
+        assert!((away - std::f32::consts::PI).abs() < 1e-6);
     }
 }

@@ -189,6 +189,39 @@ impl Level1 {
     }
 }
 
+/// A hand-written level-1 model, for the levels above's tests and upper bounds: distance ≈
+/// 2r / (W · pixel angle), 1050 / W_hand and 570 / W_obj cm with the default camera.
+pub fn handwritten_model() -> Level1Model {
+    use evojit_engine::tree::Node;
+    use evojit_engine::tree::primitives::HeadPrimitive;
+    let set = primitive_set();
+    let c = |v: f32| {
+        Node::Const(set.constants.iter().position(|&x| x == v).expect("a constant") as u16)
+    };
+    let f = |name: &str| match set.resolve(name).expect("a primitive") {
+        HeadPrimitive::Function(k) => Node::Func(k),
+        HeadPrimitive::Terminal(k) => Node::Term(k),
+    };
+    // (div (add 1000 (mul 5 10)) W_hand)
+    let hand =
+        Tree::new(vec![f("div"), f("add"), c(1000.0), f("mul"), c(5.0), c(10.0), f("W_hand")]);
+    // (div (add (mul 100 5) (mul 10 (add 5 2))) W_obj)
+    let obj = Tree::new(vec![
+        f("div"),
+        f("add"),
+        f("mul"),
+        c(100.0),
+        c(5.0),
+        f("mul"),
+        c(10.0),
+        f("add"),
+        c(5.0),
+        c(2.0),
+        f("W_obj"),
+    ]);
+    Level1Model { hand, obj }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -233,37 +266,4 @@ mod tests {
         );
         assert!(best[0] < first[0] || best[1] < first[1], "{first:?} -> {best:?}");
     }
-}
-
-/// A hand-written level-1 model, for the levels above's tests and upper bounds: distance ≈
-/// 2r / (W · pixel angle), 1050 / W_hand and 570 / W_obj cm with the default camera.
-pub fn handwritten_model() -> Level1Model {
-    use evojit_engine::tree::Node;
-    use evojit_engine::tree::primitives::HeadPrimitive;
-    let set = primitive_set();
-    let c = |v: f32| {
-        Node::Const(set.constants.iter().position(|&x| x == v).expect("a constant") as u16)
-    };
-    let f = |name: &str| match set.resolve(name).expect("a primitive") {
-        HeadPrimitive::Function(k) => Node::Func(k),
-        HeadPrimitive::Terminal(k) => Node::Term(k),
-    };
-    // (div (add 1000 (mul 5 10)) W_hand)
-    let hand =
-        Tree::new(vec![f("div"), f("add"), c(1000.0), f("mul"), c(5.0), c(10.0), f("W_hand")]);
-    // (div (add (mul 100 5) (mul 10 (add 5 2))) W_obj)
-    let obj = Tree::new(vec![
-        f("div"),
-        f("add"),
-        f("mul"),
-        c(100.0),
-        c(5.0),
-        f("mul"),
-        c(10.0),
-        f("add"),
-        c(5.0),
-        c(2.0),
-        f("W_obj"),
-    ]);
-    Level1Model { hand, obj }
 }

@@ -11,7 +11,10 @@
 //!
 //! Fitness (§3.4.1): the largest hand-cylinder distance (cm) over the generation's maps when
 //! the hand has run out of steps (0 once it grips); [`Aggregate::Mean`] takes the mean
-//! over the maps instead (a gradient while no program reaches the cylinder on every map). The number of maps rises from 1 to 10
+//! over the maps instead (a gradient while no program reaches the cylinder on every map).
+//! With `deliver` a trial runs the whole task and its distance adds the cylinder's
+//! remaining distance to the goal area (0 once delivered), so that selection also sees
+//! the carrying, which the success rate measures and the reach alone does not. The number of maps rises from 1 to 10
 //! with the generations; the maps are drawn afresh every generation. The success rate
 //! measures the whole task: the share of fresh maps in which the cylinder reaches the goal.
 
@@ -137,6 +140,16 @@ pub struct Outcome {
     /// Hand-cylinder distance at the end (cm; 0 once gripped).
     pub distance_cm: f64,
     pub delivered: bool,
+    /// Distance (cm) from the cylinder to the edge of the goal area at the end (0 when
+    /// delivered).
+    pub goal_cm: f64,
+}
+
+impl Outcome {
+    /// The trial's distance for fitness: the reach's, plus the carry's with `deliver`.
+    pub fn fitness_cm(&self, deliver: bool) -> f64 {
+        if deliver { self.distance_cm + self.goal_cm } else { self.distance_cm }
+    }
 }
 
 /// Runs `tree` on `map`: to the grip only (`stop_at_grip`, for fitness) or the whole task.
@@ -151,7 +164,11 @@ pub fn run(
     let mut trial = Trial::new(map, levels, rules, stop_at_grip);
     // Trees come from the engine's operators on this set, so they always check.
     let _ = valued::run_trial(tree, set, &mut trial, MAX_ACTIONS);
-    Outcome { distance_cm: trial.distance_cm(), delivered: trial.delivered() }
+    Outcome {
+        distance_cm: trial.distance_cm(),
+        delivered: trial.delivered(),
+        goal_cm: if trial.delivered() { 0.0 } else { trial.goal_cm() },
+    }
 }
 
 /// §3.4.1's fitness on a generation's maps (trees in parallel, maps in order).
@@ -160,6 +177,8 @@ pub struct PlanObjective<'a> {
     pub maps: &'a [Map],
     pub rules: Rules,
     pub aggregate: Aggregate,
+    /// Run the whole task and count the carry too (see the module doc).
+    pub deliver: bool,
 }
 
 impl TreeObjective for PlanObjective<'_> {
@@ -167,10 +186,9 @@ impl TreeObjective for PlanObjective<'_> {
         trees
             .par_iter()
             .map(|t| {
-                let d = self
-                    .maps
-                    .iter()
-                    .map(|&m| run(t, set, self.levels, m, self.rules, true).distance_cm);
+                let d = self.maps.iter().map(|&m| {
+                    run(t, set, self.levels, m, self.rules, !self.deliver).fitness_cm(self.deliver)
+                });
                 self.aggregate.of(d, self.maps.len())
             })
             .collect()

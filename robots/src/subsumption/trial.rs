@@ -173,6 +173,12 @@ impl<'a> Trial<'a> {
         100.0 * self.world.hand_to_cylinder()
     }
 
+    /// Distance (cm) from the cylinder to the edge of the goal area.
+    pub fn goal_cm(&self) -> f64 {
+        let d = self.world.cylinder_position().distance(self.world.goal);
+        100.0 * (d - evojit_sim::eyehand::GOAL_AREA).max(0.0)
+    }
+
     pub fn delivered(&self) -> bool {
         self.schedule.phase == Phase::Delivered
     }
@@ -250,5 +256,41 @@ impl ValuedWorld for Trial<'_> {
 
     fn effect(&mut self, _effect: usize) {
         self.observe();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::subsumption::level1::handwritten_model;
+    use rand::SeedableRng;
+
+    #[test]
+    fn the_eye_tells_on_which_side_of_the_hand_the_object_lies() {
+        let a = Assessor::new(&handwritten_model()).unwrap();
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(21);
+        let heading = Rules { heading: true, ..Rules::default() };
+        let (mut known, mut clear, mut agree) = (0, 0, 0);
+        for _ in 0..400 {
+            let map = Map::random(&mut rng);
+            let blind = Trial::new(map, Levels::Subsumption(&a), Rules::default(), true);
+            assert_eq!(blind.a_ho(), None, "no bearing without the heading rule");
+            let t = Trial::new(map, Levels::Subsumption(&a), heading, true);
+            let Some(est) = t.a_ho() else { continue };
+            known += 1;
+            // IFL_ho / IFR_ho (sensors 2, 3) follow the estimate, outcome 0 = yes.
+            let half = (TURN / 2.0) as f32;
+            assert_eq!(t.sense(2) == 0, est > half);
+            assert_eq!(t.sense(3) == 0, est < -half);
+            let w = &t.world;
+            let to = w.cylinder - w.hand.position();
+            let truth = wrap_angle(to.y.atan2(to.x) - w.hand.theta);
+            if truth.abs() > 0.8 && truth.abs() < 2.3 {
+                clear += 1;
+                agree += usize::from((f64::from(est) > 0.0) == (truth > 0.0));
+            }
+        }
+        assert!(known > 20 && clear > 10, "{known} known, {clear} clearly to one side");
+        assert!(agree * 10 >= clear * 9, "side right on {agree} of {clear}");
     }
 }
