@@ -13,7 +13,8 @@
 //! [`trial`] is the world a level-2 program acts in; [`direct`] is the paper's baseline (one
 //! GP over level 0's outputs, no levels); [`experiment`] and [`family`] put both under the
 //! experiment lifecycle (`robots/experiments/subsumption*.toml`), [`plot`] draws Fig. 10, 12
-//! and 13.
+//! and 13; [`bounds`] measures what an oracle and hand-written programs achieve under the
+//! same rules (is a miss the world's or the search's?).
 
 pub mod bounds;
 pub mod config;
