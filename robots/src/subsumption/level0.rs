@@ -28,6 +28,20 @@ pub struct Percept {
 }
 
 impl Percept {
+    /// Widths and offsets of the hand, the object and the gripper; in view when it has pixels.
+    fn from_parts(hand: (f32, f32), obj: (f32, f32), grip: (f32, f32)) -> Percept {
+        Percept {
+            w_hand: hand.0,
+            d_hand: hand.1,
+            w_obj: obj.0,
+            d_obj: obj.1,
+            b_hand: hand.0 > 0.0,
+            b_obj: obj.0 > 0.0,
+            w_grip: grip.0,
+            d_grip: grip.1,
+        }
+    }
+
     /// Processes a scan line, looking for the hand and for `object`.
     pub fn of(line: &[Colour], object: Colour) -> Percept {
         let hand = [Colour::Hand, Colour::Gripper];
@@ -35,16 +49,7 @@ impl Percept {
         let (w_grip, d_grip) =
             if w_hand > 0.0 { blob(line, |c| c == Colour::Gripper) } else { (0.0, 0.0) };
         let (w_obj, d_obj) = blob(line, |c| c == object);
-        Percept {
-            w_hand,
-            d_hand,
-            w_obj,
-            d_obj,
-            b_hand: w_hand > 0.0,
-            b_obj: w_obj > 0.0,
-            w_grip,
-            d_grip,
-        }
+        Percept::from_parts((w_hand, d_hand), (w_obj, d_obj), (w_grip, d_grip))
     }
 
     /// The same from the pixel counts of the hand, the cylinder and the goal post
@@ -68,16 +73,7 @@ impl Percept {
             (0.0, 0.0)
         };
         let (w_obj, d_obj) = pick(&blobs[if object == Colour::Goal { 2 } else { 1 }]);
-        Percept {
-            w_hand,
-            d_hand,
-            w_obj,
-            d_obj,
-            b_hand: w_hand > 0.0,
-            b_obj: w_obj > 0.0,
-            w_grip,
-            d_grip,
-        }
+        Percept::from_parts((w_hand, d_hand), (w_obj, d_obj), (w_grip, d_grip))
     }
 
     /// The inputs of level 1, in the order of equation (1): W_hand, D_hand, W_obj, D_obj,
