@@ -7,7 +7,7 @@ use evojit_engine::fitness::FitnessSpec;
 use evojit_engine::isa::Op;
 use evojit_engine::tree::control::{self, World};
 use evojit_engine::tree::create::{self, Method};
-use evojit_engine::tree::genome::{Limits, Node, Tree};
+use evojit_engine::tree::genome::{Limits, Node, Tree, TreeError};
 use evojit_engine::tree::primitives::{Function, FunctionKind, PrimitiveSet};
 use evojit_engine::tree::variation::{
     PointMutation, SubtreeCrossover, SubtreeMutation, TreeOperators, TreeVariation,
@@ -237,6 +237,69 @@ fn model_files_round_trip_and_reject_bad_input() {
     bad("\"terminals\": [", "\"terminals\": [\"add\", ", "primitive_set.terminals[0]");
     let e = TreeModel::from_json("{", "m.json").unwrap_err();
     assert_eq!(e.field, "(json)");
+}
+
+#[test]
+fn coefficients_are_kept_by_variation_and_model_files() {
+    let set = expr_set();
+    let limits = Limits::default();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(4);
+    let mut pop = create::ramped_half_and_half(&set, &limits, 16, 2, 6, &mut rng);
+    for t in &mut pop {
+        t.lift_constants(&set);
+    }
+    let with_coefs = pop.iter().filter(|t| !t.coefficients().is_empty()).count();
+    assert!(with_coefs > 4, "{with_coefs} trees with coefficients");
+    let ops = TreeOperators {
+        limits,
+        mutation_rate: 1.0,
+        point_rate: 1.0,
+        coefficients: true,
+        ..TreeOperators::default()
+    };
+    let mut perturbed = 0;
+    for _ in 0..10 {
+        let mut next = Vec::new();
+        for k in 0..pop.len() / 2 {
+            let (a, b) = ops.vary(&pop[2 * k], &pop[2 * k + 1], &set, &mut rng);
+            next.extend([a, b]);
+        }
+        for t in &next {
+            assert!(t.check_limits(&set, &limits).is_ok());
+            assert!(!t.nodes.iter().any(|n| matches!(n, Node::Const(_))), "{}", t.to_sexpr(&set));
+            perturbed += t.coefficients().iter().filter(|c| !set.constants.contains(c)).count();
+        }
+        pop = next;
+    }
+    assert!(perturbed > 0, "point mutation perturbs coefficients");
+    // The model file keeps every coefficient's bits; the s-expression prints the values.
+    let mut t = pop.into_iter().find(|t| !t.coefficients().is_empty()).unwrap();
+    let mut values = t.coefficients();
+    values[0] = 0.1f32 + 1e-7;
+    t.set_coefficients(&values);
+    assert!(t.to_sexpr(&set).contains(&format!("{:?}", values[0])));
+    let text = TreeModel::new(&set, &t, None).to_json();
+    let (_, back) = TreeModel::from_json(&text, "m.json").unwrap();
+    assert_eq!(back, t);
+    let token = format!("\"#={:?}\"", values[0]);
+    assert!(text.contains(&token), "{text}");
+    for bad in ["\"#=inf\"", "\"#=x\"", "\"#=\""] {
+        let e = TreeModel::from_json(&text.replacen(&token, bad, 1), "m.json").unwrap_err();
+        assert!(e.to_string().contains("a coefficient is #= and a finite number"), "{e}");
+    }
+    // Interpreter: a coefficient is its value, exactly like a table constant of that value.
+    let xs: Vec<f32> = (0..100).map(|i| i as f32 * 0.37 - 9.0).collect();
+    let cases = Cases::new(vec![xs.clone(), xs.clone()], xs).unwrap();
+    let p = Postfix::new(&t, &set).unwrap();
+    let (a, b) = (p.predict_scalar(&cases), p.predict_batched(&cases));
+    assert!(a.iter().zip(&b).all(|(u, v)| u.to_bits() == v.to_bits() || u.is_nan() && v.is_nan()));
+    // Coefficients have no place in control trees.
+    let bp = PrimitiveSet::box_pushing();
+    let mut ctl = create::ramped_half_and_half(&bp, &limits, 1, 2, 3, &mut rng).remove(0);
+    assert!(ctl.check(&bp).is_ok());
+    let last = ctl.len() - 1;
+    ctl.nodes[last] = Node::coef(1.0);
+    assert_eq!(ctl.check(&bp), Err(TreeError::ConstInControl { index: last }));
 }
 
 fn run(threads: usize) -> (Vec<Tree>, Vec<u64>) {

@@ -131,6 +131,66 @@ proptest! {
         }
         check_expr(&set, &trees, &cases(n, vars, seed))?;
     }
+
+    /// The same with coefficient leaves (trees of a coefficient run, perturbed by point
+    /// mutation, many distinct values per batch): compiled exactly like the interpreter.
+    #[test]
+    fn coefficient_trees_jit_matches_interpreter(seed in any::<u64>(), n in 1usize..300, vars in 1usize..4) {
+        let set = expr_set(vars);
+        let limits = Limits { max_size: 150, max_depth: 15 };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let mut trees = create::ramped_half_and_half(&set, &limits, 16, 1, 8, &mut rng);
+        evojit_jit::tree::diff::lift_scaled(&set, &mut trees);
+        let ops = TreeOperators {
+            limits,
+            mutation_rate: 1.0,
+            point_rate: 1.0,
+            coefficients: true,
+            ..TreeOperators::default()
+        };
+        for k in 0..8 {
+            let (a, b) = ops.vary(&trees[k], &trees[15 - k], &set, &mut rng);
+            trees.push(a);
+            trees.push(b);
+        }
+        prop_assert!(trees.iter().all(|t| !t.nodes.iter().any(|n| matches!(n, Node::Const(_)))));
+        check_expr(&set, &trees, &cases(n, vars, seed))?;
+    }
+}
+
+/// More distinct coefficients than one constant table holds: the JIT compiles the trees in
+/// several tables and still scores them exactly like the interpreter.
+#[test]
+fn coefficients_beyond_one_table_split_the_batch() {
+    let set = expr_set(1);
+    let add = set.functions.iter().position(|f| f.name == "add").unwrap() as u16;
+    let mul = set.functions.iter().position(|f| f.name == "mul").unwrap() as u16;
+    // 700 trees of 16 distinct coefficients each: 11 200 values > 8192 table entries.
+    let trees: Vec<Tree> = (0..700u32)
+        .map(|j| {
+            let mut nodes = Vec::new();
+            for k in 0..16u32 {
+                if k < 15 {
+                    nodes.push(Node::Func(add));
+                }
+                nodes.extend([Node::Func(mul), Node::coef((j * 16 + k) as f32 * 0.001 - 3.0)]);
+                nodes.push(Node::Term(0));
+            }
+            Tree::new(nodes)
+        })
+        .collect();
+    assert!(trees.iter().all(|t| t.check(&set).is_ok()));
+    let cs = cases(70, 1, 3);
+    let refs: Vec<&Tree> = trees.iter().collect();
+    let target = TargetStats::of(&cs);
+    let spec = FitnessSpec { metric: Metric::Mse, linear_scaling: false };
+    let a = TreeInterpreter::default().score(&set, &refs, &cs, &target, &spec);
+    let own = TreeJit::new();
+    let b = own.score(&set, &refs, &cs, &target, &spec);
+    assert_eq!(own.stats().interpreted, 0, "every tree compiled");
+    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert!(same_score(x, y), "tree {k}: {x:?} vs {y:?}");
+    }
 }
 
 #[test]

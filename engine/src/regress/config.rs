@@ -328,6 +328,7 @@ fn tree_run(options: &RegressOptions, machine: &MachineSpec) -> Result<TreeRun, 
             mutation_rate: 0.25,
             point_rate: 0.5,
             mutation_depth: 4,
+            coefficients: false,
         },
     };
     params.validate(&primitive_set).map_err(|e| RegressError::input(e.to_string()))?;

@@ -86,7 +86,7 @@ pub fn run_trial<W: World + ?Sized>(
                 *steps += 1;
                 (*steps < max_steps && !world.done(), i + 1)
             }
-            Node::Const(_) => unreachable!("checked control tree"),
+            Node::Const(_) | Node::Coef(_) => unreachable!("checked control tree"),
             Node::Func(f) => {
                 let arity = set.functions[f as usize].arity;
                 match set.functions[f as usize].kind {

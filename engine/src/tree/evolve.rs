@@ -174,7 +174,7 @@ impl TreeEvolution {
     ) -> Result<TreeEvolution, TreeRunError> {
         params.validate(&set)?;
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-        let population = create::ramped_half_and_half(
+        let mut population = create::ramped_half_and_half(
             &set,
             &params.operators.limits,
             params.population,
@@ -182,6 +182,11 @@ impl TreeEvolution {
             params.init_max_depth,
             &mut rng,
         );
+        if params.operators.coefficients {
+            for t in &mut population {
+                t.lift_constants(&set);
+            }
+        }
         let refs: Vec<&Tree> = population.iter().collect();
         let errors = objective.errors(&set, &refs);
         Ok(TreeEvolution {

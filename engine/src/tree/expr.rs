@@ -63,6 +63,7 @@ impl Postfix {
             let step = match n {
                 Node::Term(t) => Step::Var(t as usize),
                 Node::Const(c) => Step::Const(set.constants[c as usize]),
+                Node::Coef(b) => Step::Const(f32::from_bits(b)),
                 Node::Func(f) => match set.functions[f as usize].kind {
                     FunctionKind::Op(op) => Step::Op(op),
                     _ => return Err(ExprError::NotAnOp(set.functions[f as usize].name.clone())),

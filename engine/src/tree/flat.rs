@@ -51,7 +51,7 @@ impl FlatControl {
         while let Some((i, cont)) = todo.pop() {
             match tree.nodes[i] {
                 Node::Term(_) => succ_of[i] = cont,
-                Node::Const(_) => unreachable!("checked control tree"),
+                Node::Const(_) | Node::Coef(_) => unreachable!("checked control tree"),
                 Node::Func(g) => {
                     let kids = tree.children(i, set);
                     match set.functions[g as usize].kind {

@@ -6,15 +6,42 @@ use serde::{Deserialize, Serialize};
 
 use super::primitives::{HeadPrimitive, PrimitiveSet, Representation};
 
-/// One node: an index into the set's functions, terminals or constants.
+/// One node: an index into the set's functions, terminals or constants, or a real-valued
+/// coefficient of this tree.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Node {
     Func(u16),
     Term(u16),
     Const(u16),
+    /// A coefficient leaf that belongs to the tree (expression sets only), held as the bits
+    /// of its f32 value: stored in the node itself (as Operon does), so crossover and
+    /// mutation carry it with the subtree that holds it, and trees stay `Eq` and `Hash` by
+    /// exact bits. Local optimisation ([`crate::optimize`]) tunes these values.
+    Coef(u32),
 }
 
 impl Node {
+    /// A coefficient leaf of value `v`.
+    #[inline]
+    pub fn coef(v: f32) -> Node {
+        Node::Coef(v.to_bits())
+    }
+
+    /// The value of a coefficient leaf.
+    #[inline]
+    pub fn coef_value(self) -> Option<f32> {
+        match self {
+            Node::Coef(b) => Some(f32::from_bits(b)),
+            _ => None,
+        }
+    }
+
+    /// A leaf with a fixed value: a table constant or a coefficient.
+    #[inline]
+    pub fn is_constant(self) -> bool {
+        matches!(self, Node::Const(_) | Node::Coef(_))
+    }
+
     /// Number of arguments under `set`.
     #[inline]
     pub fn arity(self, set: &PrimitiveSet) -> usize {
@@ -199,11 +226,12 @@ impl Tree {
                 Node::Func(f) => ("function", f, set.functions.len()),
                 Node::Term(t) => ("terminal", t, set.terminals.len()),
                 Node::Const(c) => ("constant", c, set.constants.len()),
+                Node::Coef(_) => ("coefficient", 0, 1),
             };
             if value as usize >= count {
                 return Err(TreeError::Index { index, what, value, count });
             }
-            if matches!(n, Node::Const(_)) && set.representation == Representation::Control {
+            if n.is_constant() && set.representation == Representation::Control {
                 return Err(TreeError::ConstInControl { index });
             }
             open = open - 1 + n.arity(set);
@@ -230,12 +258,38 @@ impl Tree {
         Ok(())
     }
 
-    /// The primitive name of node `i` (`#k` for constant `k`).
+    /// The primitive name of node `i` (`#k` for constant `k`, `#=v` for a coefficient of
+    /// value `v`, written so that it reads back as the same bits; names never start with `#`).
     pub fn token(&self, i: usize, set: &PrimitiveSet) -> String {
         match self.nodes[i] {
             Node::Func(f) => set.functions[f as usize].name.clone(),
             Node::Term(t) => set.terminals[t as usize].clone(),
             Node::Const(c) => format!("#{c}"),
+            Node::Coef(b) => format!("#={:?}", f32::from_bits(b)),
+        }
+    }
+
+    /// The values of the coefficient leaves, in prefix order.
+    pub fn coefficients(&self) -> Vec<f32> {
+        self.nodes.iter().filter_map(|n| n.coef_value()).collect()
+    }
+
+    /// Replaces the coefficient values in prefix order (`values` has one per coefficient).
+    pub fn set_coefficients(&mut self, values: &[f32]) {
+        let mut v = values.iter();
+        for n in self.nodes.iter_mut().filter(|n| matches!(n, Node::Coef(_))) {
+            *n = Node::coef(*v.next().expect("one value per coefficient"));
+        }
+    }
+
+    /// Every table constant becomes a coefficient of the same value (so that creation and
+    /// variation, which draw table constants, make coefficient leaves in a run with
+    /// coefficients: the first values are the same bits as the table's).
+    pub fn lift_constants(&mut self, set: &PrimitiveSet) {
+        for n in &mut self.nodes {
+            if let Node::Const(c) = *n {
+                *n = Node::coef(set.constants[c as usize]);
+            }
         }
     }
 
@@ -245,6 +299,10 @@ impl Tree {
             match t.nodes[i] {
                 Node::Const(c) => {
                     out.push_str(&format!("{:?}", set.constants[c as usize]));
+                    i + 1
+                }
+                Node::Coef(b) => {
+                    out.push_str(&format!("{:?}", f32::from_bits(b)));
                     i + 1
                 }
                 Node::Term(_) => {

@@ -1,5 +1,6 @@
 //! The model file of a tree: the representation, the primitive set and the nodes (prefix
-//! order, as primitive names; constant `k` of the set's table is written `#k`), plus an
+//! order, as primitive names; constant `k` of the set's table is written `#k`, a coefficient
+//! of the tree `#=v` with the shortest decimal that reads back as the same f32), plus an
 //! optional linear scaling, and for people an optional formula and provenance. Loading checks everything and names the file and field of any
 //! problem; it never panics on malformed input.
 
@@ -97,7 +98,21 @@ impl TreeModel {
         }
         let mut nodes = Vec::with_capacity(model.nodes.len());
         for (k, tok) in model.nodes.iter().enumerate() {
-            let node = if let Some(c) = tok.strip_prefix('#') {
+            let node = if let Some(v) = tok.strip_prefix("#=") {
+                match v.parse::<f32>() {
+                    Ok(v) if v.is_finite() && set.representation == Representation::Expression => {
+                        Node::coef(v)
+                    }
+                    _ => {
+                        return Err(e(
+                            &format!("nodes[{k}]"),
+                            format!(
+                                "'{tok}': a coefficient is #= and a finite number, in expression sets only"
+                            ),
+                        ));
+                    }
+                }
+            } else if let Some(c) = tok.strip_prefix('#') {
                 match c.parse::<usize>() {
                     Ok(c) if c < set.constants.len() => Node::Const(c as u16),
                     _ => {
@@ -125,7 +140,7 @@ impl TreeModel {
                 return Err(e(
                     &format!("nodes[{k}]"),
                     format!(
-                        "'{tok}' is not a primitive of the set (allowed: {}, #k)",
+                        "'{tok}' is not a primitive of the set (allowed: {}, #k, #=v)",
                         names.join(", ")
                     ),
                 ));

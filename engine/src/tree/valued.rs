@@ -80,7 +80,7 @@ impl<W: ValuedWorld + ?Sized> Run<'_, W> {
                     (self.steps < self.max_steps && !self.world.done(), 0.0, i + 1)
                 }
             },
-            Node::Const(_) => unreachable!("checked control tree"),
+            Node::Const(_) | Node::Coef(_) => unreachable!("checked control tree"),
             Node::Func(f) => {
                 let func = &set.functions[f as usize];
                 let end = tree.subtree_end(i, set);

@@ -159,12 +159,15 @@ impl PointMutation {
                     .map(|g| Node::Func(g as u16))
                     .collect()
             }
-            Node::Term(_) | Node::Const(_) => {
+            Node::Term(_) | Node::Const(_) | Node::Coef(_) => {
                 let mut v: Vec<Node> = (0..set.terminals.len())
                     .map(|k| Node::Term(k as u16))
                     .filter(|n| *n != old)
                     .collect();
-                if !set.constants.is_empty() {
+                if let Some(c) = old.coef_value() {
+                    // A coefficient: the same leaf with a perturbed value.
+                    v.push(Node::coef(perturb(c, rng)));
+                } else if !set.constants.is_empty() {
                     // A constant leaf: redraw its value (one choice, like one terminal).
                     let c = rng.random_range(0..set.constants.len()) as u16;
                     if Node::Const(c) != old {
@@ -186,6 +189,16 @@ impl PointMutation {
     }
 }
 
+/// `c` moved by a normal step of a tenth of its magnitude (at least 0.1), as Operon's
+/// one-point mutation moves a coefficient; the result is finite.
+pub fn perturb(c: f32, rng: &mut Xoshiro256PlusPlus) -> f32 {
+    // Box-Muller: one standard normal from two uniforms.
+    let (u1, u2): (f64, f64) = (rng.random_range(f64::EPSILON..1.0), rng.random());
+    let z = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+    let v = (f64::from(c) + 0.1 * f64::from(c.abs()).max(1.0) * z) as f32;
+    if v.is_finite() { v } else { c }
+}
+
 /// The composition used by the generational algorithm: crossover with `crossover_rate`
 /// (else copies), then per child with `mutation_rate` one mutation, a point mutation with
 /// probability `point_rate` and a subtree mutation otherwise.
@@ -198,6 +211,11 @@ pub struct TreeOperators {
     pub mutation_rate: f64,
     pub point_rate: f64,
     pub mutation_depth: usize,
+    /// Trees hold real-valued coefficients ([`Node::Coef`]) instead of table constants:
+    /// every constant a child receives from creation is lifted to a coefficient of the same
+    /// value, and point mutation perturbs a coefficient instead of redrawing it.
+    #[serde(default)]
+    pub coefficients: bool,
 }
 
 impl Default for TreeOperators {
@@ -211,6 +229,7 @@ impl Default for TreeOperators {
             mutation_rate: 0.1,
             point_rate: 0.5,
             mutation_depth: 5,
+            coefficients: false,
         }
     }
 }
@@ -243,6 +262,11 @@ impl TreeVariation for TreeOperators {
         } else {
             (a.clone(), b.clone())
         };
-        (self.mutate(ca, set, rng), self.mutate(cb, set, rng))
+        let (mut ca, mut cb) = (self.mutate(ca, set, rng), self.mutate(cb, set, rng));
+        if self.coefficients {
+            ca.lift_constants(set);
+            cb.lift_constants(set);
+        }
+        (ca, cb)
     }
 }

@@ -195,7 +195,7 @@ impl Emit<'_> {
                 b.ins().return_(&[k]);
                 blk
             }
-            Node::Const(_) => unreachable!("checked control tree"),
+            Node::Const(_) | Node::Coef(_) => unreachable!("checked control tree"),
             Node::Func(f) => {
                 let children = self.tree.children(i, self.set);
                 match self.set.functions[f as usize].kind {

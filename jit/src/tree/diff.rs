@@ -107,11 +107,28 @@ fn f32_from(data: &mut &[u8]) -> f32 {
     f32::from_bits(u32::from_le_bytes(b))
 }
 
+/// Turns every table constant into a coefficient: constant `c` at node `i` of tree `j`
+/// becomes `c · (1 + (i + j mod 4) / 8)`, so that values repeat within and across trees
+/// (one table entry each) and differ too, and `±0`, `1` and the raw constants stay.
+pub fn lift_scaled(set: &PrimitiveSet, trees: &mut [Tree]) {
+    for (j, t) in trees.iter_mut().enumerate() {
+        for (i, n) in t.nodes.iter_mut().enumerate() {
+            if let Node::Const(c) = *n {
+                let v = set.constants[c as usize] * (1.0 + ((i + j) % 4) as f32 / 8.0);
+                *n = Node::coef(v);
+            }
+        }
+    }
+}
+
 /// Expression trees from `data`: compiled scores (all three reductions) and predictions
 /// must equal the interpreter's. `Err` describes the first disagreement.
 pub fn check_expr_bytes(mut data: &[u8]) -> Result<(), String> {
     let d = &mut data;
-    let vars = 1 + take(d).unwrap_or(0) as usize % 3;
+    let first = take(d).unwrap_or(0) as usize;
+    let vars = 1 + first % 3;
+    // Half the inputs hold coefficient leaves instead of table constants.
+    let with_coefficients = (first / 3) % 2 == 1;
     let n = 1 + (take(d).unwrap_or(0) as usize | (take(d).unwrap_or(0) as usize) << 8) % 200;
     let constants: Vec<f32> = (0..4)
         .map(|k| {
@@ -130,6 +147,9 @@ pub fn check_expr_bytes(mut data: &[u8]) -> Result<(), String> {
     let mut trees = Vec::new();
     while trees.len() < MAX_TREES && (!d.is_empty() || trees.is_empty()) {
         trees.push(tree_from_bytes(&set, d, &limits));
+    }
+    if with_coefficients {
+        lift_scaled(&set, &mut trees);
     }
     let refs: Vec<&Tree> = trees.iter().collect();
     let stats = TargetStats::of(&cases);

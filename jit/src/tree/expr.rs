@@ -7,11 +7,14 @@
 //! chosen by Sethi-Ullman numbering (the child needing more registers first; the operations
 //! are pure, so the order does not change any value), and the root writes the output
 //! register. Variables are the machine's input registers, constants its constant table (the
-//! set's table, plus `-0.0` at the end). Calculation register 0 is never written and so
+//! set's table, plus `-0.0`, then the distinct values of the coefficient leaves of the trees
+//! compiled together: [`machine_with_coefficients`]; compiled code embeds the values, so
+//! a coefficient is the very same f32 as in the interpreter). Calculation register 0 is never written and so
 //! holds `+0.0`, from which a constant that must sit in a register is made exactly:
 //! `0 + c` (`c ≠ 0`) or `0 × c` (`c = ±0`). A tree that is a single variable becomes
 //! `x + (−0.0)`, which is `x` for every `x`.
 
+use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use evojit_engine::cases::Cases;
@@ -37,8 +40,51 @@ pub enum TranslateError {
     Registers(usize),
     #[error("the program would have more than {HARD_MAX_LEN} instructions")]
     TooLong,
+    #[error("a coefficient's value is not in the machine's constant table")]
+    Coefficient,
     #[error(transparent)]
     Tree(#[from] evojit_engine::tree::genome::TreeError),
+}
+
+/// Largest constant table of the f32 machine (13-bit immediates).
+pub const MAX_TABLE: usize = 8192;
+
+/// Where each coefficient value (by its bits) sits in a machine's constant table.
+pub type CoefIndex = HashMap<u32, u16>;
+
+/// [`machine_for`] with the distinct coefficient values of `trees` appended to the constant
+/// table (in first-use order), and where each sits; `None` if they do not all fit (a caller
+/// then compiles the trees in smaller groups).
+pub fn machine_with_coefficients(
+    set: &PrimitiveSet,
+    trees: &[&Tree],
+) -> Result<Option<(MachineSpec, CoefIndex)>, TranslateError> {
+    let mut machine = machine_for(set)?;
+    let mut index = CoefIndex::new();
+    for n in trees.iter().flat_map(|t| &t.nodes) {
+        if let Node::Coef(b) = *n
+            && !index.contains_key(&b)
+        {
+            if machine.constants.len() >= MAX_TABLE {
+                return Ok(None);
+            }
+            index.insert(b, machine.constants.len() as u16);
+            machine.constants.push(f32::from_bits(b));
+        }
+    }
+    Ok(Some((machine, index)))
+}
+
+/// The distinct coefficient values of a tree.
+fn distinct_coefficients(tree: &Tree) -> usize {
+    let mut bits: Vec<u32> = tree
+        .nodes
+        .iter()
+        .filter_map(|n| if let Node::Coef(b) = *n { Some(b) } else { None })
+        .collect();
+    bits.sort_unstable();
+    bits.dedup();
+    bits.len()
 }
 
 /// The f32 machine a set's trees translate to.
@@ -89,6 +135,7 @@ struct Gen<'a> {
     tree: &'a Tree,
     set: &'a PrimitiveSet,
     machine: &'a MachineSpec,
+    coefs: &'a CoefIndex,
     ends: Vec<usize>,
     need: Vec<usize>,
     code: Vec<Instr>,
@@ -105,13 +152,12 @@ impl Gen<'_> {
         self.need = vec![0; n];
         for i in (0..n).rev() {
             self.need[i] = match self.tree.nodes[i] {
-                Node::Term(_) | Node::Const(_) => 0,
+                Node::Term(_) | Node::Const(_) | Node::Coef(_) => 0,
                 Node::Func(_) if self.tree.nodes[i].arity(self.set) == 1 => self.need[i + 1].max(1),
                 Node::Func(_) => {
                     let (a, b) = self.children(i);
                     // A constant first operand must be put in a register.
-                    let na =
-                        if matches!(self.tree.nodes[a], Node::Const(_)) { 1 } else { self.need[a] };
+                    let na = if self.tree.nodes[a].is_constant() { 1 } else { self.need[a] };
                     let nb = self.need[b];
                     (if na == nb { na + 1 } else { na.max(nb) }).max(1)
                 }
@@ -136,6 +182,9 @@ impl Gen<'_> {
         match self.tree.nodes[i] {
             Node::Term(k) => Ok(Loc::Reg(first_input + k as u8)),
             Node::Const(c) => Ok(Loc::Const(c)),
+            Node::Coef(b) => {
+                self.coefs.get(&b).map(|&c| Loc::Const(c)).ok_or(TranslateError::Coefficient)
+            }
             Node::Func(f) => {
                 let FunctionKind::Op(op) = self.set.functions[f as usize].kind else {
                     return Err(TranslateError::NotExpression);
@@ -187,19 +236,39 @@ impl Gen<'_> {
     }
 }
 
-/// The straight-line program computing `tree` on `machine` (= [`machine_for`] of `set`).
+/// The straight-line program computing `tree` on `machine` (= [`machine_for`] of `set`, or
+/// [`machine_with_coefficients`] of trees that include this one).
 pub fn translate_instrs(
     tree: &Tree,
     set: &PrimitiveSet,
     machine: &MachineSpec,
 ) -> Result<Vec<Instr>, TranslateError> {
+    let base = set.constants.len() + 1;
+    let coefs: CoefIndex = if tree.nodes.iter().any(|n| matches!(n, Node::Coef(_))) {
+        (base..machine.constants.len().min(MAX_TABLE))
+            .rev()
+            .map(|k| (machine.constants[k].to_bits(), k as u16))
+            .collect()
+    } else {
+        CoefIndex::new()
+    };
+    translate_with(tree, set, machine, &coefs)
+}
+
+/// [`translate_instrs`] with the table positions of the coefficients given.
+pub fn translate_with(
+    tree: &Tree,
+    set: &PrimitiveSet,
+    machine: &MachineSpec,
+    coefs: &CoefIndex,
+) -> Result<Vec<Instr>, TranslateError> {
     tree.check(set)?;
     let ends = (0..tree.len()).map(|i| tree.subtree_end(i, set)).collect();
-    let mut g = Gen { tree, set, machine, ends, need: Vec::new(), code: Vec::new() };
+    let mut g = Gen { tree, set, machine, coefs, ends, need: Vec::new(), code: Vec::new() };
     g.number();
     let free: Vec<u8> = (1..machine.calc_registers as u8).collect();
     let out = machine.first_output() as u8;
-    let negzero = (machine.constants.len() - 1) as u16;
+    let negzero = set.constants.len() as u16;
     match g.emit(0, &free)? {
         Loc::Reg(_) if tree.nodes[0].is_function() => {
             g.code.last_mut().expect("a function emits").dst = out;
@@ -225,7 +294,8 @@ pub fn translate(
 }
 
 /// Scores trees through a linear evaluator: translates each tree, scores the translations
-/// in one batch, and interprets (counting into `fallback`) the trees without one.
+/// in batches (as many trees as their coefficients fit one constant table), and interprets
+/// (counting into `fallback`) the trees without a translation.
 fn score_through(
     linear: &dyn Evaluator<f32>,
     fallback: &AtomicU64,
@@ -235,13 +305,46 @@ fn score_through(
     target: &TargetStats,
     spec: &FitnessSpec,
 ) -> Vec<Score> {
+    let room = MAX_TABLE.saturating_sub(set.constants.len() + 1);
+    let mut out = Vec::with_capacity(trees.len());
+    let (mut start, mut used) = (0, 0);
+    for (k, t) in trees.iter().enumerate() {
+        // Distinct values per tree over-count shared ones: a batch may end early, never
+        // overflow.
+        let n = distinct_coefficients(t);
+        if used + n > room && k > start {
+            out.extend(score_batch(linear, fallback, set, &trees[start..k], cases, target, spec));
+            (start, used) = (k, 0);
+        }
+        used += n;
+    }
+    out.extend(score_batch(linear, fallback, set, &trees[start..], cases, target, spec));
+    out
+}
+
+/// [`score_through`] of trees whose coefficients fit one table.
+fn score_batch(
+    linear: &dyn Evaluator<f32>,
+    fallback: &AtomicU64,
+    set: &PrimitiveSet,
+    trees: &[&Tree],
+    cases: &Cases<f32>,
+    target: &TargetStats,
+    spec: &FitnessSpec,
+) -> Vec<Score> {
     let interp = TreeInterpreter::default();
-    let Ok(machine) = machine_for(set) else {
+    let Ok(Some((machine, coefs))) = machine_with_coefficients(set, trees) else {
         fallback.fetch_add(trees.len() as u64, Ordering::Relaxed);
         return interp.score(set, trees, cases, target, spec);
     };
-    let programs: Vec<Option<Program>> =
-        trees.iter().map(|t| translate(t, set, &machine).ok()).collect();
+    let programs: Vec<Option<Program>> = trees
+        .iter()
+        .map(|t| {
+            translate_with(t, set, &machine, &coefs)
+                .ok()
+                .map(|c| Program::new(c.iter().map(isa::encode).collect()))
+        })
+        .collect();
     let ok: Vec<&Program> = programs.iter().flatten().collect();
     let mut compiled = linear.score(&machine, &ok, cases, target, spec).into_iter();
     trees
@@ -265,9 +368,13 @@ fn predict_through(
     tree: &Tree,
     cases: &Cases<f32>,
 ) -> Vec<f32> {
-    match machine_for(set).and_then(|m| translate(tree, set, &m).map(|p| (m, p))) {
-        Ok((m, p)) => linear.predict(&m, &p, cases).swap_remove(0),
-        Err(_) => {
+    let compiled = machine_with_coefficients(set, &[tree]).ok().flatten().and_then(|(m, c)| {
+        let code = translate_with(tree, set, &m, &c).ok()?;
+        Some((Program::new(code.iter().map(isa::encode).collect()), m))
+    });
+    match compiled {
+        Some((p, m)) => linear.predict(&m, &p, cases).swap_remove(0),
+        None => {
             fallback.fetch_add(1, Ordering::Relaxed);
             TreeInterpreter::default().predict(set, tree, cases)
         }
