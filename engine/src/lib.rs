@@ -25,6 +25,7 @@ pub mod machine;
 pub mod model;
 pub mod neural;
 pub mod objective;
+pub mod optimize;
 pub mod program;
 pub mod regress;
 pub mod rl;

@@ -14,12 +14,17 @@ use evojit_engine::tree::primitives::PrimitiveSet;
 use evojit_engine::tree::{CountingInterpreter, TreeModel};
 use std::sync::Arc;
 
-fn koza1_run(threads: usize) -> (f64, String, u64, serde_json::Value) {
-    let source = ProblemSource::Builtin { name: "koza-1".into(), train_rows: None };
+fn koza1_run(threads: usize, optimize: bool) -> (f64, String, u64, serde_json::Value) {
+    let source = ProblemSource::Builtin {
+        name: if optimize { "nguyen-7" } else { "koza-1" }.into(),
+        train_rows: None,
+    };
     let options = RegressOptions {
         representation: Representation::Tree,
         generations: Some(5),
         seed: 3,
+        population: optimize.then_some(300),
+        optimize_iterations: Some(if optimize { 10 } else { 0 }),
         ..RegressOptions::default()
     };
     let problem = Problem::load(&source, options.seed).unwrap();
@@ -31,20 +36,34 @@ fn koza1_run(threads: usize) -> (f64, String, u64, serde_json::Value) {
         let (result, fitted) = drive(&mut search, &config, None, &mut |_| Ok(())).unwrap();
         assert_eq!(result.representation, "tree");
         assert_eq!(result.interpreted, result.evaluations + 1, "every tree, plus the fit");
+        assert_eq!(search.evolution().params.operators.coefficients, optimize);
         (result.error, result.program, result.evaluations, fitted.model)
     })
 }
 
 #[test]
 fn tree_search_is_the_same_on_one_thread_or_two() {
-    let one = koza1_run(1);
-    assert_eq!(one, koza1_run(2));
+    let one = koza1_run(1, false);
+    assert_eq!(one, koza1_run(2, false));
     // Five generations of 1000 less the elite, after the initial 1000.
     assert_eq!(one.2, 1000 + 5 * 999);
     let text = serde_json::to_string(&one.3).unwrap();
     let (model, tree) = TreeModel::from_json(&text, "model.json").unwrap();
     assert!(model.expression.is_some() && model.scale.is_some());
     assert_eq!(tree.to_sexpr(&model.primitive_set), one.1);
+}
+
+/// Constant optimisation (on by default) keeps runs thread-independent; the model file holds
+/// the tuned coefficients and reads back as the same tree.
+#[test]
+fn optimised_tree_search_is_the_same_on_one_thread_or_two() {
+    let one = koza1_run(1, true);
+    assert_eq!(one, koza1_run(2, true));
+    let text = serde_json::to_string(&one.3).unwrap();
+    let (model, tree) = TreeModel::from_json(&text, "model.json").unwrap();
+    assert_eq!(tree.to_sexpr(&model.primitive_set), one.1);
+    assert!(tree.nodes.iter().all(|n| !matches!(n, Node::Const(_))));
+    assert!(text.contains("\"#="), "the model has coefficients: {text}");
 }
 
 #[test]
@@ -57,6 +76,28 @@ fn tree_config_rejects_linear_only_choices() {
     assert!(err(&RegressOptions { population: Some(1), ..tree.clone() }).contains("population"));
     assert!(err(&RegressOptions { max_size: Some(0), ..tree.clone() }).contains("limits.max_size"));
     assert!(err(&RegressOptions { max_depth: Some(3), ..Default::default() }).contains("tree"));
+    let opt = |o: RegressOptions| err(&o);
+    for (o, want) in [
+        (
+            RegressOptions { optimize_iterations: Some(1001), ..tree.clone() },
+            "optimize_iterations = 1001: must be in 0..=1000",
+        ),
+        (
+            RegressOptions { optimize_probability: Some(1.5), ..tree.clone() },
+            "optimize_probability = 1.5: must be in 0..=1",
+        ),
+        (
+            RegressOptions { optimize_probability: Some(f64::NAN), ..tree.clone() },
+            "optimize_probability = NaN",
+        ),
+        (RegressOptions { optimize_rows: Some(usize::MAX), ..tree.clone() }, "optimize_rows"),
+        (
+            RegressOptions { optimize_iterations: Some(3), ..Default::default() },
+            "representation linear: optimize_iterations",
+        ),
+    ] {
+        assert!(opt(o).contains(want), "{want}");
+    }
     let ok = RegressConfig::resolve(&tree, &problem).unwrap();
     let run = ok.tree.unwrap();
     assert_eq!(run.params.population, 1000);

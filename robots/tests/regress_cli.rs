@@ -319,6 +319,12 @@ fn bad_tree_flags_are_user_errors() {
     user_error(&with(&["linear", "--max-size", "20"]), &["max_size"]);
     user_error(&with(&["tree", "--max-size", "5000"]), &["max-size"]);
     user_error(&with(&["tree", "--ops", "add,add"]), &["ops", "'add'", "twice"]);
+    user_error(&with(&["tree", "--optimize-probability", "2"]), &["optimize_probability", "0..=1"]);
+    user_error(
+        &with(&["tree", "--optimize-iterations", "5000"]),
+        &["optimize_iterations", "0..=1000"],
+    );
+    user_error(&with(&["linear", "--optimize-rows", "10"]), &["optimize_rows", "tree"]);
 }
 
 /// Malformed tree models and primitive sets that break their own rules: exit 2, naming the

@@ -13,6 +13,7 @@ use crate::evolve::GpParams;
 use crate::fitness::{FitnessSpec, Metric};
 use crate::isa::Op;
 use crate::machine::{ConstantTable, Kind, MachineSpec};
+use crate::optimize::LmOptions;
 use crate::tree::{Limits, PrimitiveSet, TreeOperators, TreeParams};
 
 use super::RegressError;
@@ -108,7 +109,24 @@ pub struct RegressOptions {
     pub time_limit: Option<f64>,
     /// Stop when the training R² reaches this (float machine with scaling).
     pub target_r2: f64,
+    /// Trees: Levenberg-Marquardt steps per optimised tree (0: off, and trees use the
+    /// constant table; default [`OPTIMIZE_ITERATIONS`]).
+    pub optimize_iterations: Option<usize>,
+    /// Trees: probability that a new tree is optimised (default [`OPTIMIZE_PROBABILITY`]).
+    pub optimize_probability: Option<f64>,
+    /// Trees: training rows the optimiser fits (evenly spread; default [`OPTIMIZE_ROWS`];
+    /// 0: all).
+    pub optimize_rows: Option<usize>,
 }
+
+/// Constant optimisation defaults for trees (measured: `docs/trees.md`, "Constant
+/// optimisation").
+pub const OPTIMIZE_ITERATIONS: usize = 10;
+pub const OPTIMIZE_PROBABILITY: f64 = 1.0;
+pub const OPTIMIZE_ROWS: usize = 1000;
+/// Largest `optimize_iterations` and `optimize_rows`.
+pub const MAX_OPTIMIZE_ITERATIONS: usize = 1000;
+pub const MAX_OPTIMIZE_ROWS: usize = 50_000_000;
 
 impl Default for RegressOptions {
     fn default() -> Self {
@@ -129,6 +147,9 @@ impl Default for RegressOptions {
             evaluations: None,
             time_limit: None,
             target_r2: TARGET_R2,
+            optimize_iterations: None,
+            optimize_probability: None,
+            optimize_rows: None,
         }
     }
 }
@@ -163,6 +184,9 @@ pub struct RegressConfig {
 pub struct TreeRun {
     pub primitive_set: PrimitiveSet,
     pub params: TreeParams,
+    /// Constant optimisation of the trees' coefficients (`None`: off, table constants).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub optimize: Option<LmOptions>,
 }
 
 /// The name of a model's output column: `y_out`, with `_` appended until no input has it.
@@ -223,6 +247,13 @@ impl RegressConfig {
         } else if options.max_size.is_some() || options.max_depth.is_some() {
             return Err(RegressError::input(
                 "representation linear: max_size and max_depth are tree limits (linear programs: max_len)",
+            ));
+        } else if options.optimize_iterations.is_some()
+            || options.optimize_probability.is_some()
+            || options.optimize_rows.is_some()
+        {
+            return Err(RegressError::input(
+                "representation linear: optimize_iterations, optimize_probability and optimize_rows tune tree coefficients (use representation tree)",
             ));
         }
         let kind =
@@ -330,7 +361,32 @@ fn tree_run(options: &RegressOptions, machine: &MachineSpec) -> Result<TreeRun, 
             mutation_depth: 4,
             coefficients: false,
         },
+        optimize_probability: 0.0,
     };
+    let iterations = options.optimize_iterations.unwrap_or(OPTIMIZE_ITERATIONS);
+    let probability = options.optimize_probability.unwrap_or(OPTIMIZE_PROBABILITY);
+    let rows = options.optimize_rows.unwrap_or(OPTIMIZE_ROWS);
+    if iterations > MAX_OPTIMIZE_ITERATIONS {
+        return Err(RegressError::input(format!(
+            "optimize_iterations = {iterations}: must be in 0..={MAX_OPTIMIZE_ITERATIONS} (0: off)"
+        )));
+    }
+    if !(0.0..=1.0).contains(&probability) {
+        return Err(RegressError::input(format!(
+            "optimize_probability = {probability}: must be in 0..=1"
+        )));
+    }
+    if rows > MAX_OPTIMIZE_ROWS {
+        return Err(RegressError::input(format!(
+            "optimize_rows = {rows}: must be in 0..={MAX_OPTIMIZE_ROWS} (0: all rows)"
+        )));
+    }
+    let optimize = (iterations > 0 && probability > 0.0).then_some(LmOptions { iterations, rows });
+    let mut params = params;
+    if optimize.is_some() {
+        params.operators.coefficients = true;
+        params.optimize_probability = probability;
+    }
     params.validate(&primitive_set).map_err(|e| RegressError::input(e.to_string()))?;
-    Ok(TreeRun { primitive_set, params })
+    Ok(TreeRun { primitive_set, params, optimize })
 }

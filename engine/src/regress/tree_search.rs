@@ -12,8 +12,10 @@ use crate::cases::Cases;
 use crate::disasm;
 use crate::evaluator::EvalStats;
 use crate::evolve::StepReport;
+use crate::fitness::FitnessSpec;
 use crate::fitness::{self, Score, TargetStats};
-use crate::tree::evolve::{ExprObjective, TreeEvolution};
+use crate::optimize::{Optimizer, OptimizingObjective};
+use crate::tree::evolve::{ExprObjective, TreeEvolution, TreeObjective};
 use crate::tree::expr::{Postfix, TreeEvaluator};
 use crate::tree::genome::Tree;
 use crate::tree::model::TreeModel;
@@ -32,6 +34,23 @@ pub struct TreeSearch {
     train_target: TargetStats,
     test: Option<Cases<f32>>,
     evaluator: Arc<dyn TreeEvaluator>,
+    /// Constant optimisation on its subsample of the training cases, if on.
+    optimizer: Option<Optimizer>,
+}
+
+/// The run's objective: the training error, with constant optimisation when on.
+fn objective<'a>(
+    evaluator: &'a dyn TreeEvaluator,
+    train: &'a Cases<f32>,
+    target: TargetStats,
+    spec: FitnessSpec,
+    optimizer: Option<&'a Optimizer>,
+) -> Box<dyn TreeObjective + 'a> {
+    let inner = ExprObjective { evaluator, cases: train, target, spec };
+    match optimizer {
+        Some(optimizer) => Box::new(OptimizingObjective { inner, optimizer }),
+        None => Box::new(inner),
+    }
 }
 
 impl TreeSearch {
@@ -47,19 +66,18 @@ impl TreeSearch {
         let train = cases::<f32>(&problem.train)?;
         let test = problem.test.as_ref().map(cases::<f32>).transpose()?;
         let train_target = TargetStats::of(&train);
-        let objective = ExprObjective {
-            evaluator: evaluator.as_ref(),
-            cases: &train,
-            target: train_target,
-            spec: config.fitness,
-        };
+        let optimizer =
+            run.optimize.map(|o| Optimizer::new(&train, o, config.fitness.linear_scaling));
+        let objective =
+            objective(evaluator.as_ref(), &train, train_target, config.fitness, optimizer.as_ref());
         let evolution = TreeEvolution::new(
             run.params.clone(),
             run.primitive_set.clone(),
             config.seed,
-            &objective,
+            objective.as_ref(),
         )
         .map_err(RegressError::input)?;
+        drop(objective);
         Ok(TreeSearch {
             config: config.clone(),
             run,
@@ -68,6 +86,7 @@ impl TreeSearch {
             train_target,
             test,
             evaluator,
+            optimizer,
         })
     }
 
@@ -111,13 +130,14 @@ impl Search for TreeSearch {
     }
 
     fn step(&mut self) -> StepReport {
-        let objective = ExprObjective {
-            evaluator: self.evaluator.as_ref(),
-            cases: &self.train,
-            target: self.train_target,
-            spec: self.config.fitness,
-        };
-        self.evolution.step(&objective);
+        let objective = objective(
+            self.evaluator.as_ref(),
+            &self.train,
+            self.train_target,
+            self.config.fitness,
+            self.optimizer.as_ref(),
+        );
+        self.evolution.step(objective.as_ref());
         self.report()
     }
 

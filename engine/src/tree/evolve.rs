@@ -6,7 +6,7 @@
 //! xoshiro256++ stream; only [`TreeObjective::errors`] may run in parallel, and it returns the
 //! errors in tree order.
 
-use rand::SeedableRng;
+use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
@@ -23,6 +23,12 @@ use crate::selection::{GenerationalTournament, Selection, rank_key};
 pub trait TreeObjective: Sync {
     /// The error of every tree, in order.
     fn errors(&self, set: &PrimitiveSet, trees: &[&Tree]) -> Vec<f64>;
+
+    /// Local search on trees about to be scored (Lamarckian: changes are kept), such as
+    /// constant optimisation ([`crate::optimize`]); runs on the members that
+    /// [`TreeParams::optimize_probability`] picks. It must not depend on the thread count.
+    /// By default it does nothing.
+    fn improve(&self, _set: &PrimitiveSet, _trees: &mut [&mut Tree]) {}
 }
 
 /// Symbolic regression: the error of a tree's predictions on fixed cases.
@@ -65,6 +71,9 @@ pub struct TreeParams {
     pub init_min_depth: usize,
     pub init_max_depth: usize,
     pub operators: TreeOperators,
+    /// Probability that a new member (initial or child) goes through the objective's
+    /// [`TreeObjective::improve`] before it is scored; drawn from the run's generator.
+    pub optimize_probability: f64,
 }
 
 impl Default for TreeParams {
@@ -77,6 +86,7 @@ impl Default for TreeParams {
             init_min_depth: 2,
             init_max_depth: 6,
             operators: TreeOperators::default(),
+            optimize_probability: 0.0,
         }
     }
 }
@@ -121,6 +131,7 @@ impl TreeParams {
             ("operators.function_rate", o.function_rate),
             ("operators.mutation_rate", o.mutation_rate),
             ("operators.point_rate", o.point_rate),
+            ("optimize_probability", self.optimize_probability),
         ] {
             if !(0.0..=1.0).contains(&v) {
                 return param(field, v.to_string(), "must be in 0..=1");
@@ -187,6 +198,7 @@ impl TreeEvolution {
                 t.lift_constants(&set);
             }
         }
+        improve(&params, &set, objective, population.iter_mut(), &mut rng);
         let refs: Vec<&Tree> = population.iter().collect();
         let errors = objective.errors(&set, &refs);
         Ok(TreeEvolution {
@@ -217,6 +229,13 @@ impl TreeEvolution {
                 }
             }
         }
+        improve(
+            &self.params,
+            &self.set,
+            objective,
+            children.iter_mut().map(|(_, t)| t),
+            &mut self.rng,
+        );
         let refs: Vec<&Tree> = children.iter().map(|(_, t)| t).collect();
         let errors = objective.errors(&self.set, &refs);
         self.evaluations += refs.len() as u64;
@@ -243,6 +262,24 @@ impl TreeEvolution {
         }
         best
     }
+}
+
+/// Runs the objective's local search on the members picked with
+/// `params.optimize_probability` (the draws are sequential, one per member, and only when
+/// the probability is positive, so a run without it draws exactly as before).
+fn improve<'t>(
+    params: &TreeParams,
+    set: &PrimitiveSet,
+    objective: &dyn TreeObjective,
+    trees: impl Iterator<Item = &'t mut Tree>,
+    rng: &mut Xoshiro256PlusPlus,
+) {
+    let p = params.optimize_probability;
+    if p <= 0.0 {
+        return;
+    }
+    let mut picked: Vec<&mut Tree> = trees.filter(|_| rng.random_bool(p.min(1.0))).collect();
+    objective.improve(set, &mut picked);
 }
 
 /// A tree-GP run between generations, for checkpoints: the population, its errors (as

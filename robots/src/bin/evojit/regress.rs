@@ -82,6 +82,16 @@ pub struct RegressArgs {
     /// Turn off linear scaling (on by default for f32 with mse).
     #[arg(long)]
     pub no_scaling: bool,
+    /// Trees: Levenberg-Marquardt steps on each optimised tree's coefficients (0..=1000;
+    /// 0 turns constant optimisation off: table constants; default 10).
+    #[arg(long)]
+    pub optimize_iterations: Option<u64>,
+    /// Trees: probability that a new tree's coefficients are optimised (0..=1; default 1).
+    #[arg(long)]
+    pub optimize_probability: Option<f64>,
+    /// Trees: training rows the optimiser fits, evenly spread (0: all; default 1000).
+    #[arg(long)]
+    pub optimize_rows: Option<u64>,
     /// Function set, comma separated (e.g. add,sub,mul,div,sin,cos).
     #[arg(long, value_delimiter = ',')]
     pub ops: Option<Vec<String>>,
@@ -158,6 +168,9 @@ impl RegressArgs {
             evaluations: self.evaluations,
             time_limit: self.time_limit,
             target_r2: self.target_r2,
+            optimize_iterations: self.optimize_iterations.map(|v| v as usize),
+            optimize_probability: self.optimize_probability,
+            optimize_rows: self.optimize_rows.map(|v| v as usize),
         }
     }
 }
