@@ -35,7 +35,11 @@ fn koza1_run(threads: usize, optimize: bool) -> (f64, String, u64, serde_json::V
             TreeSearch::new(&config, &problem, Arc::new(CountingInterpreter::default())).unwrap();
         let (result, fitted) = drive(&mut search, &config, None, &mut |_| Ok(())).unwrap();
         assert_eq!(result.representation, "tree");
-        assert_eq!(result.interpreted, result.evaluations + 1, "every tree, plus the fit");
+        assert_eq!(
+            result.interpreted,
+            result.evaluations + 1 + result.front.len() as u64,
+            "every tree, plus the fit and the scaling of each front point"
+        );
         assert_eq!(search.evolution().params.operators.coefficients, optimize);
         (result.error, result.program, result.evaluations, fitted.model)
     })
@@ -66,6 +70,44 @@ fn optimised_tree_search_is_the_same_on_one_thread_or_two() {
     assert!(text.contains("\"#="), "the model has coefficients: {text}");
 }
 
+/// The model is the smallest tree of the error/size front within the tolerance of the
+/// best error; the front's sizes grow as its errors fall.
+#[test]
+fn the_model_is_the_smallest_front_tree_within_the_tolerance() {
+    let source = ProblemSource::Builtin { name: "koza-2".into(), train_rows: None };
+    for tolerance in [0.0, 0.01] {
+        let options = RegressOptions {
+            representation: Representation::Tree,
+            generations: Some(3),
+            population: Some(200),
+            front_tolerance: Some(tolerance),
+            ..RegressOptions::default()
+        };
+        let problem = Problem::load(&source, options.seed).unwrap();
+        let config = RegressConfig::resolve(&options, &problem).unwrap();
+        let mut search =
+            TreeSearch::new(&config, &problem, Arc::new(CountingInterpreter::default())).unwrap();
+        let (result, _) = drive(&mut search, &config, None, &mut |_| Ok(())).unwrap();
+        let front = &result.front;
+        assert!(front.len() >= 2, "{front:?}");
+        for w in front.windows(2) {
+            assert!(w[0].size < w[1].size && w[0].error > w[1].error, "{w:?}");
+        }
+        let chosen: Vec<_> = front.iter().filter(|p| p.chosen).collect();
+        assert_eq!(chosen.len(), 1);
+        let (c, best) = (chosen[0], front.last().unwrap());
+        assert_eq!((result.length, result.error), (c.size, c.error));
+        let r2 = |p: &evojit_engine::regress::FrontPoint| p.r2_train.unwrap();
+        assert!(r2(c) >= r2(best) - tolerance - 1e-12);
+        let first_within = front.iter().position(|p| r2(p) >= r2(best) - tolerance + 1e-12);
+        let k = front.iter().position(|p| p.chosen).unwrap();
+        assert!(first_within.is_none_or(|f| k <= f), "a smaller tree was within the tolerance");
+        if tolerance == 0.0 {
+            assert_eq!(c.size, best.size);
+        }
+    }
+}
+
 #[test]
 fn tree_config_rejects_linear_only_choices() {
     let source = ProblemSource::Builtin { name: "koza-1".into(), train_rows: None };
@@ -91,6 +133,10 @@ fn tree_config_rejects_linear_only_choices() {
             "optimize_probability = NaN",
         ),
         (RegressOptions { optimize_rows: Some(usize::MAX), ..tree.clone() }, "optimize_rows"),
+        (
+            RegressOptions { front_tolerance: Some(-1.0), ..tree.clone() },
+            "front_tolerance = -1: must be in 0..=1",
+        ),
         (
             RegressOptions { optimize_iterations: Some(3), ..Default::default() },
             "representation linear: optimize_iterations",

@@ -117,7 +117,14 @@ pub struct RegressOptions {
     /// Trees: training rows the optimiser fits (evenly spread; default [`OPTIMIZE_ROWS`];
     /// 0: all).
     pub optimize_rows: Option<usize>,
+    /// Trees: the model is the smallest tree of the error/size front whose training error
+    /// is at most the best plus this fraction of the target's variance (under mse with
+    /// scaling: training R² at most this below the best); default [`FRONT_TOLERANCE`].
+    pub front_tolerance: Option<f64>,
 }
+
+/// Default [`RegressOptions::front_tolerance`].
+pub const FRONT_TOLERANCE: f64 = 1e-4;
 
 /// Constant optimisation defaults for trees (measured: `docs/trees.md`, "Constant
 /// optimisation").
@@ -150,6 +157,7 @@ impl Default for RegressOptions {
             optimize_iterations: None,
             optimize_probability: None,
             optimize_rows: None,
+            front_tolerance: None,
         }
     }
 }
@@ -187,6 +195,8 @@ pub struct TreeRun {
     /// Constant optimisation of the trees' coefficients (`None`: off, table constants).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub optimize: Option<LmOptions>,
+    /// [`RegressOptions::front_tolerance`].
+    pub front_tolerance: f64,
 }
 
 /// The name of a model's output column: `y_out`, with `_` appended until no input has it.
@@ -251,9 +261,10 @@ impl RegressConfig {
         } else if options.optimize_iterations.is_some()
             || options.optimize_probability.is_some()
             || options.optimize_rows.is_some()
+            || options.front_tolerance.is_some()
         {
             return Err(RegressError::input(
-                "representation linear: optimize_iterations, optimize_probability and optimize_rows tune tree coefficients (use representation tree)",
+                "representation linear: optimize_iterations, optimize_probability, optimize_rows and front_tolerance are tree options (use representation tree)",
             ));
         }
         let kind =
@@ -382,11 +393,17 @@ fn tree_run(options: &RegressOptions, machine: &MachineSpec) -> Result<TreeRun, 
         )));
     }
     let optimize = (iterations > 0 && probability > 0.0).then_some(LmOptions { iterations, rows });
+    let front_tolerance = options.front_tolerance.unwrap_or(FRONT_TOLERANCE);
+    if !(0.0..=1.0).contains(&front_tolerance) {
+        return Err(RegressError::input(format!(
+            "front_tolerance = {front_tolerance}: must be in 0..=1 (a fraction of the target's variance)"
+        )));
+    }
     let mut params = params;
     if optimize.is_some() {
         params.operators.coefficients = true;
         params.optimize_probability = probability;
     }
     params.validate(&primitive_set).map_err(|e| RegressError::input(e.to_string()))?;
-    Ok(TreeRun { primitive_set, params, optimize })
+    Ok(TreeRun { primitive_set, params, optimize, front_tolerance })
 }

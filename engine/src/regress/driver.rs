@@ -19,7 +19,7 @@ use crate::machine::Value;
 use super::RegressError;
 use super::config::RegressConfig;
 use super::problem::Problem;
-use super::search::{Fitted, LinearSearch, Search};
+use super::search::{Fitted, FrontPoint, LinearSearch, Search};
 use super::tree_search::TreeSearch;
 use crate::tree::TreeEvaluator;
 
@@ -61,6 +61,9 @@ pub struct RegressResult {
     pub expression: Option<String>,
     pub interpreted: u64,
     pub compiled: u64,
+    /// Tree runs: the error/size front the model was chosen from (see `docs/trees.md`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub front: Vec<FrontPoint>,
 }
 
 /// Steps `search` until a stopping rule of `config` fires or `interrupt` is set.
@@ -118,6 +121,7 @@ pub fn drive(
         expression: fitted.expression.clone(),
         interpreted: stats.interpreted,
         compiled: stats.compiled,
+        front: fitted.front.clone(),
     };
     Ok((result, fitted))
 }

@@ -27,7 +27,7 @@ pub use config::{
 };
 pub use driver::{Observer, RegressResult, Stop, drive, run_linear, run_tree};
 pub use problem::{Problem, ProblemSource};
-pub use search::{Fitted, LinearSearch, Search};
+pub use search::{Fitted, FrontPoint, LinearSearch, Search};
 pub use tree_search::TreeSearch;
 
 /// Why a regression cannot run. `Input` errors are the caller's to fix (a bad file, name or

@@ -57,6 +57,23 @@ pub struct Fitted {
     pub test_predictions: Option<Vec<f64>>,
     /// The model file's contents (JSON).
     pub model: serde_json::Value,
+    /// Tree runs: the Pareto front of training error against size (empty otherwise).
+    pub front: Vec<FrontPoint>,
+}
+
+/// One point of a run's error/size front.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct FrontPoint {
+    /// Training error under the run's fitness.
+    pub error: f64,
+    /// Training R² under linear scaling (`None` without scaling).
+    pub r2_train: Option<f64>,
+    /// Nodes.
+    pub size: usize,
+    pub program: String,
+    pub expression: Option<String>,
+    /// The run's model: the smallest point within the tolerance of the best error.
+    pub chosen: bool,
 }
 
 /// Linear GP on the register machine of a [`RegressConfig`], values `T` (i32 or f32).
@@ -174,6 +191,7 @@ impl<T: Value> Search for LinearSearch<T> {
             provenance(&self.config, error, r2_train, r2_test),
         );
         Fitted {
+            front: Vec::new(),
             error,
             r2_train,
             r2_test,

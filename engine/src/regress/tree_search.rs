@@ -17,13 +17,14 @@ use crate::fitness::{self, Score, TargetStats};
 use crate::optimize::{Optimizer, OptimizingObjective};
 use crate::tree::evolve::{ExprObjective, TreeEvolution, TreeObjective};
 use crate::tree::expr::{Postfix, TreeEvaluator};
+use crate::tree::front::Front;
 use crate::tree::genome::Tree;
 use crate::tree::model::TreeModel;
 
 use super::RegressError;
 use super::config::{RegressConfig, TreeRun};
 use super::problem::Problem;
-use super::search::{Fitted, Search, cases, provenance, solved_at};
+use super::search::{Fitted, FrontPoint, Search, cases, provenance, solved_at};
 
 /// Tree GP on one regression problem.
 pub struct TreeSearch {
@@ -36,6 +37,8 @@ pub struct TreeSearch {
     evaluator: Arc<dyn TreeEvaluator>,
     /// Constant optimisation on its subsample of the training cases, if on.
     optimizer: Option<Optimizer>,
+    /// Every generation's members, as an error/size front.
+    front: Front,
 }
 
 /// The run's objective: the training error, with constant optimisation when on.
@@ -78,6 +81,8 @@ impl TreeSearch {
         )
         .map_err(RegressError::input)?;
         drop(objective);
+        let mut front = Front::default();
+        front.offer(&evolution.population, &evolution.errors);
         Ok(TreeSearch {
             config: config.clone(),
             run,
@@ -87,6 +92,7 @@ impl TreeSearch {
             test,
             evaluator,
             optimizer,
+            front,
         })
     }
 
@@ -138,6 +144,8 @@ impl Search for TreeSearch {
             self.optimizer.as_ref(),
         );
         self.evolution.step(objective.as_ref());
+        drop(objective);
+        self.front.offer(&self.evolution.population, &self.evolution.errors);
         self.report()
     }
 
@@ -164,8 +172,33 @@ impl Search for TreeSearch {
     }
 
     fn fitted(&self) -> Fitted {
-        let (best, error) = self.evolution.best();
         let set = &self.run.primitive_set;
+        let points = self.front.points();
+        let n = self.train_target.n as f64;
+        let sst = self.train_target.sst();
+        let chosen = self.front.choose(self.run.front_tolerance * sst / n.max(1.0));
+        let (best, error) = match chosen {
+            Some(k) => (points[k].1, points[k].0),
+            None => self.evolution.best(),
+        };
+        let front = points
+            .iter()
+            .enumerate()
+            .map(|(k, &(e, t))| {
+                let scale = self.score(t).scale;
+                FrontPoint {
+                    error: e,
+                    r2_train: (self.config.fitness.linear_scaling && sst > 0.0)
+                        .then(|| 1.0 - e * n / sst),
+                    size: t.len(),
+                    program: t.to_sexpr(set),
+                    expression: Postfix::new(t, set)
+                        .ok()
+                        .and_then(|p| disasm::postfix_expression(&p.steps, &set.terminals, scale)),
+                    chosen: chosen == Some(k),
+                }
+            })
+            .collect();
         let scale = self.score(best).scale;
         let (train_predictions, r2_train) = self.predict(best, &self.train, scale);
         let (test_predictions, r2_test) = match &self.test {
@@ -192,6 +225,7 @@ impl Search for TreeSearch {
             test_predictions,
             // A model is plain data; serialising it cannot fail.
             model: serde_json::to_value(&model).unwrap_or_default(),
+            front,
         }
     }
 

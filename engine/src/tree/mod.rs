@@ -11,6 +11,7 @@
 //! * [`control`]: the reference control-program interpreter and the [`World`] trait;
 //! * [`valued`]: the valued control interpreter (IFLTE comparisons, effects, arithmetic:
 //!   every node yields a value), for seed 001 §3.4's path planning;
+//! * [`front`]: the Pareto front of error against size over a run;
 //! * [`model`]: the model file of a tree.
 
 pub mod control;
@@ -18,6 +19,7 @@ pub mod create;
 pub mod evolve;
 pub mod expr;
 pub mod flat;
+pub mod front;
 pub mod genome;
 pub mod model;
 pub mod primitives;

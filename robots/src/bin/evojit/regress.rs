@@ -92,6 +92,11 @@ pub struct RegressArgs {
     /// Trees: training rows the optimiser fits, evenly spread (0: all; default 1000).
     #[arg(long)]
     pub optimize_rows: Option<u64>,
+    /// Trees: the model is the smallest tree of the error/size front within this fraction of
+    /// the target's variance of the best training error (i.e. of its R²; 0..=1; default
+    /// 1e-4; `--json` lists the front).
+    #[arg(long)]
+    pub front_tolerance: Option<f64>,
     /// Function set, comma separated (e.g. add,sub,mul,div,sin,cos).
     #[arg(long, value_delimiter = ',')]
     pub ops: Option<Vec<String>>,
@@ -171,6 +176,7 @@ impl RegressArgs {
             optimize_iterations: self.optimize_iterations.map(|v| v as usize),
             optimize_probability: self.optimize_probability,
             optimize_rows: self.optimize_rows.map(|v| v as usize),
+            front_tolerance: self.front_tolerance,
         }
     }
 }
