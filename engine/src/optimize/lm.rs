@@ -54,12 +54,15 @@ enum Step {
 struct Plan {
     steps: Vec<Step>,
     params: usize,
+    /// The node of each coefficient, in θ order.
+    coef_nodes: Vec<usize>,
 }
 
 impl Plan {
     fn new(tree: &Tree, set: &PrimitiveSet) -> Option<Plan> {
         tree.check(set).ok()?;
         let mut params = 0;
+        let mut coef_nodes = Vec::new();
         let mut steps = Vec::with_capacity(tree.len());
         for (i, n) in tree.nodes.iter().enumerate() {
             steps.push(match *n {
@@ -67,6 +70,7 @@ impl Plan {
                 Node::Const(c) => Step::Fixed(set.constants[c as usize]),
                 Node::Coef(_) => {
                     params += 1;
+                    coef_nodes.push(i);
                     Step::Coef(params - 1)
                 }
                 Node::Func(f) => {
@@ -81,7 +85,7 @@ impl Plan {
                 }
             });
         }
-        Some(Plan { steps, params })
+        Some(Plan { steps, params, coef_nodes })
     }
 
     /// Values of every node on rows `start..start + n` into `vals` (node `i`'s lanes at
@@ -126,8 +130,10 @@ fn partials(op: Op, a: f32, b: f32, v: f32) -> (f64, f64) {
             let s = 1.0 + b * b;
             (1.0 / s.sqrt(), -a * b / (s * s.sqrt()))
         }
-        Op::Sin => (a.cos(), 0.0),
-        Op::Cos => (-a.sin(), 0.0),
+        // The engine's own approximations: accurate enough for a derivative, and cheaper
+        // than libm's f64 functions.
+        Op::Sin => (f64::from(crate::machine::f32_cos(a as f32)), 0.0),
+        Op::Cos => (-f64::from(crate::machine::f32_sin(a as f32)), 0.0),
         Op::Exp => (v, 0.0),
         Op::Log if a == 0.0 => (0.0, 0.0),
         Op::Log => (1.0 / a, 0.0),
@@ -202,7 +208,8 @@ impl Optimizer {
     ) -> Option<(DMatrix<f64>, DVector<f64>)> {
         let p = plan.params;
         let dim = p + if self.scaling { 2 } else { 0 };
-        let mut jtj = DMatrix::<f64>::zeros(dim, dim);
+        // The upper triangle of JᵀJ, row by row, as a flat array (the hot loop).
+        let mut tri = vec![0.0f64; dim * (dim + 1) / 2];
         let mut jtr = DVector::<f64>::zeros(dim);
         let mut row = vec![0.0f64; dim];
         let mut start = 0;
@@ -236,10 +243,8 @@ impl Optimizer {
                 let f = f64::from(vals[k]);
                 let y = f64::from(self.cases.target[start + k]);
                 let (pred, slope) = if self.scaling { (a + b * f, b) } else { (f, 1.0) };
-                for (i, s) in plan.steps.iter().enumerate() {
-                    if let Step::Coef(q) = *s {
-                        row[q] = slope * adj[i * BLOCK + k];
-                    }
+                for (q, &i) in plan.coef_nodes.iter().enumerate() {
+                    row[q] = slope * adj[i * BLOCK + k];
                 }
                 if self.scaling {
                     row[p] = 1.0;
@@ -249,18 +254,25 @@ impl Optimizer {
                 if !r.is_finite() || row.iter().any(|v| !v.is_finite()) {
                     return None;
                 }
+                let mut t = 0;
                 for u in 0..dim {
                     jtr[u] += row[u] * r;
-                    for v in u..dim {
-                        jtj[(u, v)] += row[u] * row[v];
+                    let ru = row[u];
+                    for (acc, &rv) in tri[t..t + dim - u].iter_mut().zip(&row[u..]) {
+                        *acc += ru * rv;
                     }
+                    t += dim - u;
                 }
             }
             start += BLOCK;
         }
+        let mut jtj = DMatrix::<f64>::zeros(dim, dim);
+        let mut t = 0;
         for u in 0..dim {
-            for v in 0..u {
-                jtj[(u, v)] = jtj[(v, u)];
+            for v in u..dim {
+                jtj[(u, v)] = tri[t];
+                jtj[(v, u)] = tri[t];
+                t += 1;
             }
         }
         Some((jtj, jtr))

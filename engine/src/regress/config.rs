@@ -129,8 +129,8 @@ pub const FRONT_TOLERANCE: f64 = 1e-4;
 /// Constant optimisation defaults for trees (measured: `docs/trees.md`, "Constant
 /// optimisation").
 pub const OPTIMIZE_ITERATIONS: usize = 10;
-pub const OPTIMIZE_PROBABILITY: f64 = 1.0;
-pub const OPTIMIZE_ROWS: usize = 1000;
+pub const OPTIMIZE_PROBABILITY: f64 = 0.1;
+pub const OPTIMIZE_ROWS: usize = 250;
 /// Largest `optimize_iterations` and `optimize_rows`.
 pub const MAX_OPTIMIZE_ITERATIONS: usize = 1000;
 pub const MAX_OPTIMIZE_ROWS: usize = 50_000_000;

@@ -86,10 +86,10 @@ pub struct RegressArgs {
     /// 0 turns constant optimisation off: table constants; default 10).
     #[arg(long)]
     pub optimize_iterations: Option<u64>,
-    /// Trees: probability that a new tree's coefficients are optimised (0..=1; default 1).
+    /// Trees: probability that a new tree's coefficients are optimised (0..=1; default 0.1).
     #[arg(long)]
     pub optimize_probability: Option<f64>,
-    /// Trees: training rows the optimiser fits, evenly spread (0: all; default 1000).
+    /// Trees: training rows the optimiser fits, evenly spread (0: all; default 250).
     #[arg(long)]
     pub optimize_rows: Option<u64>,
     /// Trees: the model is the smallest tree of the error/size front within this fraction of
