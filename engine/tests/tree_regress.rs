@@ -108,6 +108,33 @@ fn the_model_is_the_smallest_front_tree_within_the_tolerance() {
     }
 }
 
+/// Parsimony pressure makes the population's trees smaller (the same seed, budget and
+/// data otherwise).
+#[test]
+fn parsimony_pressure_shrinks_the_population() {
+    let source = ProblemSource::Builtin { name: "keijzer-4".into(), train_rows: None };
+    let mean_size = |parsimony: f64| {
+        let options = RegressOptions {
+            representation: Representation::Tree,
+            generations: Some(8),
+            population: Some(300),
+            optimize_iterations: Some(0),
+            target_r2: 1.0,
+            parsimony: Some(parsimony),
+            ..RegressOptions::default()
+        };
+        let problem = Problem::load(&source, options.seed).unwrap();
+        let config = RegressConfig::resolve(&options, &problem).unwrap();
+        let mut search =
+            TreeSearch::new(&config, &problem, Arc::new(CountingInterpreter::default())).unwrap();
+        drive(&mut search, &config, None, &mut |_| Ok(())).unwrap();
+        let pop = &search.evolution().population;
+        pop.iter().map(Tree::len).sum::<usize>() as f64 / pop.len() as f64
+    };
+    let (plain, pressed) = (mean_size(0.0), mean_size(0.01));
+    assert!(pressed < 0.7 * plain, "mean size {pressed} with parsimony, {plain} without");
+}
+
 #[test]
 fn tree_config_rejects_linear_only_choices() {
     let source = ProblemSource::Builtin { name: "koza-1".into(), train_rows: None };
@@ -136,6 +163,14 @@ fn tree_config_rejects_linear_only_choices() {
         (
             RegressOptions { front_tolerance: Some(-1.0), ..tree.clone() },
             "front_tolerance = -1: must be in 0..=1",
+        ),
+        (
+            RegressOptions { parsimony: Some(2.0), ..tree.clone() },
+            "parsimony = 2: must be in 0..=1",
+        ),
+        (
+            RegressOptions { parsimony: Some(0.1), ..Default::default() },
+            "parsimony are tree options",
         ),
         (
             RegressOptions { optimize_iterations: Some(3), ..Default::default() },

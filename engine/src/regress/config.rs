@@ -121,6 +121,9 @@ pub struct RegressOptions {
     /// is at most the best plus this fraction of the target's variance (under mse with
     /// scaling: training R² at most this below the best); default [`FRONT_TOLERANCE`].
     pub front_tolerance: Option<f64>,
+    /// Trees: parsimony pressure, per node, as a fraction of the target's variance
+    /// (selection ranks by error + parsimony × var(y) × nodes); default 0 (off).
+    pub parsimony: Option<f64>,
 }
 
 /// Default [`RegressOptions::front_tolerance`].
@@ -158,6 +161,7 @@ impl Default for RegressOptions {
             optimize_probability: None,
             optimize_rows: None,
             front_tolerance: None,
+            parsimony: None,
         }
     }
 }
@@ -262,9 +266,10 @@ impl RegressConfig {
             || options.optimize_probability.is_some()
             || options.optimize_rows.is_some()
             || options.front_tolerance.is_some()
+            || options.parsimony.is_some()
         {
             return Err(RegressError::input(
-                "representation linear: optimize_iterations, optimize_probability, optimize_rows and front_tolerance are tree options (use representation tree)",
+                "representation linear: optimize_iterations, optimize_probability, optimize_rows, front_tolerance and parsimony are tree options (use representation tree)",
             ));
         }
         let kind =
@@ -310,7 +315,8 @@ impl RegressConfig {
             gp.batch = options.batch;
             gp.validate().map_err(RegressError::input)?;
         }
-        let tree = tree.then(|| tree_run(options, &machine)).transpose()?;
+        let tree =
+            tree.then(|| tree_run(options, &machine, variance(&train.target))).transpose()?;
         if !(options.target_r2.is_finite() && options.target_r2 <= 1.0) {
             return Err(RegressError::input(format!(
                 "target_r2 = {}: must be a number up to 1",
@@ -350,7 +356,21 @@ impl RegressConfig {
 
 /// The primitive set and parameters of a tree run on `machine` (f32): its inputs as
 /// variables, its operations as functions, its constant table as constants.
-fn tree_run(options: &RegressOptions, machine: &MachineSpec) -> Result<TreeRun, RegressError> {
+/// The population variance of `y` (0 for fewer than two values).
+fn variance(y: &[f64]) -> f64 {
+    let n = y.len() as f64;
+    if y.len() < 2 {
+        return 0.0;
+    }
+    let m = y.iter().sum::<f64>() / n;
+    y.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / n
+}
+
+fn tree_run(
+    options: &RegressOptions,
+    machine: &MachineSpec,
+    variance: f64,
+) -> Result<TreeRun, RegressError> {
     let primitive_set =
         PrimitiveSet::expression(&machine.ops, machine.inputs.clone(), machine.constants.clone());
     let limits = Limits {
@@ -373,6 +393,7 @@ fn tree_run(options: &RegressOptions, machine: &MachineSpec) -> Result<TreeRun, 
             coefficients: false,
         },
         optimize_probability: 0.0,
+        parsimony: 0.0,
     };
     let iterations = options.optimize_iterations.unwrap_or(OPTIMIZE_ITERATIONS);
     let probability = options.optimize_probability.unwrap_or(OPTIMIZE_PROBABILITY);
@@ -399,7 +420,14 @@ fn tree_run(options: &RegressOptions, machine: &MachineSpec) -> Result<TreeRun, 
             "front_tolerance = {front_tolerance}: must be in 0..=1 (a fraction of the target's variance)"
         )));
     }
+    let parsimony = options.parsimony.unwrap_or(0.0);
+    if !(0.0..=1.0).contains(&parsimony) {
+        return Err(RegressError::input(format!(
+            "parsimony = {parsimony}: must be in 0..=1 (per node, a fraction of the target's variance)"
+        )));
+    }
     let mut params = params;
+    params.parsimony = parsimony * variance;
     if optimize.is_some() {
         params.operators.coefficients = true;
         params.optimize_probability = probability;

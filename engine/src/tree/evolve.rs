@@ -74,6 +74,9 @@ pub struct TreeParams {
     /// Probability that a new member (initial or child) goes through the objective's
     /// [`TreeObjective::improve`] before it is scored; drawn from the run's generator.
     pub optimize_probability: f64,
+    /// Parsimony pressure: selection (and elitism) ranks members by error + this × nodes;
+    /// [`TreeEvolution::best`] still reads the plain error. 0: off.
+    pub parsimony: f64,
 }
 
 impl Default for TreeParams {
@@ -87,6 +90,7 @@ impl Default for TreeParams {
             init_max_depth: 6,
             operators: TreeOperators::default(),
             optimize_probability: 0.0,
+            parsimony: 0.0,
         }
     }
 }
@@ -117,6 +121,9 @@ impl TreeParams {
         }
         if self.elitism >= self.population {
             return param("elitism", self.elitism.to_string(), "must be less than the population");
+        }
+        if !(self.parsimony.is_finite() && self.parsimony >= 0.0) {
+            return param("parsimony", self.parsimony.to_string(), "must be a finite number ≥ 0");
         }
         if self.init_min_depth > self.init_max_depth {
             return param(
@@ -218,7 +225,20 @@ impl TreeEvolution {
     pub fn step(&mut self, objective: &dyn TreeObjective) {
         let n = self.population.len();
         let competitors = self.selection.competitors(n, &mut self.rng);
-        let matings = self.selection.matings(&competitors, &self.errors, &mut self.rng);
+        let penalised: Vec<f64>;
+        let ranked = if self.params.parsimony > 0.0 {
+            let c = self.params.parsimony;
+            penalised = self
+                .population
+                .iter()
+                .zip(&self.errors)
+                .map(|(t, e)| e + c * t.len() as f64)
+                .collect();
+            &penalised
+        } else {
+            &self.errors
+        };
+        let matings = self.selection.matings(&competitors, ranked, &mut self.rng);
         let mut children: Vec<(usize, Tree)> = Vec::with_capacity(n);
         for m in &matings {
             let (a, b) = (&self.population[m.parents[0]], &self.population[m.parents[1]]);

@@ -97,6 +97,10 @@ pub struct RegressArgs {
     /// 1e-4; `--json` lists the front).
     #[arg(long)]
     pub front_tolerance: Option<f64>,
+    /// Trees: parsimony pressure per node, a fraction of the target's variance added to the
+    /// error that selection ranks by (0..=1; default 0: off).
+    #[arg(long)]
+    pub parsimony: Option<f64>,
     /// Function set, comma separated (e.g. add,sub,mul,div,sin,cos).
     #[arg(long, value_delimiter = ',')]
     pub ops: Option<Vec<String>>,
@@ -177,6 +181,7 @@ impl RegressArgs {
             optimize_probability: self.optimize_probability,
             optimize_rows: self.optimize_rows.map(|v| v as usize),
             front_tolerance: self.front_tolerance,
+            parsimony: self.parsimony,
         }
     }
 }
