@@ -14,12 +14,17 @@ use evojit_engine::tree::primitives::PrimitiveSet;
 use evojit_engine::tree::{CountingInterpreter, TreeModel};
 use std::sync::Arc;
 
-fn koza1_run(threads: usize) -> (f64, String, u64, serde_json::Value) {
-    let source = ProblemSource::Builtin { name: "koza-1".into(), train_rows: None };
+fn koza1_run(threads: usize, optimize: bool) -> (f64, String, u64, serde_json::Value) {
+    let source = ProblemSource::Builtin {
+        name: if optimize { "nguyen-7" } else { "koza-1" }.into(),
+        train_rows: None,
+    };
     let options = RegressOptions {
         representation: Representation::Tree,
         generations: Some(5),
         seed: 3,
+        population: optimize.then_some(300),
+        optimize_iterations: Some(if optimize { 10 } else { 0 }),
         ..RegressOptions::default()
     };
     let problem = Problem::load(&source, options.seed).unwrap();
@@ -30,21 +35,104 @@ fn koza1_run(threads: usize) -> (f64, String, u64, serde_json::Value) {
             TreeSearch::new(&config, &problem, Arc::new(CountingInterpreter::default())).unwrap();
         let (result, fitted) = drive(&mut search, &config, None, &mut |_| Ok(())).unwrap();
         assert_eq!(result.representation, "tree");
-        assert_eq!(result.interpreted, result.evaluations + 1, "every tree, plus the fit");
+        assert_eq!(
+            result.interpreted,
+            result.evaluations + 1 + result.front.len() as u64,
+            "every tree, plus the fit and the scaling of each front point"
+        );
+        assert_eq!(search.evolution().params.operators.coefficients, optimize);
         (result.error, result.program, result.evaluations, fitted.model)
     })
 }
 
 #[test]
 fn tree_search_is_the_same_on_one_thread_or_two() {
-    let one = koza1_run(1);
-    assert_eq!(one, koza1_run(2));
+    let one = koza1_run(1, false);
+    assert_eq!(one, koza1_run(2, false));
     // Five generations of 1000 less the elite, after the initial 1000.
     assert_eq!(one.2, 1000 + 5 * 999);
     let text = serde_json::to_string(&one.3).unwrap();
     let (model, tree) = TreeModel::from_json(&text, "model.json").unwrap();
     assert!(model.expression.is_some() && model.scale.is_some());
     assert_eq!(tree.to_sexpr(&model.primitive_set), one.1);
+}
+
+/// Constant optimisation (on by default) keeps runs thread-independent; the model file holds
+/// the tuned coefficients and reads back as the same tree.
+#[test]
+fn optimised_tree_search_is_the_same_on_one_thread_or_two() {
+    let one = koza1_run(1, true);
+    assert_eq!(one, koza1_run(2, true));
+    let text = serde_json::to_string(&one.3).unwrap();
+    let (model, tree) = TreeModel::from_json(&text, "model.json").unwrap();
+    assert_eq!(tree.to_sexpr(&model.primitive_set), one.1);
+    assert!(tree.nodes.iter().all(|n| !matches!(n, Node::Const(_))));
+    assert!(text.contains("\"#="), "the model has coefficients: {text}");
+}
+
+/// The model is the smallest tree of the error/size front within the tolerance of the
+/// best error; the front's sizes grow as its errors fall.
+#[test]
+fn the_model_is_the_smallest_front_tree_within_the_tolerance() {
+    let source = ProblemSource::Builtin { name: "koza-2".into(), train_rows: None };
+    for tolerance in [0.0, 0.01] {
+        let options = RegressOptions {
+            representation: Representation::Tree,
+            generations: Some(3),
+            population: Some(200),
+            front_tolerance: Some(tolerance),
+            ..RegressOptions::default()
+        };
+        let problem = Problem::load(&source, options.seed).unwrap();
+        let config = RegressConfig::resolve(&options, &problem).unwrap();
+        let mut search =
+            TreeSearch::new(&config, &problem, Arc::new(CountingInterpreter::default())).unwrap();
+        let (result, _) = drive(&mut search, &config, None, &mut |_| Ok(())).unwrap();
+        let front = &result.front;
+        assert!(front.len() >= 2, "{front:?}");
+        for w in front.windows(2) {
+            assert!(w[0].size < w[1].size && w[0].error > w[1].error, "{w:?}");
+        }
+        let chosen: Vec<_> = front.iter().filter(|p| p.chosen).collect();
+        assert_eq!(chosen.len(), 1);
+        let (c, best) = (chosen[0], front.last().unwrap());
+        assert_eq!((result.length, result.error), (c.size, c.error));
+        let r2 = |p: &evojit_engine::regress::FrontPoint| p.r2_train.unwrap();
+        assert!(r2(c) >= r2(best) - tolerance - 1e-12);
+        let first_within = front.iter().position(|p| r2(p) >= r2(best) - tolerance + 1e-12);
+        let k = front.iter().position(|p| p.chosen).unwrap();
+        assert!(first_within.is_none_or(|f| k <= f), "a smaller tree was within the tolerance");
+        if tolerance == 0.0 {
+            assert_eq!(c.size, best.size);
+        }
+    }
+}
+
+/// Parsimony pressure makes the population's trees smaller (the same seed, budget and
+/// data otherwise).
+#[test]
+fn parsimony_pressure_shrinks_the_population() {
+    let source = ProblemSource::Builtin { name: "keijzer-4".into(), train_rows: None };
+    let mean_size = |parsimony: f64| {
+        let options = RegressOptions {
+            representation: Representation::Tree,
+            generations: Some(8),
+            population: Some(300),
+            optimize_iterations: Some(0),
+            target_r2: 1.0,
+            parsimony: Some(parsimony),
+            ..RegressOptions::default()
+        };
+        let problem = Problem::load(&source, options.seed).unwrap();
+        let config = RegressConfig::resolve(&options, &problem).unwrap();
+        let mut search =
+            TreeSearch::new(&config, &problem, Arc::new(CountingInterpreter::default())).unwrap();
+        drive(&mut search, &config, None, &mut |_| Ok(())).unwrap();
+        let pop = &search.evolution().population;
+        pop.iter().map(Tree::len).sum::<usize>() as f64 / pop.len() as f64
+    };
+    let (plain, pressed) = (mean_size(0.0), mean_size(0.01));
+    assert!(pressed < 0.7 * plain, "mean size {pressed} with parsimony, {plain} without");
 }
 
 #[test]
@@ -57,6 +145,40 @@ fn tree_config_rejects_linear_only_choices() {
     assert!(err(&RegressOptions { population: Some(1), ..tree.clone() }).contains("population"));
     assert!(err(&RegressOptions { max_size: Some(0), ..tree.clone() }).contains("limits.max_size"));
     assert!(err(&RegressOptions { max_depth: Some(3), ..Default::default() }).contains("tree"));
+    let opt = |o: RegressOptions| err(&o);
+    for (o, want) in [
+        (
+            RegressOptions { optimize_iterations: Some(1001), ..tree.clone() },
+            "optimize_iterations = 1001: must be in 0..=1000",
+        ),
+        (
+            RegressOptions { optimize_probability: Some(1.5), ..tree.clone() },
+            "optimize_probability = 1.5: must be in 0..=1",
+        ),
+        (
+            RegressOptions { optimize_probability: Some(f64::NAN), ..tree.clone() },
+            "optimize_probability = NaN",
+        ),
+        (RegressOptions { optimize_rows: Some(usize::MAX), ..tree.clone() }, "optimize_rows"),
+        (
+            RegressOptions { front_tolerance: Some(-1.0), ..tree.clone() },
+            "front_tolerance = -1: must be in 0..=1",
+        ),
+        (
+            RegressOptions { parsimony: Some(2.0), ..tree.clone() },
+            "parsimony = 2: must be in 0..=1",
+        ),
+        (
+            RegressOptions { parsimony: Some(0.1), ..Default::default() },
+            "parsimony are tree options",
+        ),
+        (
+            RegressOptions { optimize_iterations: Some(3), ..Default::default() },
+            "representation linear: optimize_iterations",
+        ),
+    ] {
+        assert!(opt(o).contains(want), "{want}");
+    }
     let ok = RegressConfig::resolve(&tree, &problem).unwrap();
     let run = ok.tree.unwrap();
     assert_eq!(run.params.population, 1000);

@@ -13,6 +13,7 @@ use crate::evolve::GpParams;
 use crate::fitness::{FitnessSpec, Metric};
 use crate::isa::Op;
 use crate::machine::{ConstantTable, Kind, MachineSpec};
+use crate::optimize::LmOptions;
 use crate::tree::{Limits, PrimitiveSet, TreeOperators, TreeParams};
 
 use super::RegressError;
@@ -108,7 +109,34 @@ pub struct RegressOptions {
     pub time_limit: Option<f64>,
     /// Stop when the training R² reaches this (float machine with scaling).
     pub target_r2: f64,
+    /// Trees: Levenberg-Marquardt steps per optimised tree (0: off, and trees use the
+    /// constant table; default [`OPTIMIZE_ITERATIONS`]).
+    pub optimize_iterations: Option<usize>,
+    /// Trees: probability that a new tree is optimised (default [`OPTIMIZE_PROBABILITY`]).
+    pub optimize_probability: Option<f64>,
+    /// Trees: training rows the optimiser fits (evenly spread; default [`OPTIMIZE_ROWS`];
+    /// 0: all).
+    pub optimize_rows: Option<usize>,
+    /// Trees: the model is the smallest tree of the error/size front whose training error
+    /// is at most the best plus this fraction of the target's variance (under mse with
+    /// scaling: training R² at most this below the best); default [`FRONT_TOLERANCE`].
+    pub front_tolerance: Option<f64>,
+    /// Trees: parsimony pressure, per node, as a fraction of the target's variance
+    /// (selection ranks by error + parsimony × var(y) × nodes); default 0 (off).
+    pub parsimony: Option<f64>,
 }
+
+/// Default [`RegressOptions::front_tolerance`].
+pub const FRONT_TOLERANCE: f64 = 1e-4;
+
+/// Constant optimisation defaults for trees (measured: `docs/trees.md`, "Constant
+/// optimisation").
+pub const OPTIMIZE_ITERATIONS: usize = 10;
+pub const OPTIMIZE_PROBABILITY: f64 = 0.1;
+pub const OPTIMIZE_ROWS: usize = 250;
+/// Largest `optimize_iterations` and `optimize_rows`.
+pub const MAX_OPTIMIZE_ITERATIONS: usize = 1000;
+pub const MAX_OPTIMIZE_ROWS: usize = 50_000_000;
 
 impl Default for RegressOptions {
     fn default() -> Self {
@@ -129,6 +157,11 @@ impl Default for RegressOptions {
             evaluations: None,
             time_limit: None,
             target_r2: TARGET_R2,
+            optimize_iterations: None,
+            optimize_probability: None,
+            optimize_rows: None,
+            front_tolerance: None,
+            parsimony: None,
         }
     }
 }
@@ -163,6 +196,11 @@ pub struct RegressConfig {
 pub struct TreeRun {
     pub primitive_set: PrimitiveSet,
     pub params: TreeParams,
+    /// Constant optimisation of the trees' coefficients (`None`: off, table constants).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub optimize: Option<LmOptions>,
+    /// [`RegressOptions::front_tolerance`].
+    pub front_tolerance: f64,
 }
 
 /// The name of a model's output column: `y_out`, with `_` appended until no input has it.
@@ -224,6 +262,15 @@ impl RegressConfig {
             return Err(RegressError::input(
                 "representation linear: max_size and max_depth are tree limits (linear programs: max_len)",
             ));
+        } else if options.optimize_iterations.is_some()
+            || options.optimize_probability.is_some()
+            || options.optimize_rows.is_some()
+            || options.front_tolerance.is_some()
+            || options.parsimony.is_some()
+        {
+            return Err(RegressError::input(
+                "representation linear: optimize_iterations, optimize_probability, optimize_rows, front_tolerance and parsimony are tree options (use representation tree)",
+            ));
         }
         let kind =
             options.machine.unwrap_or(if train.integer && !tree { Kind::I32 } else { Kind::F32 });
@@ -268,7 +315,8 @@ impl RegressConfig {
             gp.batch = options.batch;
             gp.validate().map_err(RegressError::input)?;
         }
-        let tree = tree.then(|| tree_run(options, &machine)).transpose()?;
+        let tree =
+            tree.then(|| tree_run(options, &machine, variance(&train.target))).transpose()?;
         if !(options.target_r2.is_finite() && options.target_r2 <= 1.0) {
             return Err(RegressError::input(format!(
                 "target_r2 = {}: must be a number up to 1",
@@ -308,7 +356,21 @@ impl RegressConfig {
 
 /// The primitive set and parameters of a tree run on `machine` (f32): its inputs as
 /// variables, its operations as functions, its constant table as constants.
-fn tree_run(options: &RegressOptions, machine: &MachineSpec) -> Result<TreeRun, RegressError> {
+/// The population variance of `y` (0 for fewer than two values).
+fn variance(y: &[f64]) -> f64 {
+    let n = y.len() as f64;
+    if y.len() < 2 {
+        return 0.0;
+    }
+    let m = y.iter().sum::<f64>() / n;
+    y.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / n
+}
+
+fn tree_run(
+    options: &RegressOptions,
+    machine: &MachineSpec,
+    variance: f64,
+) -> Result<TreeRun, RegressError> {
     let primitive_set =
         PrimitiveSet::expression(&machine.ops, machine.inputs.clone(), machine.constants.clone());
     let limits = Limits {
@@ -328,8 +390,48 @@ fn tree_run(options: &RegressOptions, machine: &MachineSpec) -> Result<TreeRun, 
             mutation_rate: 0.25,
             point_rate: 0.5,
             mutation_depth: 4,
+            coefficients: false,
         },
+        optimize_probability: 0.0,
+        parsimony: 0.0,
     };
+    let iterations = options.optimize_iterations.unwrap_or(OPTIMIZE_ITERATIONS);
+    let probability = options.optimize_probability.unwrap_or(OPTIMIZE_PROBABILITY);
+    let rows = options.optimize_rows.unwrap_or(OPTIMIZE_ROWS);
+    if iterations > MAX_OPTIMIZE_ITERATIONS {
+        return Err(RegressError::input(format!(
+            "optimize_iterations = {iterations}: must be in 0..={MAX_OPTIMIZE_ITERATIONS} (0: off)"
+        )));
+    }
+    if !(0.0..=1.0).contains(&probability) {
+        return Err(RegressError::input(format!(
+            "optimize_probability = {probability}: must be in 0..=1"
+        )));
+    }
+    if rows > MAX_OPTIMIZE_ROWS {
+        return Err(RegressError::input(format!(
+            "optimize_rows = {rows}: must be in 0..={MAX_OPTIMIZE_ROWS} (0: all rows)"
+        )));
+    }
+    let optimize = (iterations > 0 && probability > 0.0).then_some(LmOptions { iterations, rows });
+    let front_tolerance = options.front_tolerance.unwrap_or(FRONT_TOLERANCE);
+    if !(0.0..=1.0).contains(&front_tolerance) {
+        return Err(RegressError::input(format!(
+            "front_tolerance = {front_tolerance}: must be in 0..=1 (a fraction of the target's variance)"
+        )));
+    }
+    let parsimony = options.parsimony.unwrap_or(0.0);
+    if !(0.0..=1.0).contains(&parsimony) {
+        return Err(RegressError::input(format!(
+            "parsimony = {parsimony}: must be in 0..=1 (per node, a fraction of the target's variance)"
+        )));
+    }
+    let mut params = params;
+    params.parsimony = parsimony * variance;
+    if optimize.is_some() {
+        params.operators.coefficients = true;
+        params.optimize_probability = probability;
+    }
     params.validate(&primitive_set).map_err(|e| RegressError::input(e.to_string()))?;
-    Ok(TreeRun { primitive_set, params })
+    Ok(TreeRun { primitive_set, params, optimize, front_tolerance })
 }

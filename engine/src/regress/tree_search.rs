@@ -12,16 +12,19 @@ use crate::cases::Cases;
 use crate::disasm;
 use crate::evaluator::EvalStats;
 use crate::evolve::StepReport;
+use crate::fitness::FitnessSpec;
 use crate::fitness::{self, Score, TargetStats};
-use crate::tree::evolve::{ExprObjective, TreeEvolution};
+use crate::optimize::{Optimizer, OptimizingObjective};
+use crate::tree::evolve::{ExprObjective, TreeEvolution, TreeObjective};
 use crate::tree::expr::{Postfix, TreeEvaluator};
+use crate::tree::front::Front;
 use crate::tree::genome::Tree;
 use crate::tree::model::TreeModel;
 
 use super::RegressError;
 use super::config::{RegressConfig, TreeRun};
 use super::problem::Problem;
-use super::search::{Fitted, Search, cases, provenance, solved_at};
+use super::search::{Fitted, FrontPoint, Search, cases, provenance, solved_at};
 
 /// Tree GP on one regression problem.
 pub struct TreeSearch {
@@ -32,6 +35,25 @@ pub struct TreeSearch {
     train_target: TargetStats,
     test: Option<Cases<f32>>,
     evaluator: Arc<dyn TreeEvaluator>,
+    /// Constant optimisation on its subsample of the training cases, if on.
+    optimizer: Option<Optimizer>,
+    /// Every generation's members, as an error/size front.
+    front: Front,
+}
+
+/// The run's objective: the training error, with constant optimisation when on.
+fn objective<'a>(
+    evaluator: &'a dyn TreeEvaluator,
+    train: &'a Cases<f32>,
+    target: TargetStats,
+    spec: FitnessSpec,
+    optimizer: Option<&'a Optimizer>,
+) -> Box<dyn TreeObjective + 'a> {
+    let inner = ExprObjective { evaluator, cases: train, target, spec };
+    match optimizer {
+        Some(optimizer) => Box::new(OptimizingObjective { inner, optimizer }),
+        None => Box::new(inner),
+    }
 }
 
 impl TreeSearch {
@@ -47,19 +69,20 @@ impl TreeSearch {
         let train = cases::<f32>(&problem.train)?;
         let test = problem.test.as_ref().map(cases::<f32>).transpose()?;
         let train_target = TargetStats::of(&train);
-        let objective = ExprObjective {
-            evaluator: evaluator.as_ref(),
-            cases: &train,
-            target: train_target,
-            spec: config.fitness,
-        };
+        let optimizer =
+            run.optimize.map(|o| Optimizer::new(&train, o, config.fitness.linear_scaling));
+        let objective =
+            objective(evaluator.as_ref(), &train, train_target, config.fitness, optimizer.as_ref());
         let evolution = TreeEvolution::new(
             run.params.clone(),
             run.primitive_set.clone(),
             config.seed,
-            &objective,
+            objective.as_ref(),
         )
         .map_err(RegressError::input)?;
+        drop(objective);
+        let mut front = Front::default();
+        front.offer(&evolution.population, &evolution.errors);
         Ok(TreeSearch {
             config: config.clone(),
             run,
@@ -68,6 +91,8 @@ impl TreeSearch {
             train_target,
             test,
             evaluator,
+            optimizer,
+            front,
         })
     }
 
@@ -111,13 +136,16 @@ impl Search for TreeSearch {
     }
 
     fn step(&mut self) -> StepReport {
-        let objective = ExprObjective {
-            evaluator: self.evaluator.as_ref(),
-            cases: &self.train,
-            target: self.train_target,
-            spec: self.config.fitness,
-        };
-        self.evolution.step(&objective);
+        let objective = objective(
+            self.evaluator.as_ref(),
+            &self.train,
+            self.train_target,
+            self.config.fitness,
+            self.optimizer.as_ref(),
+        );
+        self.evolution.step(objective.as_ref());
+        drop(objective);
+        self.front.offer(&self.evolution.population, &self.evolution.errors);
         self.report()
     }
 
@@ -144,8 +172,33 @@ impl Search for TreeSearch {
     }
 
     fn fitted(&self) -> Fitted {
-        let (best, error) = self.evolution.best();
         let set = &self.run.primitive_set;
+        let points = self.front.points();
+        let n = self.train_target.n as f64;
+        let sst = self.train_target.sst();
+        let chosen = self.front.choose(self.run.front_tolerance * sst / n.max(1.0));
+        let (best, error) = match chosen {
+            Some(k) => (points[k].1, points[k].0),
+            None => self.evolution.best(),
+        };
+        let front = points
+            .iter()
+            .enumerate()
+            .map(|(k, &(e, t))| {
+                let scale = self.score(t).scale;
+                FrontPoint {
+                    error: e,
+                    r2_train: (self.config.fitness.linear_scaling && sst > 0.0)
+                        .then(|| 1.0 - e * n / sst),
+                    size: t.len(),
+                    program: t.to_sexpr(set),
+                    expression: Postfix::new(t, set)
+                        .ok()
+                        .and_then(|p| disasm::postfix_expression(&p.steps, &set.terminals, scale)),
+                    chosen: chosen == Some(k),
+                }
+            })
+            .collect();
         let scale = self.score(best).scale;
         let (train_predictions, r2_train) = self.predict(best, &self.train, scale);
         let (test_predictions, r2_test) = match &self.test {
@@ -172,6 +225,7 @@ impl Search for TreeSearch {
             test_predictions,
             // A model is plain data; serialising it cannot fail.
             model: serde_json::to_value(&model).unwrap_or_default(),
+            front,
         }
     }
 

@@ -6,7 +6,7 @@
 //! xoshiro256++ stream; only [`TreeObjective::errors`] may run in parallel, and it returns the
 //! errors in tree order.
 
-use rand::SeedableRng;
+use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
@@ -23,6 +23,12 @@ use crate::selection::{GenerationalTournament, Selection, rank_key};
 pub trait TreeObjective: Sync {
     /// The error of every tree, in order.
     fn errors(&self, set: &PrimitiveSet, trees: &[&Tree]) -> Vec<f64>;
+
+    /// Local search on trees about to be scored (Lamarckian: changes are kept), such as
+    /// constant optimisation ([`crate::optimize`]); runs on the members that
+    /// [`TreeParams::optimize_probability`] picks. It must not depend on the thread count.
+    /// By default it does nothing.
+    fn improve(&self, _set: &PrimitiveSet, _trees: &mut [&mut Tree]) {}
 }
 
 /// Symbolic regression: the error of a tree's predictions on fixed cases.
@@ -65,6 +71,12 @@ pub struct TreeParams {
     pub init_min_depth: usize,
     pub init_max_depth: usize,
     pub operators: TreeOperators,
+    /// Probability that a new member (initial or child) goes through the objective's
+    /// [`TreeObjective::improve`] before it is scored; drawn from the run's generator.
+    pub optimize_probability: f64,
+    /// Parsimony pressure: selection (and elitism) ranks members by error + this × nodes;
+    /// [`TreeEvolution::best`] still reads the plain error. 0: off.
+    pub parsimony: f64,
 }
 
 impl Default for TreeParams {
@@ -77,6 +89,8 @@ impl Default for TreeParams {
             init_min_depth: 2,
             init_max_depth: 6,
             operators: TreeOperators::default(),
+            optimize_probability: 0.0,
+            parsimony: 0.0,
         }
     }
 }
@@ -108,6 +122,9 @@ impl TreeParams {
         if self.elitism >= self.population {
             return param("elitism", self.elitism.to_string(), "must be less than the population");
         }
+        if !(self.parsimony.is_finite() && self.parsimony >= 0.0) {
+            return param("parsimony", self.parsimony.to_string(), "must be a finite number ≥ 0");
+        }
         if self.init_min_depth > self.init_max_depth {
             return param(
                 "init_min_depth",
@@ -121,6 +138,7 @@ impl TreeParams {
             ("operators.function_rate", o.function_rate),
             ("operators.mutation_rate", o.mutation_rate),
             ("operators.point_rate", o.point_rate),
+            ("optimize_probability", self.optimize_probability),
         ] {
             if !(0.0..=1.0).contains(&v) {
                 return param(field, v.to_string(), "must be in 0..=1");
@@ -174,7 +192,7 @@ impl TreeEvolution {
     ) -> Result<TreeEvolution, TreeRunError> {
         params.validate(&set)?;
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-        let population = create::ramped_half_and_half(
+        let mut population = create::ramped_half_and_half(
             &set,
             &params.operators.limits,
             params.population,
@@ -182,6 +200,12 @@ impl TreeEvolution {
             params.init_max_depth,
             &mut rng,
         );
+        if params.operators.coefficients {
+            for t in &mut population {
+                t.lift_constants(&set);
+            }
+        }
+        improve(&params, &set, objective, population.iter_mut(), &mut rng);
         let refs: Vec<&Tree> = population.iter().collect();
         let errors = objective.errors(&set, &refs);
         Ok(TreeEvolution {
@@ -201,7 +225,20 @@ impl TreeEvolution {
     pub fn step(&mut self, objective: &dyn TreeObjective) {
         let n = self.population.len();
         let competitors = self.selection.competitors(n, &mut self.rng);
-        let matings = self.selection.matings(&competitors, &self.errors, &mut self.rng);
+        let penalised: Vec<f64>;
+        let ranked = if self.params.parsimony > 0.0 {
+            let c = self.params.parsimony;
+            penalised = self
+                .population
+                .iter()
+                .zip(&self.errors)
+                .map(|(t, e)| e + c * t.len() as f64)
+                .collect();
+            &penalised
+        } else {
+            &self.errors
+        };
+        let matings = self.selection.matings(&competitors, ranked, &mut self.rng);
         let mut children: Vec<(usize, Tree)> = Vec::with_capacity(n);
         for m in &matings {
             let (a, b) = (&self.population[m.parents[0]], &self.population[m.parents[1]]);
@@ -212,6 +249,13 @@ impl TreeEvolution {
                 }
             }
         }
+        improve(
+            &self.params,
+            &self.set,
+            objective,
+            children.iter_mut().map(|(_, t)| t),
+            &mut self.rng,
+        );
         let refs: Vec<&Tree> = children.iter().map(|(_, t)| t).collect();
         let errors = objective.errors(&self.set, &refs);
         self.evaluations += refs.len() as u64;
@@ -238,6 +282,24 @@ impl TreeEvolution {
         }
         best
     }
+}
+
+/// Runs the objective's local search on the members picked with
+/// `params.optimize_probability` (the draws are sequential, one per member, and only when
+/// the probability is positive, so a run without it draws exactly as before).
+fn improve<'t>(
+    params: &TreeParams,
+    set: &PrimitiveSet,
+    objective: &dyn TreeObjective,
+    trees: impl Iterator<Item = &'t mut Tree>,
+    rng: &mut Xoshiro256PlusPlus,
+) {
+    let p = params.optimize_probability;
+    if p <= 0.0 {
+        return;
+    }
+    let mut picked: Vec<&mut Tree> = trees.filter(|_| rng.random_bool(p.min(1.0))).collect();
+    objective.improve(set, &mut picked);
 }
 
 /// A tree-GP run between generations, for checkpoints: the population, its errors (as

@@ -82,6 +82,25 @@ pub struct RegressArgs {
     /// Turn off linear scaling (on by default for f32 with mse).
     #[arg(long)]
     pub no_scaling: bool,
+    /// Trees: Levenberg-Marquardt steps on each optimised tree's coefficients (0..=1000;
+    /// 0 turns constant optimisation off: table constants; default 10).
+    #[arg(long)]
+    pub optimize_iterations: Option<u64>,
+    /// Trees: probability that a new tree's coefficients are optimised (0..=1; default 0.1).
+    #[arg(long)]
+    pub optimize_probability: Option<f64>,
+    /// Trees: training rows the optimiser fits, evenly spread (0: all; default 250).
+    #[arg(long)]
+    pub optimize_rows: Option<u64>,
+    /// Trees: the model is the smallest tree of the error/size front within this fraction of
+    /// the target's variance of the best training error (i.e. of its R²; 0..=1; default
+    /// 1e-4; `--json` lists the front).
+    #[arg(long)]
+    pub front_tolerance: Option<f64>,
+    /// Trees: parsimony pressure per node, a fraction of the target's variance added to the
+    /// error that selection ranks by (0..=1; default 0: off).
+    #[arg(long)]
+    pub parsimony: Option<f64>,
     /// Function set, comma separated (e.g. add,sub,mul,div,sin,cos).
     #[arg(long, value_delimiter = ',')]
     pub ops: Option<Vec<String>>,
@@ -158,6 +177,11 @@ impl RegressArgs {
             evaluations: self.evaluations,
             time_limit: self.time_limit,
             target_r2: self.target_r2,
+            optimize_iterations: self.optimize_iterations.map(|v| v as usize),
+            optimize_probability: self.optimize_probability,
+            optimize_rows: self.optimize_rows.map(|v| v as usize),
+            front_tolerance: self.front_tolerance,
+            parsimony: self.parsimony,
         }
     }
 }
