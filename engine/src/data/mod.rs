@@ -4,8 +4,9 @@
 //!   located error messages ([`DataError`]).
 //! - [`Expr`]: a small formula language (`+ - * / ^`, `sin cos tan exp log sqrt asinh sum_inv`)
 //!   used to define benchmark targets.
-//! - [`problems`]: the built-in benchmark problems (Koza, Nguyen, Keijzer, Pagie, Nordin) from the
-//!   embedded `sr-benchmarks.toml`, and deterministic, seeded generation of their train/test data.
+//! - [`problems`]: the built-in benchmark problems (Koza, Nguyen, Keijzer, Pagie, Nordin; 16 Feynman
+//!   equations of AI Feynman / SRBench) from the
+//!   embedded `sr-benchmarks.toml` and `feynman.toml`, and deterministic, seeded generation of their train/test data.
 
 pub mod dataset;
 pub mod error;

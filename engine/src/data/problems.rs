@@ -1,6 +1,7 @@
 //! Built-in symbolic-regression benchmark problems and the data generator for them.
 //!
-//! The problems are defined in `sr-benchmarks.toml` (embedded at compile time). Sampling
+//! The problems are defined in `sr-benchmarks.toml` and `feynman.toml` (16 equations of the AI
+//! Feynman / SRBench ground-truth set; both embedded at compile time). Sampling
 //! notation (McDermott et al. 2012):
 //! - `U[a, b, n]`: n points drawn uniformly from [a, b], each variable independently. For
 //!   `integer` problems the points are uniform integers in [a, b].
@@ -23,8 +24,11 @@ use super::dataset::Dataset;
 use super::error::DataError;
 use super::expr::{Expr, Func};
 
-/// The embedded problem file.
+/// The embedded problem file of the classic GP benchmarks.
 pub const BUILTIN_TOML: &str = include_str!("sr-benchmarks.toml");
+
+/// The embedded problem file of the Feynman equations (AI Feynman / SRBench).
+pub const FEYNMAN_TOML: &str = include_str!("feynman.toml");
 
 /// Largest number of rows one generated set may have.
 pub const MAX_GENERATED_ROWS: usize = 50_000_000;
@@ -498,7 +502,14 @@ static BUILTIN: OnceLock<Result<Vec<Problem>, String>> = OnceLock::new();
 
 fn load_builtin() -> &'static Result<Vec<Problem>, String> {
     BUILTIN.get_or_init(|| {
-        parse_problems(BUILTIN_TOML, "sr-benchmarks.toml").map_err(|e| e.to_string())
+        let mut all =
+            parse_problems(BUILTIN_TOML, "sr-benchmarks.toml").map_err(|e| e.to_string())?;
+        let feynman = parse_problems(FEYNMAN_TOML, "feynman.toml").map_err(|e| e.to_string())?;
+        if let Some(dup) = feynman.iter().find(|f| all.iter().any(|p| p.name == f.name)) {
+            return Err(format!("problem '{}' defined in both built-in files", dup.name));
+        }
+        all.extend(feynman);
+        Ok(all)
     })
 }
 
@@ -542,7 +553,41 @@ mod tests {
     fn embedded_file_parses() {
         let p = parse_problems(BUILTIN_TOML, "sr-benchmarks.toml").unwrap();
         assert_eq!(p.len(), 22);
-        assert_eq!(builtin().len(), 22);
+        let f = parse_problems(FEYNMAN_TOML, "feynman.toml").unwrap();
+        assert_eq!(f.len(), 16);
+        assert!(f.iter().all(|p| p.name.starts_with("feynman-")));
+        assert_eq!(builtin().len(), 38);
+    }
+
+    /// A few Feynman formulas checked against values worked out by hand, so the embedded text
+    /// (pi written out, `^`, `sqrt`, `exp`) means what the physics says.
+    #[test]
+    fn feynman_formulas_evaluate_to_the_physics() {
+        let at = |name: &str, values: &[f64]| find(name).unwrap().expr().unwrap().eval(values);
+        let pi = std::f64::consts::PI;
+        // Gaussian density at sigma = 1, theta = 0: 1/sqrt(2 pi).
+        let g = at("feynman-I.6.2", &[1.0, 0.0]);
+        assert!((g - 1.0 / (2.0 * pi).sqrt()).abs() < 1e-15, "{g}");
+        // Distance between (1, 1) and (4, 5): 5.
+        assert!((at("feynman-I.8.14", &[1.0, 4.0, 1.0, 5.0]) - 5.0).abs() < 1e-15);
+        // Relativistic mass with v/c = 3/5: m0 / 0.8.
+        assert!((at("feynman-I.10.7", &[2.0, 3.0, 5.0]) - 2.5).abs() < 1e-14);
+        // Law of cosines at theta1 - theta2 = pi/2 is Pythagoras.
+        let c = at("feynman-I.29.16", &[3.0, 4.0, 1.0 + pi / 2.0, 1.0]);
+        assert!((c - 5.0).abs() < 1e-12, "{c}");
+        // n kb t log(v2/v1) with v2 = e v1.
+        let w = at("feynman-I.44.4", &[2.0, 3.0, 0.5, 1.5, 1.5 * std::f64::consts::E]);
+        assert!((w - 3.0).abs() < 1e-14, "{w}");
+    }
+
+    #[test]
+    fn feynman_problems_generate_finite_data() {
+        for p in builtin().iter().filter(|p| p.name.starts_with("feynman-")) {
+            assert_eq!(p.train.rows(&p.variables).unwrap(), 10_000, "{}", p.name);
+            assert_eq!(p.test.rows(&p.variables).unwrap(), 2_000, "{}", p.name);
+            let (train, test) = p.generate(1).unwrap_or_else(|e| panic!("{}: {e}", p.name));
+            assert!(train.target.iter().chain(&test.target).all(|y| y.is_finite()), "{}", p.name);
+        }
     }
 
     #[test]
