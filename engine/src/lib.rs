@@ -29,6 +29,7 @@ pub mod program;
 pub mod regress;
 pub mod rl;
 pub mod selection;
+pub mod simplify;
 pub mod tree;
 pub mod variation;
 

@@ -1,8 +1,10 @@
 //! Saved models: a program together with everything needed to run and read it again.
 //!
 //! A model file is JSON: `{ "format": "evojit-model", "version": 1, "machine": {...},
-//! "code": [words...], "scale": [a, b] | null, "expression": "...", "listing": "...",
-//! "meta": {...} }`. `code` is the authority; `expression` and `listing` are for people.
+//! "code": [words...], "scale": [a, b] | null, "expression": "...", "simplified": "...",
+//! "listing": "...", "meta": {...} }`. `code` is the authority; `expression` (the exact
+//! formula), `simplified` (the same, made readable by [`crate::simplify`]) and `listing` are
+//! for people.
 //! Saving is atomic (temp file in the same directory, then rename), so a crash never leaves a
 //! half-written model. Loading checks everything and reports one line naming the file and the
 //! offending field.
@@ -35,6 +37,11 @@ pub struct Model {
     /// Float machine: the infix formula (sympy syntax).
     #[serde(default)]
     pub expression: Option<String>,
+    /// Float machine: the formula simplified ([`crate::simplify`]: constants folded, like
+    /// terms collected, identities removed) in [`crate::data::Expr`] syntax; it predicts what
+    /// `code` does within float rounding, away from the guard points of protected operations.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simplified: Option<String>,
     /// The effective code, one C-like line per instruction.
     #[serde(default)]
     pub listing: String,
@@ -74,11 +81,13 @@ impl Model {
     ) -> Model {
         let expression =
             machine.kind.is_float().then(|| disasm::expression(program, &machine, 0, scale));
+        let simplified = crate::simplify::program_formula(program, &machine, 0, scale);
         Model {
             format: FORMAT.into(),
             version: VERSION,
             listing: disasm::listing(program, &machine, true),
             expression,
+            simplified,
             machine,
             code: program.code.clone(),
             scale,

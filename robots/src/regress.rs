@@ -2,7 +2,7 @@
 //!
 //! The driver is `evojit_engine::regress`; this module picks the backend, writes the folder
 //! (`header.json` with the resolved config, `train.csv`/`test.csv` with the exact data,
-//! `log.ndjson` with one record per generation equivalent, `model.json`, `fit.svg` with the
+//! `log.ndjson` with one record per generation equivalent and its wall time, `model.json`, `fit.svg` with the
 //! model against the data) and leaves printing to the caller.
 
 use std::io::Write;
@@ -31,6 +31,8 @@ use crate::output;
 pub struct RegressRun {
     #[serde(flatten)]
     pub result: RegressResult,
+    /// The model's formula simplified (`evojit_engine::simplify`), when it has one.
+    pub simplified: Option<String>,
     pub model: PathBuf,
     pub picture: PathBuf,
     pub results: PathBuf,
@@ -62,8 +64,18 @@ pub fn run(
     if let Some(p) = progress {
         p.start(config.generations.unwrap_or(0) as f64, "generations");
     }
+    // Each log record carries the wall time since the search started, so that a benchmark
+    // can tell when the finally reported model was reached (its time to solution).
+    #[derive(Serialize)]
+    struct Timed<'a> {
+        seconds: f64,
+        #[serde(flatten)]
+        report: &'a StepReport,
+    }
+    let started = std::time::Instant::now();
     let mut observe = |r: &StepReport| -> Result<(), evojit_engine::regress::RegressError> {
-        let line = serde_json::to_string(r).unwrap_or_default();
+        let timed = Timed { seconds: started.elapsed().as_secs_f64(), report: r };
+        let line = serde_json::to_string(&timed).unwrap_or_default();
         writeln!(log, "{line}")
             .map_err(|e| evojit_engine::regress::RegressError::Internal(e.to_string()))?;
         if let Some(p) = progress {
@@ -103,7 +115,8 @@ pub fn run(
     output::write_json(&model, &fitted.model)?;
     let picture = dir.join("fit.svg");
     draw_fit(&picture, &problem, &fitted, &result)?;
-    Ok(RegressRun { result, model, picture, results: dir })
+    let simplified = fitted.model.get("simplified").and_then(|v| v.as_str()).map(String::from);
+    Ok(RegressRun { result, simplified, model, picture, results: dir })
 }
 
 /// The model against the data: over the input for one-input problems, else over the

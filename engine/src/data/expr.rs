@@ -11,7 +11,7 @@
 //! ```
 //!
 //! So `2^3^2` = 2^9 = 512, `-x^2` = -(x^2), and `x^-4` = x^(-4). Functions: `sin cos tan exp
-//! log sqrt asinh` (`log` is the natural logarithm) and `sum_inv(x)`, the harmonic number
+//! log sqrt asinh abs` (`log` is the natural logarithm) and `sum_inv(x)`, the harmonic number
 //! 1 + 1/2 + ... + 1/n with n = x rounded to the nearest integer (0 for n = 0, NaN for n < 0).
 //! Variables are bound to indices when parsing, so evaluation takes a plain slice of values.
 
@@ -30,11 +30,13 @@ pub enum Func {
     Sqrt,
     Asinh,
     SumInv,
+    /// `abs`: simplified models print the machine's protected `log|x|` and `sqrt|x|` with it.
+    Abs,
 }
 
 impl Func {
     /// All functions, in the order they are documented.
-    pub const ALL: [Func; 8] = [
+    pub const ALL: [Func; 9] = [
         Func::Sin,
         Func::Cos,
         Func::Tan,
@@ -43,6 +45,7 @@ impl Func {
         Func::Sqrt,
         Func::Asinh,
         Func::SumInv,
+        Func::Abs,
     ];
 
     /// The name used in formulas.
@@ -56,6 +59,7 @@ impl Func {
             Func::Sqrt => "sqrt",
             Func::Asinh => "asinh",
             Func::SumInv => "sum_inv",
+            Func::Abs => "abs",
         }
     }
 
@@ -75,6 +79,7 @@ impl Func {
             Func::Sqrt => x.sqrt(),
             Func::Asinh => x.asinh(),
             Func::SumInv => sum_inv(x),
+            Func::Abs => x.abs(),
         }
     }
 }

@@ -2,7 +2,7 @@
 //!
 //! - [`Dataset`]: column-major inputs plus a target, loaded from / written to CSV with one-line,
 //!   located error messages ([`DataError`]).
-//! - [`Expr`]: a small formula language (`+ - * / ^`, `sin cos tan exp log sqrt asinh sum_inv`)
+//! - [`Expr`]: a small formula language (`+ - * / ^`, `sin cos tan exp log sqrt asinh abs sum_inv`)
 //!   used to define benchmark targets.
 //! - [`problems`]: the built-in benchmark problems (Koza, Nguyen, Keijzer, Pagie, Nordin; 16 Feynman
 //!   equations of AI Feynman / SRBench) from the

@@ -30,6 +30,9 @@ pub struct TreeModel {
     /// For people: the infix formula (sympy syntax; `nodes` are the authority).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub expression: Option<String>,
+    /// For people: the formula simplified by [`crate::simplify`] ([`crate::data::Expr`] syntax).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simplified: Option<String>,
     /// Free-form provenance: problem, seed, R², ...
     #[serde(default, skip_serializing_if = "serde_json::Value::is_null")]
     pub meta: serde_json::Value,
@@ -55,6 +58,7 @@ impl TreeModel {
             nodes: (0..tree.len()).map(|i| tree.token(i, set)).collect(),
             scale,
             expression: None,
+            simplified: crate::simplify::tree_formula(tree, set, scale),
             meta: serde_json::Value::Null,
         }
     }

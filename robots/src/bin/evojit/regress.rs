@@ -295,6 +295,9 @@ fn print_report(run: &RegressRun, w: &mut Out) -> error::Result<()> {
     if let Some(e) = &r.expression {
         w.line(&format!("expression   {e}"))?;
     }
+    if let Some(s) = &run.simplified {
+        w.line(&format!("simplified   {s}"))?;
+    }
     w.line(&format!("model        {}", run.model.display()))?;
     w.line(&format!("picture      {}", run.picture.display()))
 }
