@@ -42,6 +42,30 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
+/// The run's simplified formula (printed, in `--json` and in the model file) evaluated on the
+/// run's test data predicts what `evojit eval` computes with the exact model, within f32
+/// rounding.
+fn simplified_predicts_like_the_model(run: &serde_json::Value) {
+    let formula = run["simplified"].as_str().expect("a simplified formula");
+    let model = PathBuf::from(run["model"].as_str().unwrap());
+    let saved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    assert_eq!(saved["simplified"].as_str(), Some(formula));
+    let test = PathBuf::from(run["results"].as_str().unwrap()).join("test.csv");
+    let out = evojit(&["eval", model.to_str().unwrap(), test.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let predictions: Vec<f64> =
+        String::from_utf8_lossy(&out.stdout).lines().skip(1).map(|l| l.parse().unwrap()).collect();
+    let data = evojit_engine::data::Dataset::from_csv(&test, "target").unwrap();
+    let expr = evojit_engine::data::Expr::parse(formula, &data.names).unwrap();
+    assert_eq!(predictions.len(), data.rows());
+    for (row, p) in predictions.iter().enumerate() {
+        let values: Vec<f64> = data.columns.iter().map(|c| c[row]).collect();
+        let f = expr.eval(&values);
+        assert!((f - p).abs() <= 1e-4 * p.abs().max(1.0), "row {row}: {f} vs {p}: {formula}");
+    }
+}
+
 #[test]
 fn koza1_reaches_test_r2() {
     let dir = temp_dir("koza1");
@@ -49,6 +73,8 @@ fn koza1_reaches_test_r2() {
         "regress",
         "--problem",
         "koza-1",
+        "--representation",
+        "linear",
         "--seed",
         "1",
         "--json",
@@ -78,6 +104,7 @@ fn koza1_reaches_test_r2() {
     assert!(saved["code"].as_array().is_some_and(|c| !c.is_empty()));
     assert_eq!(saved["machine"]["kind"], "f32");
     assert!(dir.join("log.ndjson").exists() && dir.join("header.json").exists());
+    simplified_predicts_like_the_model(&v);
 }
 
 #[test]
@@ -122,6 +149,8 @@ fn user_csv_end_to_end_and_backends_agree() {
         data.to_str().unwrap(),
         "--target",
         "y",
+        "--representation",
+        "linear",
         "--seed",
         "2",
         "--generations",
@@ -196,7 +225,18 @@ fn bad_flags_are_user_errors() {
         &["frobnicate", "allowed"],
     );
     user_error(&evojit(&["regress", "--problem", "koza-1", "--time-limit=-3"]), &["time-limit"]);
-    user_error(&evojit(&["regress", "--problem", "koza-1", "--machine", "i32"]), &["non-integer"]);
+    user_error(
+        &evojit(&[
+            "regress",
+            "--problem",
+            "koza-1",
+            "--representation",
+            "linear",
+            "--machine",
+            "i32",
+        ]),
+        &["non-integer"],
+    );
 }
 
 #[test]
@@ -244,9 +284,40 @@ fn list_names_the_builtin_problems() {
     let out = evojit(&["list"]);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
-    for name in ["nordin-square-plus", "koza-1", "nguyen-7", "keijzer-12", "pagie-1"] {
+    for name in
+        ["nordin-square-plus", "koza-1", "nguyen-7", "keijzer-12", "pagie-1", "feynman-I.6.2"]
+    {
         assert!(text.contains(name), "list lacks {name}");
     }
+    assert_eq!(text.matches("feynman-").count(), 16, "the 16 Feynman equations");
+}
+
+/// Without --representation, real-valued problems get trees with the Feynman function set,
+/// integer problems linear programs on the i32 machine.
+#[test]
+fn default_representation_follows_the_data() {
+    let dir = temp_dir("default-repr");
+    let run = |problem: &str| {
+        json(&evojit(&[
+            "regress",
+            "--problem",
+            problem,
+            "--generations",
+            "1",
+            "--json",
+            "--out",
+            dir.join(problem).to_str().unwrap(),
+        ]))
+    };
+    let f = run("feynman-I.12.2");
+    assert_eq!(f["representation"], "tree");
+    let header: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("feynman-I.12.2/header.json")).unwrap(),
+    )
+    .unwrap();
+    let ops = header["machine"]["ops"].as_array().expect("the resolved ops").len();
+    assert_eq!(ops, 9, "{header}");
+    assert_eq!(run("nordin-square-plus")["representation"], "linear");
 }
 
 fn tree_run(dir: &Path, backend: &str, threads: &str) -> serde_json::Value {
@@ -256,6 +327,9 @@ fn tree_run(dir: &Path, backend: &str, threads: &str) -> serde_json::Value {
         "koza-1",
         "--representation",
         "tree",
+        // The function set this test was written for (the tree default is now the Feynman set).
+        "--ops",
+        "add,sub,mul,aq",
         "--seed",
         "1",
         "--backend",
@@ -294,6 +368,7 @@ fn koza1_trees_reach_test_r2_on_every_backend_and_thread_count() {
         serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
     assert_eq!(saved["format"], "evojit-tree-model");
     assert_eq!(saved["representation"], "expression");
+    simplified_predicts_like_the_model(first);
     assert_eq!(
         saved["nodes"].as_array().map(Vec::len),
         first["length"].as_u64().map(|n| n as usize)

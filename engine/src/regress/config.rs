@@ -30,6 +30,10 @@ pub const DEFAULT_POPULATION: usize = 2000;
 /// sets be fitted through its poles, which generalises badly (koza-1: test R² < 0), so it is
 /// left out; `ops` brings it back.
 pub const DEFAULT_FLOAT_OPS: [Op; 4] = [Op::Add, Op::Sub, Op::Mul, Op::Aq];
+/// The default function set of tree runs, chosen on the Feynman benchmark (docs/feynman.md):
+/// most of its equations need a division, a square root or a transcendental function.
+pub const DEFAULT_TREE_OPS: [Op; 9] =
+    [Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Sqrt];
 /// Constant-table size and range of the float machine.
 pub const CONSTANTS: usize = 64;
 pub const CONSTANT_RANGE: f32 = 10.0;
@@ -85,8 +89,8 @@ pub struct RegressOptions {
     pub representation: Representation,
     /// Register machine; default i32 for integer-valued data, else f32.
     pub machine: Option<Kind>,
-    /// Function set by name (e.g. `add`, `sin`); default [`DEFAULT_FLOAT_OPS`] on f32, the
-    /// machine's own on i32.
+    /// Function set by name (e.g. `add`, `sin`); default [`DEFAULT_FLOAT_OPS`] on f32
+    /// ([`DEFAULT_TREE_OPS`] for trees), the machine's own on i32.
     pub ops: Option<Vec<String>>,
     /// Default: sum of absolute errors on i32, mean squared error on f32.
     pub metric: Option<Metric>,
@@ -245,6 +249,9 @@ impl RegressConfig {
         };
         match &options.ops {
             Some(names) => machine.ops = parse_ops(names, kind)?,
+            None if kind.is_float() && options.representation == Representation::Tree => {
+                machine.ops = DEFAULT_TREE_OPS.to_vec()
+            }
             None if kind.is_float() => machine.ops = DEFAULT_FLOAT_OPS.to_vec(),
             None => {}
         }

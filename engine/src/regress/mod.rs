@@ -22,8 +22,8 @@ pub mod tree_search;
 
 pub use config::{
     CONSTANT_RANGE, CONSTANTS, DEFAULT_FLOAT_OPS, DEFAULT_GENERATIONS, DEFAULT_POPULATION,
-    RegressConfig, RegressOptions, Representation, TARGET_R2, TREE_MAX_DEPTH, TREE_MAX_SIZE,
-    TREE_POPULATION, TREE_TOURNAMENT, TreeRun,
+    DEFAULT_TREE_OPS, RegressConfig, RegressOptions, Representation, TARGET_R2, TREE_MAX_DEPTH,
+    TREE_MAX_SIZE, TREE_POPULATION, TREE_TOURNAMENT, TreeRun,
 };
 pub use driver::{Observer, RegressResult, Stop, drive, run_linear, run_tree};
 pub use problem::{Problem, ProblemSource};

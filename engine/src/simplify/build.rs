@@ -4,14 +4,15 @@
 //! arithmetic ([`Value::apply`] on `f32`), so constant subterms keep the program's exact value
 //! (its protected `x/0 = 1`, `log 0 = 0` and its transcendental approximations included).
 //! Other operations become their algebraic form; the protected ones differ from it only at
-//! their guard points (a divisor exactly 0, `log` of exactly 0), which data does not hit.
+//! their guard points (a divisor exactly 0, `log` of exactly 0): where an argument is 0 by
+//! its structure (`x - x`) the guarded value is used, otherwise data does not hit them.
 
 use crate::isa::{Op, Operand};
 use crate::machine::{MachineSpec, Value};
 use crate::program::Program;
 use crate::tree::{FunctionKind, Node, PrimitiveSet, Tree};
 
-use super::{Fun, MAX_SYM_NODES, Sym};
+use super::{Fun, MAX_SYM_NODES, Sym, simplify};
 
 /// The [`Sym`] of `op` applied to `a` (and `b` for binary operations).
 pub fn apply(op: Op, a: Sym, b: Sym) -> Sym {
@@ -24,6 +25,13 @@ pub fn apply(op: Op, a: Sym, b: Sym) -> Sym {
     }
     let inv = |s: Sym| Sym::Pow(Box::new(s), -1.0);
     let abs = |s: Sym| Sym::Call(Fun::Abs, Box::new(s));
+    // A guard point the program hits by its structure (a divisor `x - x`, `log(x - x)`)
+    // takes the guarded value, as in the program.
+    match op {
+        Op::Div if simplify(&b) == Sym::Num(0.0) => return Sym::Num(1.0),
+        Op::Log if simplify(&a) == Sym::Num(0.0) => return Sym::Num(0.0),
+        _ => {}
+    }
     match op {
         Op::Add => Sym::Add(vec![a, b]),
         Op::Sub => Sym::Add(vec![a, Sym::Mul(vec![Sym::Num(-1.0), b])]),

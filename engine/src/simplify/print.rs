@@ -131,11 +131,14 @@ fn product(e: &Sym, names: &[String], out: &mut String) {
     if num.is_empty() {
         out.push_str(&number(c));
     } else {
-        if c == -1.0 {
-            out.push('-');
-        } else if c != 1.0 {
-            out.push_str(&number(c));
-            out.push('*');
+        // A coefficient that prints as ±1 (within f32 precision of it) is left out.
+        match number(c).as_str() {
+            "1" => {}
+            "-1" => out.push('-'),
+            text => {
+                out.push_str(text);
+                out.push('*');
+            }
         }
         for (i, (b, k)) in num.iter().enumerate() {
             if i > 0 {

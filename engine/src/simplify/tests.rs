@@ -40,6 +40,9 @@ fn like_terms_collect_and_identities_go() {
     assert_eq!(show(Sym::Mul(vec![v(0), v(0), v(1)])), "x^2*y");
     assert_eq!(show(Sym::Mul(vec![v(0), Sym::Pow(Box::new(v(0)), -1.0)])), "1");
     assert_eq!(show(Sym::Add(vec![v(0), neg(v(0))])), "0");
+    // Coefficients within f32 precision of ±1 print as none.
+    assert_eq!(show(Sym::Mul(vec![n(1.0 + 1e-9), v(0)])), "x");
+    assert_eq!(show(Sym::Add(vec![v(1), Sym::Mul(vec![n(-1.0 - 1e-9), v(0)])])), "-x + y");
 }
 
 #[test]
@@ -108,40 +111,58 @@ fn columns(inputs: usize, rows: usize, seed: u64) -> Vec<Vec<f64>> {
 /// f64) disagreeing with the program, and left out; on every other case the simplified
 /// formula must agree with the program to the same relative 1e-3 (of the larger magnitude,
 /// or of 1), far above f32 rounding of these small programs and far below the size of a
-/// wrong rewrite. Returns how many cases were compared.
+/// wrong rewrite. Returns how many cases were compared and on how many the exact
+/// translation is finite.
 fn agree(
     formula: &str,
     exact: &Sym,
     vars: &[String],
     predictions: &[f64],
     cols: &[Vec<f64>],
-) -> Result<usize, TestCaseError> {
+) -> Result<(usize, usize), TestCaseError> {
     let parsed = Expr::parse(formula, vars)
         .map_err(|e| TestCaseError::fail(format!("'{formula}' does not parse: {e}")))?;
-    let close = |a: f64, b: f64| (a - b).abs() <= 1e-3 * a.abs().max(b.abs()).max(1.0);
-    let mut compared = 0;
+    // NaN agrees with NaN and an infinity with itself: a program that is NaN everywhere has
+    // the formula `0/0`.
+    let close = |a: f64, b: f64| {
+        (a.is_nan() && b.is_nan())
+            || a == b
+            || (a - b).abs() <= 1e-3 * a.abs().max(b.abs()).max(1.0)
+    };
+    let (mut compared, mut finite) = (0, 0);
     let mut row = vec![0.0; vars.len()];
     for (case, &p) in predictions.iter().enumerate() {
         for (slot, col) in row.iter_mut().zip(cols) {
             *slot = col[case];
         }
-        if !p.is_finite() || !close(exact.eval(&row), p) {
+        let e = exact.eval(&row);
+        finite += e.is_finite() as usize;
+        if !close(e, p) {
             continue;
         }
         let f = parsed.eval(&row);
         prop_assert!(close(f, p), "case {case} {row:?}: formula {f}, program {p}\n{formula}");
         compared += 1;
     }
-    Ok(compared)
+    Ok((compared, finite))
 }
 
 const OPS: [Op; 7] = [Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Aq, Op::Sin, Op::Cos];
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig {
+        cases: 256,
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
 
     #[test]
-    fn simplified_program_predicts_like_the_program(seed in any::<u64>(), len in 1usize..24, a in -3.0f64..3.0, b in -3.0f64..3.0) {
+    fn simplified_program_predicts_like_the_program(
+        seed in any::<u64>(),
+        len in 1usize..24,
+        a in -3.0f64..3.0,
+        b in -3.0f64..3.0,
+    ) {
         let vars = names(3);
         let constants: Vec<f32> = (0..16).map(|k| k as f32 * 0.5 - 4.0).collect();
         let mut machine = MachineSpec::float(vars.clone(), vec!["out".into()], constants);
@@ -153,8 +174,8 @@ proptest! {
         let predictions = model.predict_f64(&cols).unwrap();
         let formula = model.simplified.clone().expect("small programs have a formula");
         let exact = scaled(program_sym(&program, &model.machine, 0).unwrap(), Some((a, b)));
-        let compared = agree(&formula, &exact, &vars, &predictions, &cols)?;
-        prop_assert!(compared >= 32, "only {compared} of 64 cases well-conditioned: {formula}");
+        let (compared, finite) = agree(&formula, &exact, &vars, &predictions, &cols)?;
+        prop_assert!(2 * compared >= finite, "{compared} of {finite} cases compared: {formula}");
     }
 
     #[test]
@@ -173,8 +194,8 @@ proptest! {
         let predictions: Vec<f64> = raw.iter().map(|&y| y as f64).collect();
         let formula = tree_formula(&tree, &set, None).expect("small trees have a formula");
         let exact = tree_sym(&tree, &set).unwrap();
-        let compared = agree(&formula, &exact, &vars, &predictions, &cols)?;
-        prop_assert!(compared >= 32, "only {compared} of 64 cases well-conditioned: {formula}");
+        let (compared, finite) = agree(&formula, &exact, &vars, &predictions, &cols)?;
+        prop_assert!(2 * compared >= finite, "{compared} of {finite} cases compared: {formula}");
     }
 }
 

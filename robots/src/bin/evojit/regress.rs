@@ -33,8 +33,11 @@ pub struct RegressArgs {
     pub test: Option<PathBuf>,
     /// Genome: linear (register-machine programs) or tree (expression trees, generational
     /// Operon-like defaults: population 1000, at most 50 nodes, depth 10; docs/trees.md).
-    #[arg(long, default_value = "linear", value_parser = parse_representation)]
-    pub representation: Representation,
+    /// Default, chosen on the Feynman benchmark (docs/feynman.md): tree for real-valued data;
+    /// linear for integer data (the i32 machine solves it exactly), with --machine i32, or
+    /// with a linear-only flag (--max-len, --batch).
+    #[arg(long, value_parser = parse_representation)]
+    pub representation: Option<Representation>,
     /// Register machine: i32 (the paper's) or f32. Default: i32 for integer problems, else f32.
     #[arg(long, value_parser = parse_kind)]
     pub machine: Option<Kind>,
@@ -140,9 +143,22 @@ impl RegressArgs {
         Ok(ProblemSource::Csv { train, target, test: self.test.clone() })
     }
 
+    /// The representation asked for, or the default for this data (see `--representation`).
+    fn representation(&self) -> Representation {
+        if let Some(r) = self.representation {
+            return r;
+        }
+        let linear_only =
+            self.machine == Some(Kind::I32) || self.max_len.is_some() || self.batch.is_some();
+        // Only built-in problems are integer data (CSV files load as real-valued).
+        let integer_data =
+            self.problem.as_deref().is_some_and(|n| data::find(n).is_ok_and(|p| p.integer));
+        if linear_only || integer_data { Representation::Linear } else { Representation::Tree }
+    }
+
     fn options(&self) -> RegressOptions {
         RegressOptions {
-            representation: self.representation,
+            representation: self.representation(),
             machine: self.machine,
             ops: self.ops.clone(),
             metric: self.metric,
