@@ -9,7 +9,7 @@ fn generate(name: &str, seed: u64) -> (data::Dataset, data::Dataset) {
 #[test]
 fn every_builtin_problem_generates_with_notation_row_counts() {
     let all = data::builtin();
-    assert_eq!(all.len(), 22);
+    assert_eq!(all.len(), 38, "22 classic benchmarks and 16 Feynman equations");
     assert!(data::try_builtin().is_ok());
     for p in all {
         let (train, test) = p.generate(7).unwrap_or_else(|e| panic!("{}: {e}", p.name));
