@@ -113,6 +113,21 @@ fn power(b: &Sym, k: f64, names: &[String], out: &mut String) {
     }
 }
 
+/// Powers with positive exponents joined by `*`.
+fn factors_of(list: &[(&Sym, f64)], names: &[String], out: &mut String) {
+    for (i, (b, k)) in list.iter().enumerate() {
+        if i > 0 {
+            out.push('*');
+        }
+        // A sum to the first power needs parentheses inside a product.
+        if *k == 1.0 && prec(b) < 3 {
+            wrapped(b, true, names, out);
+        } else {
+            power(b, *k, names, out);
+        }
+    }
+}
+
 fn product(e: &Sym, names: &[String], out: &mut String) {
     let single = [e.clone()];
     let factors: &[Sym] = match e {
@@ -140,17 +155,7 @@ fn product(e: &Sym, names: &[String], out: &mut String) {
                 out.push('*');
             }
         }
-        for (i, (b, k)) in num.iter().enumerate() {
-            if i > 0 {
-                out.push('*');
-            }
-            // An Add base of a first power needs parentheses inside a product.
-            if *k == 1.0 && prec(b) < 3 {
-                wrapped(b, true, names, out);
-            } else {
-                power(b, *k, names, out);
-            }
-        }
+        factors_of(&num, names, out);
     }
     if den.is_empty() {
         return;
@@ -160,16 +165,7 @@ fn product(e: &Sym, names: &[String], out: &mut String) {
     if paren {
         out.push('(');
     }
-    for (i, (b, k)) in den.iter().enumerate() {
-        if i > 0 {
-            out.push('*');
-        }
-        if *k == 1.0 && prec(b) < 3 {
-            wrapped(b, true, names, out);
-        } else {
-            power(b, *k, names, out);
-        }
-    }
+    factors_of(&den, names, out);
     if paren {
         out.push(')');
     }
