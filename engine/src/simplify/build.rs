@@ -87,6 +87,7 @@ fn leaf(node: Node, set: &PrimitiveSet) -> Option<Sym> {
     match node {
         Node::Term(t) => Some(Sym::Var(t as usize)),
         Node::Const(c) => set.constants.get(c as usize).map(|&v| Sym::Num(v as f64)),
+        Node::Coef(bits) => Some(Sym::Num(f32::from_bits(bits) as f64)),
         Node::Func(_) => None,
     }
 }
