@@ -84,22 +84,26 @@ fn gp_stage_lifecycle() {
 
 #[test]
 fn gp_stage_backends_agree() {
-    // The three runners have one semantics: same seed, same log.
+    // The three runners have one semantics, and sharing the simulated moves (tries of
+    // states, memoised transitions) changes nothing: same seed, same log.
     let dir = tmp("gp-backends");
-    let logs: Vec<String> = ["interp", "jit", "auto"]
+    let runs: Vec<(String, String)> = ["interp", "jit", "auto"]
         .iter()
-        .map(|b| {
+        .flat_map(|b| [(b, "true"), (b, "false")])
+        .map(|(b, share)| {
+            let name = format!("{b}-{share}");
             let f = write(
                 &dir,
-                &format!("{b}.toml"),
-                &with(&small_gp(), &[("backend", &format!("\"{b}\""))]),
+                &format!("{name}.toml"),
+                &with(&small_gp(), &[("backend", &format!("\"{b}\"")), ("share_trials", share)]),
             );
-            ok(&run(&f, &dir.join(b), &[]));
-            read(&dir.join(b).join("log.ndjson"))
+            ok(&run(&f, &dir.join(&name), &[]));
+            (name.clone(), read(&dir.join(&name).join("log.ndjson")))
         })
         .collect();
-    assert_eq!(logs[0], logs[1], "interp vs jit");
-    assert_eq!(logs[0], logs[2], "interp vs auto");
+    for (name, log) in &runs[1..] {
+        assert_eq!(&runs[0].1, log, "{} vs {name}", runs[0].0);
+    }
 }
 
 #[test]

@@ -103,7 +103,13 @@ impl FlatControl {
         }
     }
 
+    /// Number of action leaves: the action numbers are `1..=actions()`.
+    pub fn actions(&self) -> usize {
+        self.actions.len()
+    }
+
     /// `(action, node)` of action number `state`.
+    #[inline]
     pub fn action(&self, state: u32) -> (usize, usize) {
         self.actions[state as usize - 1]
     }

@@ -25,9 +25,18 @@ pub struct GpSection {
     /// A trial also ends, failed, after this many moves that did not move the box (0: only
     /// the goal and `max_steps` end a trial). Programs that circle forever stop early.
     pub idle_limit: usize,
+    /// Share the simulated trajectories of a generation's programs (one trie of world
+    /// states per start, `boxpush::trie`): the same results, fewer simulated moves. Off:
+    /// every trial simulates every move (the plain path, kept to check and to measure).
+    #[serde(default = "yes")]
+    pub share_trials: bool,
     pub tree: TreeParams,
     pub world: IdealParams,
     pub start: StartSpec,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl GpSection {

@@ -21,10 +21,9 @@ use std::time::Instant;
 use evojit_engine::BackendKind;
 use evojit_engine::tree::control::{self, World};
 use evojit_engine::tree::flat::FlatControl;
-use evojit_engine::tree::{PrimitiveSet, Tree, TreeEvolution, TreeObjective, TreeState};
+use evojit_engine::tree::{Node, PrimitiveSet, Tree, TreeEvolution, TreeObjective, TreeState};
 use evojit_jit::tree::ControlCompiler;
 use evojit_jit::tree::control::CompiledControl;
-use evojit_sim::boxpush::view::coarse;
 use evojit_sim::boxpush::{IdealSim, Move, Scene, StartSpec};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -33,6 +32,8 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Value as Json, json};
 
 use super::config::GpSection;
+use super::memo::{Situated, StepMemo};
+use super::trie::TrialTrie;
 
 /// The GP's three actions in the ideal simulator, in the set's terminal order.
 pub const IDEAL_ACTIONS: [Move; 3] = [Move::FORWARD, Move::TURN_LEFT, Move::TURN_RIGHT];
@@ -46,16 +47,19 @@ pub struct IdealWorld {
 }
 
 impl World for IdealWorld {
+    #[inline]
     fn sense(&self, sensor: usize) -> usize {
         match sensor {
             0 => usize::from(!self.sim.box_ahead()),
-            1 => coarse(self.sim.box_seen()),
-            _ => coarse(self.sim.goal_seen()),
+            1 => self.sim.box_coarse(),
+            _ => self.sim.goal_coarse(),
         }
     }
+    #[inline]
     fn act(&mut self, action: usize, _node: usize) {
         self.sim.act(IDEAL_ACTIONS[action]);
     }
+    #[inline]
     fn done(&self) -> bool {
         self.sim.reached() || (self.idle_limit > 0 && self.sim.idle() >= self.idle_limit)
     }
@@ -121,6 +125,68 @@ pub enum Runner {
     Jit(ControlCompiler, Mutex<HashMap<Tree, Arc<CompiledControl>>>),
 }
 
+/// A call's programs, ready to run in any [`World`].
+enum Programs<'a> {
+    Interp(&'a PrimitiveSet, &'a [&'a Tree]),
+    /// A tree the table cannot hold (none is known: it checks what the interpreter checks)
+    /// is interpreted.
+    Flat(&'a PrimitiveSet, &'a [&'a Tree], Vec<Option<FlatControl>>),
+    /// The compiled programs and their numbers of action leaves (the compiler numbers
+    /// one action per leaf).
+    Jit(Vec<Arc<CompiledControl>>, Vec<usize>),
+}
+
+impl Programs<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Programs::Interp(_, t) | Programs::Flat(_, t, _) => t.len(),
+            Programs::Jit(p, _) => p.len(),
+        }
+    }
+
+    /// Runs program `k` for one trial; returns its steps.
+    #[inline]
+    fn run<W: World>(&self, k: usize, w: &mut W, max: usize) -> usize {
+        match self {
+            Programs::Interp(set, t) => control::run_trial(t[k], set, w, max).unwrap_or(max),
+            Programs::Flat(set, t, f) => match &f[k] {
+                Some(f) => f.run_trial(w, max),
+                None => control::run_trial(t[k], set, w, max).unwrap_or(max),
+            },
+            Programs::Jit(p, _) => p[k].run_trial(w, max),
+        }
+    }
+
+    /// [`Programs::run`] through `memo`, which holds program `k`'s transitions (the
+    /// interpreter, the reference, has no step function and runs plainly).
+    #[inline]
+    fn run_memo<W: Situated>(&self, k: usize, memo: &mut StepMemo, w: &mut W, max: usize) -> usize {
+        match self {
+            Programs::Flat(_, _, f) if f[k].is_some() => {
+                let f = f[k].as_ref().expect("checked");
+                memo.run_trial(
+                    f.actions(),
+                    |s, o| f.step(s, |i| usize::from(o[i])),
+                    |s| f.action(s),
+                    w,
+                    max,
+                )
+            }
+            Programs::Jit(p, actions) => {
+                let p = &p[k];
+                memo.run_trial(
+                    actions[k],
+                    |s, o| p.step(s, &[u32::from(o[0]), u32::from(o[1]), u32::from(o[2])]),
+                    |s| p.action(s),
+                    w,
+                    max,
+                )
+            }
+            _ => self.run(k, w, max),
+        }
+    }
+}
+
 impl Runner {
     /// The runner of a configured backend. `auto` is the flattened state machine: a program
     /// runs a few thousand steps per generation, less than compiling it costs (measured in
@@ -143,7 +209,9 @@ impl Runner {
         }
     }
 
-    /// (mean error, success share) of every tree over `starts`, in order.
+    /// (mean error, success share) of every tree over `starts`, in order: with
+    /// `section.share_trials` through one [`TrialTrie`] per start ([`shared_trials`]), else
+    /// one plain simulator per tree ([`score_with`]); the results are the same (tested).
     pub fn score(
         &self,
         section: &GpSection,
@@ -151,11 +219,7 @@ impl Runner {
         trees: &[&Tree],
         starts: &[Scene],
     ) -> Vec<(f64, f64)> {
-        let max = section.max_steps;
-        let interp = |t: &&Tree| {
-            score_with(section, starts, |w| control::run_trial(t, set, w, max).unwrap_or(max))
-        };
-        match self {
+        let progs = match self {
             Runner::Jit(c, cache) => {
                 let mut cache = cache.lock().unwrap_or_else(|e| e.into_inner());
                 let fresh: Vec<&Tree> = {
@@ -167,10 +231,10 @@ impl Runner {
                         .collect()
                 };
                 match c.compile_batch(set, &fresh) {
-                    Ok(progs) => {
+                    Ok(compiled) => {
                         let mut next: HashMap<Tree, Arc<CompiledControl>> = fresh
                             .iter()
-                            .zip(progs)
+                            .zip(compiled)
                             .map(|(t, p)| ((*t).clone(), Arc::new(p)))
                             .collect();
                         for t in trees {
@@ -178,29 +242,104 @@ impl Runner {
                                 next.insert(k, v);
                             }
                         }
-                        let progs: Vec<&Arc<CompiledControl>> =
-                            trees.iter().map(|t| &next[*t]).collect();
-                        let out = progs
-                            .par_iter()
-                            .map(|p| score_with(section, starts, |w| p.run_trial(w, max)))
-                            .collect();
+                        let progs = trees.iter().map(|t| next[*t].clone()).collect();
                         *cache = next;
-                        out
+                        let leaves = trees
+                            .iter()
+                            .map(|t| t.nodes.iter().filter(|n| matches!(n, Node::Term(_))).count())
+                            .collect();
+                        Programs::Jit(progs, leaves)
                     }
                     // Code that cannot be compiled is interpreted (the reference semantics).
-                    Err(_) => trees.par_iter().map(interp).collect(),
+                    Err(_) => Programs::Interp(set, trees),
                 }
             }
-            Runner::Interp => trees.par_iter().map(interp).collect(),
-            Runner::Flat => trees
-                .par_iter()
-                .map(|t| match FlatControl::new(t, set) {
-                    Ok(f) => score_with(section, starts, |w| f.run_trial(w, max)),
-                    Err(_) => interp(t),
-                })
-                .collect(),
+            Runner::Interp => Programs::Interp(set, trees),
+            Runner::Flat => Programs::Flat(
+                set,
+                trees,
+                trees.par_iter().map(|t| FlatControl::new(t, set).ok()).collect(),
+            ),
+        };
+        if section.share_trials {
+            shared_trials(section, starts, &progs)
+        } else {
+            let max = section.max_steps;
+            (0..progs.len())
+                .into_par_iter()
+                .map(|k| score_with(section, starts, |w| progs.run(k, w, max)))
+                .collect()
         }
     }
+}
+
+thread_local! {
+    /// Each thread's tries of earlier calls, for their allocations.
+    static POOL: std::cell::RefCell<Vec<TrialTrie>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Starts per task of [`shared_trials`].
+const START_BLOCK: usize = 10;
+
+/// Every program over `starts`, one [`TrialTrie`] per start. Returns (mean error, success
+/// share) per program, summed over the starts in order as [`score_with`] sums them.
+fn shared_trials(section: &GpSection, starts: &[Scene], progs: &Programs) -> Vec<(f64, f64)> {
+    let n = progs.len();
+    if starts.is_empty() {
+        return vec![(0.0, 0.0); n];
+    }
+    // Blocks of starts, each block's programs in the outer loop: a program's tables stay in
+    // cache over a block's trials, and the block's tries over its programs (one start per
+    // task, all programs in turn, reloads every program's tables from memory 100 times and
+    // measured slower than no sharing at all).
+    let per_start: Vec<Vec<(f64, bool)>> = starts
+        .par_chunks(START_BLOCK)
+        .flat_map_iter(|block| {
+            let mut pooled = POOL.with_borrow_mut(|pool| {
+                let keep = pool.len().saturating_sub(block.len());
+                pool.split_off(keep)
+            });
+            let mut tries: Vec<(TrialTrie, f64)> = block
+                .iter()
+                .map(|s| {
+                    let mut t = match pooled.pop() {
+                        Some(mut t) => {
+                            t.restart(section, *s);
+                            t
+                        }
+                        None => TrialTrie::new(section, *s),
+                    };
+                    let d0 = t.outcome(0).1;
+                    (t, d0)
+                })
+                .collect();
+            let mut out: Vec<Vec<(f64, bool)>> =
+                block.iter().map(|_| Vec::with_capacity(n)).collect();
+            let mut memo = StepMemo::default();
+            for k in 0..n {
+                memo.clear();
+                for ((trie, d0), res) in tries.iter_mut().zip(&mut out) {
+                    let mut w = trie.walk();
+                    let steps = progs.run_memo(k, &mut memo, &mut w, section.max_steps);
+                    let end = w.node;
+                    let (ok, d) = trie.outcome(end);
+                    res.push((trial_error(ok, steps, section.max_steps, *d0, d), ok));
+                }
+            }
+            POOL.with_borrow_mut(|pool| pool.extend(tries.into_iter().map(|(t, _)| t)));
+            out
+        })
+        .collect();
+    (0..n)
+        .map(|k| {
+            let (mut err, mut reached) = (0.0, 0usize);
+            for trials in &per_start {
+                err += trials[k].0;
+                reached += usize::from(trials[k].1);
+            }
+            (err / starts.len() as f64, reached as f64 / starts.len() as f64)
+        })
+        .collect()
 }
 
 /// The objective of one generation: its starts and the runner.

@@ -99,7 +99,7 @@ pub fn ideal_track(
         }
         fn act(&mut self, a: usize, n: usize) {
             self.w.act(a, n);
-            self.track.push(self.w.sim.scene);
+            self.track.push(*self.w.sim.scene());
         }
         fn done(&self) -> bool {
             self.w.done()

@@ -13,41 +13,52 @@ pub struct V2 {
 }
 
 impl V2 {
+    #[inline]
     pub const fn new(x: f64, y: f64) -> V2 {
         V2 { x, y }
     }
     /// The unit vector at `angle` radians from the x axis.
+    #[inline]
     pub fn unit(angle: f64) -> V2 {
         let (s, c) = angle.sin_cos();
         V2 { x: c, y: s }
     }
+    #[inline]
     pub fn plus(self, o: V2) -> V2 {
         V2::new(self.x + o.x, self.y + o.y)
     }
+    #[inline]
     pub fn minus(self, o: V2) -> V2 {
         V2::new(self.x - o.x, self.y - o.y)
     }
+    #[inline]
     pub fn scale(self, k: f64) -> V2 {
         V2::new(self.x * k, self.y * k)
     }
+    #[inline]
     pub fn dot(self, o: V2) -> f64 {
         self.x * o.x + self.y * o.y
     }
     /// z of the 3-D cross product: positive when `o` is to the left of `self`.
+    #[inline]
     pub fn cross(self, o: V2) -> f64 {
         self.x * o.y - self.y * o.x
     }
+    #[inline]
     pub fn norm2(self) -> f64 {
         self.dot(self)
     }
+    #[inline]
     pub fn norm(self) -> f64 {
         self.norm2().sqrt()
     }
     /// `self` rotated by the angle whose cosine and sine are `c`, `s`.
+    #[inline]
     pub fn rotate(self, c: f64, s: f64) -> V2 {
         V2::new(c * self.x - s * self.y, s * self.x + c * self.y)
     }
     /// The left normal (`self` turned 90° counter-clockwise).
+    #[inline]
     pub fn left(self) -> V2 {
         V2::new(-self.y, self.x)
     }
@@ -76,6 +87,7 @@ impl Scene {
     }
 
     /// `p` in the robot's frame: (ahead, to the left).
+    #[inline]
     pub fn local(&self, p: V2) -> (f64, f64) {
         let d = p.minus(self.robot);
         (d.dot(self.heading), self.heading.cross(d))

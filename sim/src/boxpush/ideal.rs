@@ -14,7 +14,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::geom::Scene;
-use super::view::{Camera, LostMemory, Seen, ViewSpec};
+use super::view::{Camera, LostMemory, Seen, ViewSpec, coarse};
 
 /// The ideal world's dimensions, moves and camera.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -75,126 +75,202 @@ impl Move {
     pub const RETREAT_RIGHT: Move = Move { advance: -1.0, turn: -1.0 };
 }
 
-/// One trial of the ideal world. The camera's classes are computed after every move, so
-/// sensing is a lookup.
-#[derive(Clone, Debug)]
-pub struct IdealSim {
+/// Everything of an ideal trial that changes: the scene, the cameras' memories and what
+/// they report, the goal test and the idle count. It is `Copy` so that a search can keep
+/// the states it reached and resume from any of them ([`IdealSim::set_state`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IdealState {
     pub scene: Scene,
-    touch: f64,
-    goal_touch2: f64,
-    step: f64,
-    turn: (f64, f64),
-    ahead_reach: f64,
-    ahead_half_width: f64,
-    box_cam: Camera,
-    goal_cam: Camera,
     box_mem: LostMemory,
     goal_mem: LostMemory,
     box_seen: Seen,
     goal_seen: Seen,
+    /// `coarse` of the two classes (the GP programs' sensors).
+    box_coarse: u8,
+    goal_coarse: u8,
     ahead: bool,
+    reached: bool,
     idle: usize,
+}
+
+/// One trial of the ideal world. The camera's classes, the `box_ahead` flag and the goal
+/// test are computed once per move, so sensing is a load: the GP stage runs this some 10^8
+/// times, so the per-move work is kept to a few products (the heading is a unit vector
+/// turned by a precomputed rotation, sectors are tangent comparisons, no trigonometry).
+#[derive(Clone, Debug)]
+pub struct IdealSim {
+    st: IdealState,
+    touch: f64,
+    goal_touch2: f64,
+    step: f64,
+    turn: (f64, f64),
+    /// Farthest centre distance along the axis of a box in the `box_ahead` area.
+    ahead_max: f64,
+    ahead_half_width: f64,
+    box_cam: Camera,
+    goal_cam: Camera,
 }
 
 impl IdealSim {
     pub fn new(p: &IdealParams, scene: Scene) -> IdealSim {
         let (s, c) = p.turn_deg.to_radians().sin_cos();
         let goal_touch = p.box_radius + p.goal_radius;
+        let touch = p.robot_radius + p.box_radius;
         let mut sim = IdealSim {
-            scene,
-            touch: p.robot_radius + p.box_radius,
+            st: IdealState {
+                scene,
+                box_mem: LostMemory::default(),
+                goal_mem: LostMemory::default(),
+                box_seen: Seen::Lost { into_left: None },
+                goal_seen: Seen::Lost { into_left: None },
+                box_coarse: 3,
+                goal_coarse: 3,
+                ahead: false,
+                reached: false,
+                idle: 0,
+            },
+            touch,
             goal_touch2: goal_touch * goal_touch,
             step: p.step,
             turn: (c, s),
-            ahead_reach: p.ahead_reach,
+            ahead_max: touch + p.ahead_reach,
             ahead_half_width: p.ahead_half_width,
             box_cam: Camera::new(&p.box_view),
             goal_cam: Camera::new(&p.goal_view),
-            box_mem: LostMemory::default(),
-            goal_mem: LostMemory::default(),
-            box_seen: Seen::Lost { into_left: None },
-            goal_seen: Seen::Lost { into_left: None },
-            ahead: false,
-            idle: 0,
         };
-        sim.perceive();
+        sim.reset(scene);
         sim
     }
 
     /// The same world from another starting scene (memories cleared), without rebuilding
     /// the cameras.
+    #[inline]
     pub fn reset(&mut self, scene: Scene) {
-        self.scene = scene;
-        self.box_mem = LostMemory::default();
-        self.goal_mem = LostMemory::default();
-        self.idle = 0;
+        self.st.scene = scene;
+        self.st.box_mem = LostMemory::default();
+        self.st.goal_mem = LostMemory::default();
+        self.st.idle = 0;
+        self.st.reached = self.box_reaches_goal();
         self.perceive();
     }
 
+    #[inline]
+    fn box_reaches_goal(&self) -> bool {
+        self.st.scene.box_at.minus(self.st.scene.goal).norm2() < self.goal_touch2
+    }
+
+    #[inline]
     fn perceive(&mut self) {
-        let sc = self.scene;
-        self.box_seen = self.box_cam.see(&sc, sc.box_at, &mut self.box_mem);
-        self.goal_seen = self.goal_cam.see(&sc, sc.goal, &mut self.goal_mem);
+        let sc = self.st.scene;
         let (ahead, left) = sc.local(sc.box_at);
-        self.ahead = ahead > 0.0
-            && ahead <= self.touch + self.ahead_reach
-            && left.abs() <= self.ahead_half_width;
+        self.st.box_seen = self.box_cam.see_local(ahead, left, &mut self.st.box_mem);
+        let (g_ahead, g_left) = sc.local(sc.goal);
+        self.st.goal_seen = self.goal_cam.see_local(g_ahead, g_left, &mut self.st.goal_mem);
+        self.st.box_coarse = coarse(self.st.box_seen) as u8;
+        self.st.goal_coarse = coarse(self.st.goal_seen) as u8;
+        self.st.ahead =
+            ahead > 0.0 && ahead <= self.ahead_max && left.abs() <= self.ahead_half_width;
     }
 
     /// Carries out one ideal move.
+    #[inline]
     pub fn act(&mut self, m: Move) {
-        let box_before = self.scene.box_at;
+        let box_before = self.st.scene.box_at;
         if m.advance != 0.0 {
-            let u =
-                if m.advance > 0.0 { self.scene.heading } else { self.scene.heading.scale(-1.0) };
-            self.scene.robot =
-                self.scene.robot.plus(self.scene.heading.scale(m.advance * self.step));
+            let u = if m.advance > 0.0 {
+                self.st.scene.heading
+            } else {
+                self.st.scene.heading.scale(-1.0)
+            };
+            self.st.scene.robot =
+                self.st.scene.robot.plus(self.st.scene.heading.scale(m.advance * self.step));
             // Rule 1 (and its mirror for a retreat into the box): pushed along the motion.
-            let d = self.scene.box_at.minus(self.scene.robot);
+            let d = self.st.scene.box_at.minus(self.st.scene.robot);
             if d.norm2() < self.touch * self.touch {
                 let (along, side) = (d.dot(u), u.cross(d));
                 let t = -along + (self.touch * self.touch - side * side).max(0.0).sqrt();
-                self.scene.box_at = self.scene.box_at.plus(u.scale(t));
+                self.st.scene.box_at = self.st.scene.box_at.plus(u.scale(t));
             }
         }
         if m.turn != 0.0 {
             let (c, s) = (self.turn.0, self.turn.1 * m.turn.signum());
-            let turns = m.turn.abs().round().max(1.0) as usize;
+            // The actions turn once; `round` (a libm call) only for larger turns.
+            let a = m.turn.abs();
+            let turns = if a == 1.0 { 1 } else { a.round().max(1.0) as usize };
             for _ in 0..turns {
                 // Rule 2: a box near the centre turns with the robot.
-                if self.ahead {
-                    let d = self.scene.box_at.minus(self.scene.robot);
-                    self.scene.box_at = self.scene.robot.plus(d.rotate(c, s));
+                if self.st.ahead {
+                    let d = self.st.scene.box_at.minus(self.st.scene.robot);
+                    self.st.scene.box_at = self.st.scene.robot.plus(d.rotate(c, s));
                 }
-                self.scene.heading = self.scene.heading.rotate(c, s);
+                self.st.scene.heading = self.st.scene.heading.rotate(c, s);
             }
         }
-        self.idle = if self.scene.box_at == box_before { self.idle + 1 } else { 0 };
+        if self.st.scene.box_at == box_before {
+            self.st.idle += 1;
+        } else {
+            self.st.idle = 0;
+            self.st.reached = self.box_reaches_goal();
+        }
         self.perceive();
     }
 
-    /// Moves since the box last moved.
-    pub fn idle(&self) -> usize {
-        self.idle
+    /// The current scene.
+    #[inline]
+    pub fn scene(&self) -> &Scene {
+        &self.st.scene
     }
 
-    pub fn box_seen(&self) -> Seen {
-        self.box_seen
+    /// The trial's state now.
+    #[inline]
+    pub fn state(&self) -> IdealState {
+        self.st
     }
+
+    /// Continues from `state`, one taken from [`IdealSim::state`] of a simulator with the
+    /// same parameters.
+    #[inline]
+    pub fn set_state(&mut self, state: IdealState) {
+        self.st = state;
+    }
+
+    /// Moves since the box last moved.
+    #[inline]
+    pub fn idle(&self) -> usize {
+        self.st.idle
+    }
+
+    #[inline]
+    pub fn box_seen(&self) -> Seen {
+        self.st.box_seen
+    }
+    #[inline]
     pub fn goal_seen(&self) -> Seen {
-        self.goal_seen
+        self.st.goal_seen
+    }
+    /// [`coarse`] of [`IdealSim::box_seen`]: the GP's six classes.
+    #[inline]
+    pub fn box_coarse(&self) -> usize {
+        self.st.box_coarse as usize
+    }
+    /// [`coarse`] of [`IdealSim::goal_seen`].
+    #[inline]
+    pub fn goal_coarse(&self) -> usize {
+        self.st.goal_coarse as usize
     }
     /// The box is in the `box_ahead` area.
+    #[inline]
     pub fn box_ahead(&self) -> bool {
-        self.ahead
+        self.st.ahead
     }
     /// The box overlaps the goal area.
+    #[inline]
     pub fn reached(&self) -> bool {
-        self.scene.box_at.minus(self.scene.goal).norm2() < self.goal_touch2
+        self.st.reached
     }
     /// Centre distance from the box to the goal.
     pub fn box_goal_distance(&self) -> f64 {
-        self.scene.box_at.minus(self.scene.goal).norm()
+        self.st.scene.box_at.minus(self.st.scene.goal).norm()
     }
 }
 
@@ -234,8 +310,8 @@ mod tests {
         assert!(sim.box_ahead());
         sim.act(Move::FORWARD);
         // Touching after the push: robot at 0.1, box at 0.1 + 0.23.
-        assert!((sim.scene.box_at.x - 0.33).abs() < 1e-12, "{:?}", sim.scene);
-        assert_eq!(sim.scene.box_at.y, 0.0);
+        assert!((sim.scene().box_at.x - 0.33).abs() < 1e-12, "{:?}", sim.scene());
+        assert_eq!(sim.scene().box_at.y, 0.0);
         for _ in 0..14 {
             sim.act(Move::FORWARD);
         }
@@ -246,12 +322,12 @@ mod tests {
     fn a_box_ahead_turns_with_the_robot_and_others_stay() {
         let mut sim = IdealSim::new(&params(), scene(V2::new(0.3, 0.0)));
         sim.act(Move::TURN_LEFT);
-        let (ahead, left) = sim.scene.local(sim.scene.box_at);
+        let (ahead, left) = sim.scene().local(sim.scene().box_at);
         assert!((ahead - 0.3).abs() < 1e-12 && left.abs() < 1e-12);
         let mut far = IdealSim::new(&params(), scene(V2::new(1.0, 0.0)));
         assert!(!far.box_ahead());
         far.act(Move::TURN_LEFT);
-        assert_eq!(far.scene.box_at, V2::new(1.0, 0.0));
+        assert_eq!(far.scene().box_at, V2::new(1.0, 0.0));
     }
 
     #[test]

@@ -17,6 +17,6 @@ pub mod real;
 pub mod view;
 
 pub use geom::{Scene, StartSpec, V2};
-pub use ideal::{IdealParams, IdealSim, Move};
+pub use ideal::{IdealParams, IdealSim, IdealState, Move};
 pub use real::{RealAction, RealBody, RealParams, RealRobot};
 pub use view::{Camera, Dir, LostMemory, Seen, ViewSpec};

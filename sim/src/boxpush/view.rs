@@ -162,6 +162,7 @@ impl ViewSpec {
 
 /// The GP programs' six classes of a finer class (seed 004 §3.3's translation): direction
 /// kept, band dropped, straight left/right read as centre, lost kept.
+#[inline]
 pub fn coarse(seen: Seen) -> usize {
     match seen {
         Seen::In { dir, .. } => dir as usize,
@@ -194,6 +195,7 @@ impl Camera {
     }
 
     /// Where the object at `ahead`, `left` (robot frame) is, ignoring memory.
+    #[inline]
     pub fn look(&self, ahead: f64, left: f64) -> Option<Seen> {
         if ahead <= 0.0 || left.abs() > ahead * self.tan_fov {
             return None;
@@ -215,6 +217,12 @@ impl Camera {
     /// Classifies the object at world point `p` of `scene`, updating `memory`.
     pub fn see(&self, scene: &Scene, p: super::geom::V2, memory: &mut LostMemory) -> Seen {
         let (ahead, left) = scene.local(p);
+        self.see_local(ahead, left, memory)
+    }
+
+    /// [`Camera::see`] of an object already in the robot's frame (`ahead`, `left`).
+    #[inline]
+    pub fn see_local(&self, ahead: f64, left: f64, memory: &mut LostMemory) -> Seen {
         match self.look(ahead, left) {
             Some(seen) => {
                 memory.side = match seen {
