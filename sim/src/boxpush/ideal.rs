@@ -344,4 +344,42 @@ mod tests {
         }
         assert_eq!(sim2.box_seen(), Seen::Lost { into_left: None }, "memory expired");
     }
+
+    #[test]
+    fn cached_classes_and_goal_test_equal_their_formulas_and_states_resume() {
+        // The per-move caches (coarse classes, goal test only after the box moved) against
+        // the formulas, along a long pseudo-random walk that pushes the box about; and a
+        // run resumed from a saved state equals the uninterrupted one.
+        let p = params();
+        let mut sim = IdealSim::new(&p, scene(V2::new(0.3, 0.05)));
+        let moves = [Move::FORWARD, Move::TURN_LEFT, Move::TURN_RIGHT, Move::RETREAT_LEFT];
+        let (mut z, mut pushed, mut saved) = (7u64, 0, None);
+        for k in 0..2000 {
+            z = z.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let before = sim.scene().box_at;
+            sim.act(moves[if z >> 62 == 0 { 0 } else { ((z >> 40) % 4) as usize }]);
+            pushed += usize::from(sim.scene().box_at != before);
+            let sc = *sim.scene();
+            let goal = (p.box_radius + p.goal_radius).powi(2);
+            assert_eq!(sim.reached(), sc.box_at.minus(sc.goal).norm2() < goal, "move {k}");
+            assert_eq!(sim.box_coarse(), coarse(sim.box_seen()));
+            assert_eq!(sim.goal_coarse(), coarse(sim.goal_seen()));
+            if k == 1000 {
+                saved = Some(sim.state());
+            }
+        }
+        assert!(pushed > 50, "the walk pushes the box ({pushed} moves)");
+        let end = sim.state();
+        let mut again = IdealSim::new(&p, scene(V2::new(0.3, 0.05)));
+        let mut z = 7u64;
+        for k in 0..2000 {
+            z = z.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            if k > 1000 {
+                again.act(moves[if z >> 62 == 0 { 0 } else { ((z >> 40) % 4) as usize }]);
+            } else if k == 1000 {
+                again.set_state(saved.expect("saved"));
+            }
+        }
+        assert_eq!(again.state(), end, "resumed from a saved state");
+    }
 }
