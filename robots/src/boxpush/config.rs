@@ -30,6 +30,11 @@ pub struct GpSection {
     /// every trial simulates every move (the plain path, kept to check and to measure).
     #[serde(default = "yes")]
     pub share_trials: bool,
+    /// Parsimony: added to a program's error per node, so that of two programs that push
+    /// about as well the smaller wins (seed 001's evolved programs were small, and every
+    /// action node gets a Q-table to fill in the RL stage). 0 (default): none.
+    #[serde(default)]
+    pub size_penalty: f64,
     pub tree: TreeParams,
     pub world: IdealParams,
     pub start: StartSpec,
@@ -46,6 +51,12 @@ impl GpSection {
             TreeRunError::Limits(l) => format!("gp.tree.operators.{l}"),
             other => format!("gp.{other}"),
         })?;
+        if !(self.size_penalty.is_finite() && self.size_penalty >= 0.0) {
+            return Err(format!(
+                "gp.size_penalty = {}: must be finite and >= 0",
+                self.size_penalty
+            ));
+        }
         if !(1..=100_000).contains(&self.generations) {
             return Err(format!("gp.generations = {}: must be in 1..=100000", self.generations));
         }

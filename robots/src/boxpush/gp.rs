@@ -364,7 +364,15 @@ impl TreeObjective for Objective<'_> {
             })
             .collect();
         let scores = self.runner.score(self.section, set, &unique, &self.starts);
-        slot.into_iter().map(|k| scores[k].0).collect()
+        let penalty = self.section.size_penalty;
+        slot.into_iter()
+            .zip(trees)
+            .map(
+                |(k, t)| {
+                    if penalty > 0.0 { scores[k].0 + penalty * t.len() as f64 } else { scores[k].0 }
+                },
+            )
+            .collect()
     }
 }
 
