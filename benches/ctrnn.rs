@@ -1,6 +1,7 @@
-//! Criterion bench `ctrnn`: one step of 16 trials of a network, the JIT against the nalgebra
-//! reference, for 10, 20 and 30 neurons of each CTRNN wiring and the perceptron, plus the
-//! time to compile a network.
+//! Criterion bench `ctrnn`: one step of 16 trials of a network on the nalgebra reference, the
+//! Cranelift JIT and the AVX2 JIT (`x86`, where the host has AVX2), side by side, for 10, 20
+//! and 30 neurons of each CTRNN wiring and the perceptron, plus the time to compile a network
+//! with each JIT.
 //!
 //! `cargo bench -p evojit-benches --bench ctrnn` (a filter selects a subset, e.g.
 //! `-- 'CtrnnFR/30'`). Ids are `<type>/<neurons>/<backend>`; throughput is trial-steps
@@ -12,7 +13,8 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use evojit_engine::neural::{ControllerType, NetParams, NetSpec, Network};
-use evojit_jit::ctrnn::CtrnnCompiler;
+use evojit_jit::ctrnn::{CtrnnBackend, CtrnnCompiler};
+use evojit_jit::settings::JitSettings;
 
 const TRIALS: usize = 16;
 const INPUTS: usize = 16;
@@ -29,7 +31,13 @@ fn inputs(trial: usize) -> Vec<f32> {
 }
 
 fn step_benches(c: &mut Criterion) {
-    let compiler = CtrnnCompiler::new().expect("host supported");
+    let cranelift = JitSettings { single_pass: false, x86: false, ..JitSettings::default() };
+    let mut compilers =
+        vec![("cranelift", CtrnnCompiler::with(&cranelift, 4).expect("host supported"))];
+    let x86 = CtrnnCompiler::new().expect("host supported");
+    if x86.backend() == CtrnnBackend::Avx2 {
+        compilers.push(("x86", x86));
+    }
     let mut g = c.benchmark_group("ctrnn");
     g.warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
     g.throughput(Throughput::Elements(TRIALS as u64));
@@ -51,23 +59,27 @@ fn step_benches(c: &mut Criterion) {
                 })
             });
 
-            let jit = compiler.compile(&p).expect("compiles");
-            let mut batch = jit.batch(TRIALS);
-            for (t, x) in xs.iter().enumerate() {
-                batch.set_inputs(t, x);
+            for (name, compiler) in &compilers {
+                let jit = compiler.compile(&p).expect("compiles");
+                let mut batch = jit.batch(TRIALS);
+                for (t, x) in xs.iter().enumerate() {
+                    batch.set_inputs(t, x);
+                }
+                g.bench_function(id(name), |b| b.iter(|| jit.step(black_box(&mut batch))));
             }
-            g.bench_function(id("jit"), |b| b.iter(|| jit.step(black_box(&mut batch))));
         }
     }
     g.finish();
 
     let mut g = c.benchmark_group("ctrnn_compile");
     g.warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
-    for neurons in [10, 30] {
+    for neurons in [3, 10, 30] {
         let p = params(ControllerType::CtrnnFR, neurons);
-        g.bench_function(format!("CtrnnFR/{neurons}"), |b| {
-            b.iter(|| compiler.compile(black_box(&p)).expect("compiles"))
-        });
+        for (name, compiler) in &compilers {
+            g.bench_function(format!("CtrnnFR/{neurons}/{name}"), |b| {
+                b.iter(|| compiler.compile(black_box(&p)).expect("compiles"))
+            });
+        }
     }
     g.finish();
 }

@@ -1,5 +1,7 @@
 //! Raw bytes → several networks (type, sizes, genes) and edge inputs → JIT step functions,
-//! compiled as one batch, against the nalgebra reference, bit for bit, state and outputs.
+//! compiled as one batch by every backend (Cranelift; on an AVX2 host also the AVX2 emitter
+//! with 16 and with 8 trials per iteration), against the nalgebra reference, bit for bit,
+//! state and outputs.
 //!
 //! Layout, repeated until the bytes run out (at most 8 networks per input, so compilation
 //! is batched as in a generation): 5 header bytes (type, inputs, hidden, outputs, trials ×
@@ -7,7 +9,8 @@
 //! NaN payload, infinity, subnormal).
 #![no_main]
 use evojit_engine::neural::{ControllerType, NetParams, NetSpec, Network};
-use evojit_jit::ctrnn::CtrnnCompiler;
+use evojit_jit::ctrnn::{CtrnnBackend, CtrnnCompiler};
+use evojit_jit::settings::JitSettings;
 use libfuzzer_sys::fuzz_target;
 
 struct Net {
@@ -52,14 +55,31 @@ fn parse(mut data: &[u8]) -> Vec<Net> {
 
 fuzz_target!(|data: &[u8]| {
     thread_local! {
-        static COMPILER: CtrnnCompiler = CtrnnCompiler::new().expect("host supported");
+        static COMPILERS: Vec<CtrnnCompiler> = {
+            let cranelift = JitSettings { single_pass: false, x86: false, ..JitSettings::default() };
+            let mut c = vec![CtrnnCompiler::with(&cranelift, 4).expect("host supported")];
+            for interleave in [4, 1] {
+                let x86 = CtrnnCompiler::with(&JitSettings::default(), interleave).unwrap();
+                if x86.backend() == CtrnnBackend::Avx2 {
+                    c.push(x86);
+                }
+            }
+            c
+        };
     }
     let nets = parse(data);
     if nets.is_empty() {
         return;
     }
     let params: Vec<NetParams> = nets.iter().map(|n| n.params.clone()).collect();
-    let compiled = COMPILER.with(|c| c.compile_batch(&params)).expect("compiles");
+    COMPILERS.with(|compilers| {
+        for c in compilers {
+            run(&nets, c.compile_batch(&params).expect("compiles"));
+        }
+    });
+});
+
+fn run(nets: &[Net], compiled: Vec<evojit_jit::ctrnn::CompiledNet>) {
     for (net, jit) in nets.iter().zip(&compiled) {
         let reference = Network::new(net.params.clone());
         let mut batch = jit.batch(net.trials);
@@ -80,4 +100,4 @@ fuzz_target!(|data: &[u8]| {
             }
         }
     }
-});
+}

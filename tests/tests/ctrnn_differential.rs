@@ -1,13 +1,15 @@
 //! JIT CTRNN / perceptron step functions against the nalgebra reference, bit for bit: random
-//! genomes of every controller type, 1..=30 neurons, random trial counts and edge inputs
-//! (NaN, infinities, signed zeros, subnormals, huge values).
+//! genomes of every controller type, 1..=40 neurons, random trial counts (partial last groups
+//! of 4, 8 and 16 trials) and edge inputs (NaN, infinities, signed zeros, subnormals, huge
+//! values), on both backends: Cranelift (f32x4) and, on an AVX2 host, the AVX2 emitter with
+//! one and with two ymm vectors per value.
 
 use std::sync::Arc;
 
 use evojit_engine::neural::{
     Controller, ControllerType, NetParams, NetSpec, Network, NetworkController,
 };
-use evojit_jit::ctrnn::{CtrnnCompiler, JitController};
+use evojit_jit::ctrnn::{CtrnnBackend, CtrnnCompiler, JitController};
 use evojit_jit::settings::JitSettings;
 use proptest::prelude::*;
 
@@ -40,12 +42,12 @@ fn case() -> impl Strategy<Value = Case> {
     (
         prop::sample::select(ControllerType::NETWORKS.to_vec()),
         1usize..=16,
-        0usize..=20,
+        0usize..=30,
         1usize..=10,
         1usize..=20,
         1usize..=12,
     )
-        .prop_filter("1..=30 neurons", |(_, _, h, o, _, _)| h + o <= 30)
+        .prop_filter("1..=40 neurons", |(_, _, h, o, _, _)| h + o <= 40)
         .prop_flat_map(|(t, i, h, o, trials, steps)| {
             let spec = NetSpec::new(t, i, h, o);
             (
@@ -109,13 +111,44 @@ proptest! {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
 
-    /// Interleave and register allocator change the code, never the results.
+    /// Backend, interleave (for AVX2 code: 8 or 16 trials per iteration) and register
+    /// allocator change the code, never the results.
     #[test]
-    fn other_settings_match_too(c in case(), interleave in 1usize..=3, single_pass: bool) {
-        let settings = JitSettings { single_pass, ..JitSettings::default() };
+    fn other_settings_match_too(
+        c in case(),
+        interleave in 1usize..=3,
+        single_pass: bool,
+        x86: bool,
+    ) {
+        let settings = JitSettings { single_pass, x86, ..JitSettings::default() };
         let compiler = CtrnnCompiler::with(&settings, interleave).unwrap();
         check(&compiler, &c)?;
     }
+}
+
+/// The default compiler is the AVX2 emitter wherever the host has AVX2 (so the property
+/// tests above test it), and Cranelift when asked or without AVX2.
+#[test]
+fn backends_are_chosen_by_host_and_settings() {
+    let avx2 = cfg!(target_arch = "x86_64") && {
+        #[cfg(target_arch = "x86_64")]
+        {
+            std::arch::is_x86_feature_detected!("avx2")
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    };
+    let default = CtrnnCompiler::new().unwrap().backend();
+    if avx2 {
+        assert_eq!(default, CtrnnBackend::Avx2);
+    } else {
+        println!("host without AVX2: only the Cranelift backend is tested");
+        assert_eq!(default, CtrnnBackend::Cranelift);
+    }
+    let settings = JitSettings { x86: false, ..JitSettings::default() };
+    assert_eq!(CtrnnCompiler::with(&settings, 4).unwrap().backend(), CtrnnBackend::Cranelift);
 }
 
 #[test]

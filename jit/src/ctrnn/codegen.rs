@@ -305,8 +305,14 @@ mod tests {
     /// (which release builds skip) and computes the reference's bits.
     #[test]
     fn spilled_sources_verify_and_match_the_reference() {
-        let settings = JitSettings { verifier: true, single_pass: false, ..JitSettings::default() };
+        let settings = JitSettings {
+            verifier: true,
+            single_pass: false,
+            x86: false,
+            ..JitSettings::default()
+        };
         let compiler = CtrnnCompiler::with(&settings, 2).unwrap();
+        assert_eq!(compiler.backend(), crate::ctrnn::CtrnnBackend::Cranelift);
         for t in ControllerType::NETWORKS {
             let spec = NetSpec::new(t, 9, 12, 3);
             assert!(spec.num_inputs + spec.num_neurons() > super::SPILL_ABOVE);

@@ -10,7 +10,8 @@ use evojit_engine::neural::{NetParams, NetSpec, NetSpecError};
 use rayon::prelude::*;
 
 use super::batch::CtrnnBatch;
-use super::codegen;
+use super::x86::{self, Shape};
+use super::{LANES, codegen};
 use crate::arena::{self, CodeBatch, CodeBytes};
 use crate::settings::{Isa, IsaError, JitSettings};
 
@@ -38,11 +39,22 @@ impl From<cranelift_module::ModuleError> for CtrnnJitError {
     }
 }
 
+/// Which code generator a [`CtrnnCompiler`] uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CtrnnBackend {
+    /// Cranelift IR, f32x4 vectors: every host Cranelift supports.
+    Cranelift,
+    /// AVX2 code emitted directly ([`super::x86`]), 256-bit vectors: x86-64 hosts with
+    /// AVX2, when [`JitSettings::x86`] allows it.
+    Avx2,
+}
+
 /// Compiles networks for the host. Cheap to share across threads.
 pub struct CtrnnCompiler {
     isa: Isa,
     sig: Signature,
     interleave: usize,
+    backend: CtrnnBackend,
 }
 
 /// Groups of four trials stepped side by side by default: 16 trials per loop iteration, the
@@ -58,16 +70,32 @@ impl CtrnnCompiler {
         CtrnnCompiler::with(&settings, DEFAULT_INTERLEAVE)
     }
 
-    /// A compiler with explicit settings and `interleave` (1..=8) groups per iteration.
+    /// A compiler with explicit settings and `interleave` (1..=8) groups of four trials per
+    /// iteration. With [`JitSettings::x86`] on an AVX2 host it emits AVX2 code, whose
+    /// iteration is 8 trials (one ymm vector per value) for `interleave` ≤ 2 and 16 (two)
+    /// otherwise; else Cranelift code.
     pub fn with(settings: &JitSettings, interleave: usize) -> Result<CtrnnCompiler, CtrnnJitError> {
         assert!((1..=8).contains(&interleave), "interleave {interleave} not in 1..=8");
         let isa: Isa = settings.isa()?;
         let sig = codegen::signature(isa.default_call_conv());
-        Ok(CtrnnCompiler { isa, sig, interleave })
+        let backend = if settings.x86 && x86::host_supported() {
+            CtrnnBackend::Avx2
+        } else {
+            CtrnnBackend::Cranelift
+        };
+        Ok(CtrnnCompiler { isa, sig, interleave, backend })
     }
 
     pub fn interleave(&self) -> usize {
         self.interleave
+    }
+
+    pub fn backend(&self) -> CtrnnBackend {
+        self.backend
+    }
+
+    fn shape(&self) -> Shape {
+        Shape { g: if self.interleave <= 2 { 1 } else { 2 } }
     }
 
     pub fn compile(&self, net: &NetParams) -> Result<CompiledNet, CtrnnJitError> {
@@ -79,9 +107,33 @@ impl CtrnnCompiler {
         for p in nets {
             check(p)?;
         }
+        let code = match self.backend {
+            CtrnnBackend::Cranelift => self.cranelift(nets)?,
+            CtrnnBackend::Avx2 => nets.par_iter().map(|p| x86::emit(p, self.shape())).collect(),
+        };
+        let (batch, addrs) = arena::load_batch(&self.isa, &self.sig, &code)?;
+        let batch = Arc::new(batch);
+        let (lanes, interleave) = match self.backend {
+            CtrnnBackend::Cranelift => (LANES, self.interleave),
+            CtrnnBackend::Avx2 => (self.shape().lanes(), 1),
+        };
+        Ok(addrs
+            .into_iter()
+            .zip(nets)
+            .map(|(addr, p)| CompiledNet {
+                addr,
+                _batch: batch.clone(),
+                spec: p.spec,
+                backend: self.backend,
+                lanes,
+                interleave,
+            })
+            .collect())
+    }
+
+    fn cranelift(&self, nets: &[NetParams]) -> Result<Vec<CodeBytes>, CtrnnJitError> {
         let cc = self.isa.default_call_conv();
-        let code: Vec<CodeBytes> = nets
-            .par_iter()
+        nets.par_iter()
             .map_init(
                 || (Context::new(), FunctionBuilderContext::new()),
                 |(ctx, fctx), p| {
@@ -106,19 +158,7 @@ impl CtrnnCompiler {
                     })
                 },
             )
-            .collect::<Result<_, _>>()?;
-        let (batch, addrs) = arena::load_batch(&self.isa, &self.sig, &code)?;
-        let batch = Arc::new(batch);
-        Ok(addrs
-            .into_iter()
-            .zip(nets)
-            .map(|(addr, p)| CompiledNet {
-                addr,
-                _batch: batch.clone(),
-                spec: p.spec,
-                interleave: self.interleave,
-            })
-            .collect())
+            .collect()
     }
 }
 
@@ -150,6 +190,9 @@ pub struct CompiledNet {
     // Keeps the code mapped; the last `CompiledNet` of a batch frees it.
     _batch: Arc<CodeBatch>,
     spec: NetSpec,
+    backend: CtrnnBackend,
+    /// The batch layout the code reads: trials per group, groups per iteration.
+    lanes: usize,
     interleave: usize,
 }
 
@@ -158,23 +201,48 @@ impl CompiledNet {
         &self.spec
     }
 
+    pub fn backend(&self) -> CtrnnBackend {
+        self.backend
+    }
+
     /// A zero-state batch of `trials` trials laid out for this function.
     pub fn batch(&self, trials: usize) -> CtrnnBatch {
-        CtrnnBatch::new(&self.spec, trials, self.interleave)
+        let scratch = self.backend == CtrnnBackend::Avx2;
+        CtrnnBatch::with_lanes(&self.spec, trials, self.lanes, self.interleave, scratch)
     }
 
     /// Steps every trial of `batch` once: reads its inputs, updates its states, writes its
     /// outputs.
     pub fn step(&self, batch: &mut CtrnnBatch) {
         assert_eq!(batch.spec(), &self.spec, "batch of another network shape");
+        assert_eq!(batch.lanes(), self.lanes, "batch not laid out for this function");
         assert_eq!(batch.groups() % self.interleave, 0, "batch not laid out for this function");
         let blocks = (batch.groups() / self.interleave) as u64;
-        // SAFETY: `addr` is the entry of a finalised function with `codegen::signature`,
-        // mapped while `_batch` lives. It reads `blocks × interleave` groups of
-        // `num_inputs` vectors and writes as many groups of state and output vectors: the
-        // batch's buffers have exactly `groups()` groups of each (checked above).
-        let f: extern "C" fn(*mut f32, *const f32, *mut f32, u64) =
-            unsafe { std::mem::transmute(self.addr) };
-        f(batch.state.as_mut_ptr(), batch.inputs.as_ptr(), batch.outputs.as_mut_ptr(), blocks);
+        let (state, inputs, outputs) =
+            (batch.state.as_mut_ptr(), batch.inputs.as_ptr(), batch.outputs.as_mut_ptr());
+        match self.backend {
+            CtrnnBackend::Cranelift => {
+                // SAFETY: `addr` is the entry of a finalised function with
+                // `codegen::signature`, mapped while `_batch` lives. It reads `blocks ×
+                // interleave` groups of `num_inputs` vectors and writes as many groups of
+                // state and output vectors: the batch's buffers have exactly `groups()` groups
+                // of each (checked above).
+                let f: extern "C" fn(*mut f32, *const f32, *mut f32, u64) =
+                    unsafe { std::mem::transmute(self.addr) };
+                f(state, inputs, outputs, blocks);
+            }
+            CtrnnBackend::Avx2 => {
+                let sources = self.spec.num_inputs + self.spec.num_neurons();
+                assert_eq!(batch.scratch.len(), self.lanes * sources, "scratch size");
+                // SAFETY: `addr` is the entry of `x86::emit`'s code (the host has AVX2: the
+                // compiler checked), mapped while `_batch` lives, with the System V signature
+                // below. It reads and writes `blocks` groups of `lanes` trials of the three
+                // buffers (which have exactly `groups()` of them) and one group's source
+                // values in `scratch` (its size checked above).
+                let f: extern "C" fn(*mut f32, *const f32, *mut f32, u64, *mut f32) =
+                    unsafe { std::mem::transmute(self.addr) };
+                f(state, inputs, outputs, blocks, batch.scratch.as_mut_ptr());
+            }
+        }
     }
 }

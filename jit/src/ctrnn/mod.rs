@@ -1,8 +1,8 @@
-//! CTRNN and perceptron step functions compiled to native code (Cranelift).
+//! CTRNN and perceptron step functions compiled to native code (Cranelift or AVX2).
 //!
 //! A network's evolved numbers (weights, biases, gains, Euler factors) become constants of
 //! one function that advances every trial of a [`CtrnnBatch`] by one step. Trials are lanes
-//! of f32x4 vectors: a vector instruction steps four trials running the same network (the
+//! of vectors (f32x4 for Cranelift): a vector instruction steps four trials running the same network (the
 //! thesis evaluates each genome over many trials and robots, §4), and `interleave` groups of
 //! four are computed side by side in one loop iteration so that independent sums hide each
 //! other's latency.
@@ -13,6 +13,13 @@
 //! and none of them is fused, so results are bit-identical lane by lane; the differential
 //! tests in `tests/tests/ctrnn_*.rs` and the fuzz target `ctrnn` check it.
 //!
+//! Two backends ([`CtrnnBackend`]) emit such functions: Cranelift IR (f32x4, any host
+//! Cranelift supports) and, on x86-64 hosts with AVX2, machine code written directly with the
+//! x86 tier's assembler (`x86`: 256-bit vectors, 8 or 16 trials per iteration, the sums tiled
+//! over neurons so that each source vector is loaded once per tile). The AVX2 one is the
+//! default where the host has it ([`crate::settings::JitSettings::x86`] chooses); both
+//! compute the same bits.
+//!
 //! Compiled functions live in the shared [`crate::arena`]: a batch of networks compiled
 //! together shares one code module, freed when the last of its [`CompiledNet`]s is dropped.
 
@@ -20,7 +27,8 @@ mod batch;
 mod codegen;
 mod compiler;
 mod controller;
+mod x86;
 
 pub use batch::{CtrnnBatch, LANES};
-pub use compiler::{CompiledNet, CtrnnCompiler, CtrnnJitError};
+pub use compiler::{CompiledNet, CtrnnBackend, CtrnnCompiler, CtrnnJitError};
 pub use controller::JitController;

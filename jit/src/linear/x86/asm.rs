@@ -151,6 +151,9 @@ pub const VCVTDQ2PS: VOp = vop(Pp::None, Map::M0F, 0x5B);
 pub const VMINPS: VOp = vop(Pp::None, Map::M0F, 0x5D);
 pub const VMAXPS: VOp = vop(Pp::None, Map::M0F, 0x5F);
 pub const VROUNDPS: VOp = vop(Pp::P66, Map::M0F3A, 0x08);
+/// `vbroadcastss v, m32`: one f32 from memory into every lane (AVX; used by the CTRNN
+/// emitter for per-weight constants, 4 bytes each instead of a 32-byte splat).
+pub const VBROADCASTSS: VOp = vop(Pp::P66, Map::M0F38, 0x18);
 
 /// ModRM.reg extensions of `VPSHIFTD_IMM`.
 pub const SHIFT_RIGHT_LOGICAL: u8 = 2;
