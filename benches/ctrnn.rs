@@ -1,7 +1,7 @@
 //! Criterion bench `ctrnn`: one step of 16 trials of a network on the nalgebra reference, the
-//! Cranelift JIT and the AVX2 JIT (`x86`, where the host has AVX2), side by side, for 10, 20
-//! and 30 neurons of each CTRNN wiring and the perceptron, plus the time to compile a network
-//! with each JIT.
+//! Cranelift JIT and the AVX2 JIT (`x86`, where the host has AVX2), side by side, for 3 (the
+//! compile-or-not case of `auto`), 10, 20 and 30 neurons of each CTRNN wiring and the
+//! perceptron, plus the time to compile a network with each JIT.
 //!
 //! `cargo bench -p evojit-benches --bench ctrnn` (a filter selects a subset, e.g.
 //! `-- 'CtrnnFR/30'`). Ids are `<type>/<neurons>/<backend>`; throughput is trial-steps
@@ -42,7 +42,7 @@ fn step_benches(c: &mut Criterion) {
     g.warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
     g.throughput(Throughput::Elements(TRIALS as u64));
     for t in ControllerType::NETWORKS {
-        for neurons in [10, 20, 30] {
+        for neurons in [3, 10, 20, 30] {
             let p = params(t, neurons);
             let id = |b: &str| BenchmarkId::new(format!("{}/{neurons}", t.name()), b);
 

@@ -61,7 +61,8 @@ fn records(dir: &Path) -> Vec<serde_json::Value> {
 #[test]
 fn light_run_logs_per_generation_and_backends_and_threads_agree() {
     let dir = tmp("light");
-    let file = write(&dir, "l.toml", &small(LIGHT, "5"));
+    // Explicitly `jit`: `auto` runs evaluations this short on the reference.
+    let file = write(&dir, "l.toml", &with(&small(LIGHT, "5"), &[("backend", "\"jit\"")]));
     let s = summary(&ok(&run(&file, &dir.join("jit"), &[])));
     for key in [
         "experiment",

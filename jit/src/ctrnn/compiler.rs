@@ -62,6 +62,17 @@ pub struct CtrnnCompiler {
 /// the latency of each fold.
 pub const DEFAULT_INTERLEAVE: usize = 4;
 
+/// Trial-steps from which compiling with the AVX2 backend pays: its compile time divided by
+/// the time it saves per trial-step against the reference, measured for 3 to 30 neurons in
+/// `benches/ctrnn.rs` (`docs/ctrnn.md` has the figures), rounded up with a margin. Compiling
+/// costs as much as some tens to hundreds of reference trial-steps, whatever the size (both
+/// grow with the number of weights).
+pub const BREAK_EVEN_AVX2: u64 = 1_000;
+
+/// The same for Cranelift code, whose compile time (backtracking register allocation) is
+/// hundreds of times the AVX2 emitter's: tens of thousands of trial-steps and more.
+pub const BREAK_EVEN_CRANELIFT: u64 = 200_000;
+
 impl CtrnnCompiler {
     /// A compiler with the default code-generation settings (backtracking register
     /// allocation: a network is compiled once and stepped thousands of times).
@@ -92,6 +103,18 @@ impl CtrnnCompiler {
 
     pub fn backend(&self) -> CtrnnBackend {
         self.backend
+    }
+
+    /// Whether compiling a network pays for `trial_steps` steps of its trials (trials ×
+    /// steps) compared with the nalgebra reference: whether they reach the backend's
+    /// break-even ([`BREAK_EVEN_AVX2`], [`BREAK_EVEN_CRANELIFT`]). `auto` backends use this to
+    /// run short or few trials on the reference.
+    pub fn pays(&self, trial_steps: u64) -> bool {
+        trial_steps
+            >= match self.backend {
+                CtrnnBackend::Avx2 => BREAK_EVEN_AVX2,
+                CtrnnBackend::Cranelift => BREAK_EVEN_CRANELIFT,
+            }
     }
 
     fn shape(&self) -> Shape {

@@ -30,5 +30,7 @@ mod controller;
 mod x86;
 
 pub use batch::{CtrnnBatch, LANES};
-pub use compiler::{CompiledNet, CtrnnBackend, CtrnnCompiler, CtrnnJitError};
+pub use compiler::{
+    BREAK_EVEN_AVX2, BREAK_EVEN_CRANELIFT, CompiledNet, CtrnnBackend, CtrnnCompiler, CtrnnJitError,
+};
 pub use controller::JitController;

@@ -406,7 +406,7 @@ mod tests {
             let compiler = CtrnnCompiler::with(&JitSettings::default(), interleave).unwrap();
             assert_eq!(compiler.backend(), CtrnnBackend::Avx2);
             for t in ControllerType::NETWORKS {
-                let spec = NetSpec::new(t, 9, 25, 3);
+                let spec = NetSpec::new(t, 9, 30, 3);
                 let genes: Vec<f64> =
                     (0..spec.num_genes()).map(|i| (i as f64 * 0.618).fract()).collect();
                 let p = NetParams::from_genome(&spec, &genes).unwrap();

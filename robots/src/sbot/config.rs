@@ -105,7 +105,8 @@ pub struct SbotExpConfig {
     #[serde(default = "defaults::remote_path")]
     pub remote_path: Vec<RemoteLeg>,
     /// Ours: controller backend, `interp` (nalgebra reference), `jit` (compiled, batched
-    /// over the evaluations) or `auto` (jit when available); results are identical.
+    /// over the evaluations) or `auto` (jit when available and the evaluations are long
+    /// enough for compiling to pay, `CtrnnCompiler::pays`); results are identical.
     #[serde(default)]
     pub backend: BackendKind,
     /// Ours: an evaluation succeeds when, at its end, the robot (light finding) or the box

@@ -116,7 +116,8 @@ pub fn run_trials(
 ) -> anyhow::Result<Vec<TrialResult>> {
     let spec = cfg.net_spec();
     let robots = cfg.sbot.num_robots;
-    let mut brain = Brain::new(&spec, genome, trials.len() * robots, cfg.backend, compiler)?;
+    let lanes = trials.len() * robots;
+    let mut brain = Brain::new(&spec, genome, lanes, cfg.iterations(), cfg.backend, compiler)?;
     let mut worlds = Vec::with_capacity(trials.len());
     let mut remotes = Vec::with_capacity(trials.len());
     for &t in trials {
