@@ -296,7 +296,7 @@ pub fn build(
 
 #[cfg(test)]
 mod tests {
-    use evojit_engine::neural::{ControllerType, NetParams, NetSpec, Network};
+    use evojit_engine::neural::{ControllerType, NetSpec};
 
     use crate::ctrnn::CtrnnCompiler;
     use crate::settings::JitSettings;
@@ -316,28 +316,7 @@ mod tests {
         for t in ControllerType::NETWORKS {
             let spec = NetSpec::new(t, 9, 12, 3);
             assert!(spec.num_inputs + spec.num_neurons() > super::SPILL_ABOVE);
-            let genes: Vec<f64> =
-                (0..spec.num_genes()).map(|i| (i as f64 * 0.618).fract()).collect();
-            let p = NetParams::from_genome(&spec, &genes).unwrap();
-            let jit = compiler.compile(&p).unwrap();
-            let net = Network::new(p);
-            let mut batch = jit.batch(5);
-            let mut states: Vec<_> = (0..5).map(|_| net.state()).collect();
-            let mut want = vec![vec![0.0; 3]; 5];
-            for step in 0..20 {
-                for (trial, st) in states.iter_mut().enumerate() {
-                    let x: Vec<f32> = (0..9)
-                        .map(|k| ((step * 7 + k * 3 + trial) % 11) as f32 / 5.0 - 1.0)
-                        .collect();
-                    batch.set_inputs(trial, &x);
-                    net.step(st, &x, &mut want[trial]);
-                }
-                jit.step(&mut batch);
-                for (trial, st) in states.iter().enumerate() {
-                    assert_eq!(batch.outputs(trial), want[trial], "{t:?} step {step}");
-                    assert_eq!(batch.state(trial), st.y.as_slice(), "{t:?} step {step}");
-                }
-            }
+            crate::ctrnn::assert_matches_reference(&compiler, spec, 5, 20);
         }
     }
 }

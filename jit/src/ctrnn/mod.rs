@@ -34,3 +34,37 @@ pub use compiler::{
     BREAK_EVEN_AVX2, BREAK_EVEN_CRANELIFT, CompiledNet, CtrnnBackend, CtrnnCompiler, CtrnnJitError,
 };
 pub use controller::JitController;
+
+/// Steps `trials` trials of a fixed-genome network of `spec` `steps`
+/// times on `compiler`'s code and on the reference, asserting the same bits each step.
+#[cfg(test)]
+fn assert_matches_reference(
+    compiler: &CtrnnCompiler,
+    spec: evojit_engine::neural::NetSpec,
+    trials: usize,
+    steps: usize,
+) {
+    use evojit_engine::neural::{NetParams, Network};
+    let genes: Vec<f64> = (0..spec.num_genes()).map(|i| (i as f64 * 0.618).fract()).collect();
+    let p = NetParams::from_genome(&spec, &genes).unwrap();
+    let jit = compiler.compile(&p).unwrap();
+    let net = Network::new(p);
+    let mut batch = jit.batch(trials);
+    let mut states: Vec<_> = (0..trials).map(|_| net.state()).collect();
+    let mut want = vec![vec![0.0; spec.num_outputs]; trials];
+    let t = spec.robot_controller_type;
+    for step in 0..steps {
+        for (trial, st) in states.iter_mut().enumerate() {
+            let x: Vec<f32> = (0..spec.num_inputs)
+                .map(|k| ((step * 7 + k * 3 + trial) % 11) as f32 / 5.0 - 1.0)
+                .collect();
+            batch.set_inputs(trial, &x);
+            net.step(st, &x, &mut want[trial]);
+        }
+        jit.step(&mut batch);
+        for (trial, st) in states.iter().enumerate() {
+            assert_eq!(batch.outputs(trial), want[trial], "{t:?} step {step}");
+            assert_eq!(batch.state(trial), st.y.as_slice(), "{t:?} step {step}");
+        }
+    }
+}
