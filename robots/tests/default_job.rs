@@ -13,6 +13,7 @@ fn no_arguments_runs_a_successful_demo() {
     assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.contains("success: training R²"), "{stdout}");
     assert!(stdout.contains("formula found:"), "{stdout}");
+    assert!(stdout.contains("simplified:"), "the readable formula too: {stdout}");
     assert!(stdout.contains("evojit --help"), "says how to run the rest: {stdout}");
     let results = dir.join("results").join("koza-1-seed1");
     for f in ["header.json", "log.ndjson", "model.json", "fit.svg", "train.csv"] {

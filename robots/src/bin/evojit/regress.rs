@@ -269,6 +269,9 @@ pub fn demo(interrupt: &Arc<AtomicBool>, out: &mut Out) -> error::Result<()> {
     if let Some(e) = &r.expression {
         out.line(&format!("formula found: {e}"))?;
     }
+    if let Some(s) = &run.simplified {
+        out.line(&format!("simplified: {s}"))?;
+    }
     out.line(&format!(
         "{} evaluations, {:.0} evaluations/s, backend {} ({} programs compiled, {} interpreted)",
         r.evaluations, r.evaluations_per_second, r.backend, r.compiled, r.interpreted
