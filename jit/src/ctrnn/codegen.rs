@@ -94,24 +94,34 @@ impl Gen<'_, '_> {
         self.clamp_k(x, FloatCC::LessThan, -INPUT_LIMIT)
     }
 
+    /// `(…(lead·u2 + c₀)·u2 + c₁…)·u2 + cₙ`, the polynomial by Horner's rule in the
+    /// reference's operation order. `lead: None` is a monic polynomial, whose first step is
+    /// `u2 + c₀` (the reference never multiplies by the 1).
+    fn horner(&mut self, u2: V, lead: Option<f32>, coeffs: &[f32]) -> V {
+        let (first, rest) = coeffs.split_first().expect("a coefficient");
+        let mut acc = match lead {
+            Some(l) => {
+                let t = self.mul_k(u2, l);
+                self.add_k(t, *first)
+            }
+            None => self.add_k(u2, *first),
+        };
+        for &c in rest {
+            let t = self.b.ins().fmul(acc, u2);
+            acc = self.add_k(t, c);
+        }
+        acc
+    }
+
     /// The engine's `sigmoid`, operation for operation.
     fn sigmoid(&mut self, x: V) -> V {
         let u = self.mul_k(x, 0.5);
         let u = self.clamp_k(u, FloatCC::GreaterThan, U_MAX);
         let u = self.clamp_k(u, FloatCC::LessThan, -U_MAX);
         let u2 = self.b.ins().fmul(u, u);
-        let n = self.add_k(u2, P[0]);
-        let n = self.b.ins().fmul(n, u2);
-        let n = self.add_k(n, P[1]);
-        let n = self.b.ins().fmul(n, u2);
-        let n = self.add_k(n, P[2]);
+        let n = self.horner(u2, None, &P);
         let num = self.b.ins().fmul(u, n);
-        let d = self.mul_k(u2, Q[0]);
-        let d = self.add_k(d, Q[1]);
-        let d = self.b.ins().fmul(d, u2);
-        let d = self.add_k(d, Q[2]);
-        let d = self.b.ins().fmul(d, u2);
-        let den = self.add_k(d, Q[3]);
+        let den = self.horner(u2, Some(Q[0]), &Q[1..]);
         let t = self.b.ins().fdiv(num, den);
         let t = self.clamp_k(t, FloatCC::GreaterThan, 1.0);
         let t = self.clamp_k(t, FloatCC::LessThan, -1.0);

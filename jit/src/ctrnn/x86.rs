@@ -130,29 +130,36 @@ impl Emit<'_> {
         self.a.vblendvps(a, a, k(c), mask);
     }
 
+    /// `acc = (…(lead·u2 + c₀)·u2 + c₁…)·u2 + cₙ`, the polynomial by Horner's rule in the
+    /// reference's operation order. `lead: None` is a monic polynomial, whose first step is
+    /// `u2 + c₀` (the reference never multiplies by the 1).
+    fn horner(&mut self, acc: Xmm, u2: Xmm, lead: Option<f32>, coeffs: &[f32]) {
+        let (first, rest) = coeffs.split_first().expect("a coefficient");
+        match lead {
+            Some(l) => {
+                self.a.v3(VMULPS, acc, u2, k(l));
+                self.a.v3(VADDPS, acc, acc, k(*first));
+            }
+            None => self.a.v3(VADDPS, acc, u2, k(*first)),
+        }
+        for &c in rest {
+            self.a.v3(VMULPS, acc, acc, Rm::Reg(u2));
+            self.a.v3(VADDPS, acc, acc, k(c));
+        }
+    }
+
     /// The engine's `sigmoid` of `x`, in place, operation for operation.
     fn sigmoid(&mut self, x: Xmm) {
         let [u2, n, m] = TEMPS;
-        let a = &mut self.a;
-        a.v3(VMULPS, x, x, k(0.5));
+        self.a.v3(VMULPS, x, x, k(0.5));
         self.clamp(x, m, GT_OQ, U_MAX);
         self.clamp(x, m, LT_OQ, -U_MAX);
-        let a = &mut self.a;
-        a.v3(VMULPS, u2, x, Rm::Reg(x));
-        a.v3(VADDPS, n, u2, k(P[0]));
-        a.v3(VMULPS, n, n, Rm::Reg(u2));
-        a.v3(VADDPS, n, n, k(P[1]));
-        a.v3(VMULPS, n, n, Rm::Reg(u2));
-        a.v3(VADDPS, n, n, k(P[2]));
-        a.v3(VMULPS, n, x, Rm::Reg(n));
+        self.a.v3(VMULPS, u2, x, Rm::Reg(x));
+        self.horner(n, u2, None, &P);
+        self.a.v3(VMULPS, n, x, Rm::Reg(n));
         // u is dead: the denominator takes its register.
-        a.v3(VMULPS, x, u2, k(Q[0]));
-        a.v3(VADDPS, x, x, k(Q[1]));
-        a.v3(VMULPS, x, x, Rm::Reg(u2));
-        a.v3(VADDPS, x, x, k(Q[2]));
-        a.v3(VMULPS, x, x, Rm::Reg(u2));
-        a.v3(VADDPS, x, x, k(Q[3]));
-        a.v3(VDIVPS, x, n, Rm::Reg(x));
+        self.horner(x, u2, Some(Q[0]), &Q[1..]);
+        self.a.v3(VDIVPS, x, n, Rm::Reg(x));
         self.clamp(x, m, GT_OQ, 1.0);
         self.clamp(x, m, LT_OQ, -1.0);
         self.a.v3(VMULPS, x, x, k(0.5));
