@@ -12,6 +12,7 @@ pub mod approx;
 pub mod cases;
 pub mod data;
 pub mod disasm;
+pub mod edge;
 pub mod effective;
 pub mod evaluator;
 pub mod evolve;

@@ -3,6 +3,7 @@
 //! files, and thread-count independence of the generational algorithm.
 
 use evojit_engine::cases::Cases;
+use evojit_engine::edge::f32_edges_and;
 use evojit_engine::fitness::FitnessSpec;
 use evojit_engine::isa::Op;
 use evojit_engine::tree::control::{self, World};
@@ -78,7 +79,7 @@ proptest! {
     fn interpreter_paths_agree(seed in any::<u64>(), n in 1usize..200) {
         let set = expr_set();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-        let edge = [0.0f32, -0.0, 1.0, -1.0, f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 1e-40, -1e-40, 3.5];
+        let edge: [f32; 10] = f32_edges_and([-1e-40, 3.5]);
         let xs: Vec<f32> = (0..n).map(|i| edge[i % edge.len()] * if i % 3 == 0 { 1.0 } else { 0.7 }).collect();
         let ys: Vec<f32> = (0..n).map(|i| edge[(i * 7 + 3) % edge.len()]).collect();
         let cases = Cases::new(vec![xs.clone(), ys], xs).unwrap();

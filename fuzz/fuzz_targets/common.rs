@@ -2,6 +2,7 @@
 //! programs, then input values, then genome words (each repaired for the machine), split into
 //! that many programs, all checked as one batch per entry (`diff::check_batch`).
 
+use evojit_engine::edge::F32_EDGES;
 use evojit_engine::machine::{Kind, MachineSpec};
 use evojit_engine::{Cases, Op};
 use evojit_jit::{JitEvaluator, JitValue, diff};
@@ -32,20 +33,7 @@ pub fn machine(kind: Kind, calc: usize, inputs: usize, outputs: usize) -> Machin
         },
         constants: match kind {
             Kind::I32 => Vec::new(),
-            Kind::F32 => vec![
-                0.0,
-                -0.0,
-                1.0,
-                -1.0,
-                f32::NAN,
-                f32::INFINITY,
-                f32::NEG_INFINITY,
-                1e-40,
-                f32::MAX,
-                0.5,
-                2.0,
-                3.5,
-            ],
+            Kind::F32 => F32_EDGES.iter().copied().chain([f32::MAX, 0.5, 2.0, 3.5]).collect(),
         },
     }
 }

@@ -6,6 +6,7 @@
 
 use std::sync::Arc;
 
+use evojit_engine::edge::F32_EDGES;
 use evojit_engine::neural::{
     Controller, ControllerType, NetParams, NetSpec, Network, NetworkController,
 };
@@ -17,10 +18,13 @@ fn edge_input() -> impl Strategy<Value = f32> {
     prop_oneof![
         4 => 0.0f32..1.0,
         2 => -50.0f32..50.0,
-        1 => prop::sample::select(vec![
-            f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0, 1.0e-40, -1.0e-40,
-            1.0e7, -1.0e7, f32::MAX, f32::MIN, 1.0e6, -1.0e6, 0.5,
-        ]),
+        1 => prop::sample::select(
+            F32_EDGES
+                .iter()
+                .copied()
+                .chain([-1.0e-40, 1.0e7, -1.0e7, f32::MAX, f32::MIN, 1.0e6, -1.0e6, 0.5])
+                .collect::<Vec<_>>()
+        ),
         1 => any::<f32>(),
     ]
 }

@@ -15,6 +15,7 @@
 use std::io::Write;
 use std::sync::LazyLock;
 
+use evojit_engine::edge::f32_edges_and;
 use evojit_engine::isa::{self, Instr, Op, Operand};
 use evojit_engine::machine::{Kind, MachineSpec};
 use evojit_engine::{Cases, Program};
@@ -78,16 +79,8 @@ const FLOAT_OPS: [Op; 11] = [
 
 const INT_EDGE: [i32; 14] =
     [0, 1, -1, i32::MIN, i32::MAX, i32::MIN + 1, 2, 31, 32, 33, -31, -32, 0x7fff, 8191];
-const FLOAT_EDGE: [f32; 22] = [
-    0.0,
-    -0.0,
-    1.0,
-    -1.0,
-    f32::NAN,
+const FLOAT_EDGE: [f32; 22] = f32_edges_and([
     -f32::NAN,
-    f32::INFINITY,
-    f32::NEG_INFINITY,
-    1.0e-40,
     -1.0e-40,
     f32::MIN_POSITIVE,
     f32::MAX,
@@ -101,7 +94,7 @@ const FLOAT_EDGE: [f32; 22] = [
     std::f32::consts::PI,
     1.0e30,
     -7.5,
-];
+]);
 
 fn machine(kind: Kind, calc: usize, inputs: usize, outputs: usize) -> MachineSpec {
     MachineSpec {

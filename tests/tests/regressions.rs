@@ -4,6 +4,7 @@
 
 use std::sync::LazyLock;
 
+use evojit_engine::edge::f32_edges_and;
 use evojit_engine::isa::{self, Instr, Op, Operand};
 use evojit_engine::machine::{Kind, MachineSpec};
 use evojit_engine::{Cases, Program};
@@ -81,20 +82,7 @@ fn int_shifts_mask_amount_per_lane() {
     }
 }
 
-const FLOATS: [f32; 12] = [
-    0.0,
-    -0.0,
-    1.0,
-    -1.0,
-    f32::NAN,
-    -f32::NAN,
-    f32::INFINITY,
-    f32::NEG_INFINITY,
-    1e-40,
-    f32::MAX,
-    0.5,
-    -3.0,
-];
+const FLOATS: [f32; 12] = f32_edges_and([-f32::NAN, f32::MAX, 0.5, -3.0]);
 
 fn float_pairs() -> Vec<(f32, f32)> {
     FLOATS.iter().flat_map(|&a| FLOATS.iter().map(move |&b| (a, b))).collect()

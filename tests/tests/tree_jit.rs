@@ -4,6 +4,7 @@
 //! random trees and their offspring, every primitive and edge values.
 
 use evojit_engine::cases::Cases;
+use evojit_engine::edge::f32_edges_and;
 use evojit_engine::fitness::{FitnessSpec, Metric, Score, TargetStats};
 use evojit_engine::machine::Kind;
 use evojit_engine::tree::control::{self, World};
@@ -18,22 +19,7 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::sync::OnceLock;
 
-const EDGE: [f32; 14] = [
-    0.0,
-    -0.0,
-    1.0,
-    -1.0,
-    f32::NAN,
-    f32::INFINITY,
-    f32::NEG_INFINITY,
-    1e-40,
-    -1e-40,
-    f32::MIN_POSITIVE,
-    3.4e38,
-    0.5,
-    -2.75,
-    100.0,
-];
+const EDGE: [f32; 14] = f32_edges_and([-1e-40, f32::MIN_POSITIVE, 3.4e38, 0.5, -2.75, 100.0]);
 
 fn expr_set(n_vars: usize) -> PrimitiveSet {
     let ops = Kind::F32.ops();
