@@ -8,17 +8,6 @@ use khepera_common::*;
 
 use std::path::Path;
 
-fn run(file: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
-    let mut args = vec!["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--json"];
-    args.extend_from_slice(extra);
-    evojit(&args)
-}
-
-fn summary(stdout: &str) -> serde_json::Value {
-    let last = stdout.lines().last().unwrap_or_default();
-    serde_json::from_str(last).unwrap_or_else(|e| panic!("{e}: {stdout}"))
-}
-
 #[test]
 fn memory_run_writes_everything_and_plot_and_view_work() {
     let dir = tmp("memory-e2e");

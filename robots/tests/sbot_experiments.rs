@@ -6,9 +6,9 @@
 
 #[path = "khepera_common/mod.rs"]
 mod common;
-use common::{evojit, ok, read, with, write};
+use common::{evojit, ok, read, run, summary, tmp_in, with, write};
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 const LIGHT: &str = include_str!("../experiments/sbot-light.toml");
 const FILES: [(&str, &str); 7] = [
@@ -20,13 +20,6 @@ const FILES: [(&str, &str); 7] = [
     ("directed-designed", include_str!("../experiments/sbot-directed-designed.toml")),
     ("incremental", include_str!("../experiments/sbot-incremental.toml")),
 ];
-
-fn tmp(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("sbot").join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// `text` made small: few individuals, evaluations, iterations and fresh trials.
 fn small(text: &str, generations: &str) -> String {
@@ -43,24 +36,13 @@ fn small(text: &str, generations: &str) -> String {
     )
 }
 
-fn run(file: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
-    let mut args = vec!["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--json"];
-    args.extend_from_slice(extra);
-    evojit(&args)
-}
-
-fn summary(stdout: &str) -> serde_json::Value {
-    serde_json::from_str(stdout.lines().last().unwrap_or_default())
-        .unwrap_or_else(|e| panic!("{e}: {stdout}"))
-}
-
 fn records(dir: &Path) -> Vec<serde_json::Value> {
     read(&dir.join("log.ndjson")).lines().map(|l| serde_json::from_str(l).unwrap()).collect()
 }
 
 #[test]
 fn light_run_logs_per_generation_and_backends_and_threads_agree() {
-    let dir = tmp("light");
+    let dir = tmp_in("sbot", "light");
     // Explicitly `jit`: `auto` runs evaluations this short on the reference.
     let file = write(&dir, "l.toml", &with(&small(LIGHT, "5"), &[("backend", "\"jit\"")]));
     let s = summary(&ok(&run(&file, &dir.join("jit"), &[])));
@@ -110,7 +92,7 @@ fn light_run_logs_per_generation_and_backends_and_threads_agree() {
 
 #[test]
 fn interrupted_run_resumes_to_the_same_log_and_a_truncated_log_refuses() {
-    let dir = tmp("resume");
+    let dir = tmp_in("sbot", "resume");
     let file = write(&dir, "l.toml", &small(LIGHT, "6"));
     ok(&run(&file, &dir.join("straight"), &[]));
     let broken = dir.join("broken");
@@ -137,7 +119,7 @@ fn interrupted_run_resumes_to_the_same_log_and_a_truncated_log_refuses() {
 
 #[test]
 fn view_replays_a_logged_elite_and_plot_redraws() {
-    let dir = tmp("view");
+    let dir = tmp_in("sbot", "view");
     let text = with(&small(LIGHT, "4"), &[("dump_elite_genome_frequency", "2")]);
     let file = write(&dir, "l.toml", &text);
     let res = dir.join("res");
@@ -172,7 +154,7 @@ fn view_replays_a_logged_elite_and_plot_redraws() {
 
 #[test]
 fn levels_rise_when_the_success_rate_crosses_the_threshold() {
-    let dir = tmp("levels");
+    let dir = tmp_in("sbot", "levels");
     let base = small(FILES[6].1, "5");
     // A threshold of 0 is always crossed: one level per generation, capped at max_level.
     let up =
@@ -198,7 +180,7 @@ fn levels_rise_when_the_success_rate_crosses_the_threshold() {
 
 #[test]
 fn every_shipped_file_runs() {
-    let dir = tmp("files");
+    let dir = tmp_in("sbot", "files");
     for (name, text) in FILES {
         let file = write(&dir, &format!("{name}.toml"), &small(text, "2"));
         let s = summary(&ok(&run(&file, &dir.join(name), &[])));
@@ -209,7 +191,7 @@ fn every_shipped_file_runs() {
 
 #[test]
 fn bad_files_exit_2_naming_the_field_and_range() {
-    let dir = tmp("bad");
+    let dir = tmp_in("sbot", "bad");
     let cases: [(&str, String, &[&str]); 5] = [
         (
             "unknown",

@@ -1,4 +1,5 @@
-//! Helpers shared by the Khepera tests: experiment files with overrides, the binary, temp dirs.
+//! Helpers shared by the experiment tests (Khepera, s-bot, box pushing): experiment files
+//! with overrides, the binary and its JSON summary, temp dirs.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
@@ -40,8 +41,15 @@ pub fn small_memory(duration: &str) -> String {
     )
 }
 
+/// A fresh, empty `khepera/<name>` directory under the target's temp dir.
 pub fn tmp(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("khepera").join(name);
+    tmp_in("khepera", name)
+}
+
+/// A fresh, empty `<group>/<name>` directory under the target's temp dir: one group per test
+/// binary, so that tests of different binaries never share a directory.
+pub fn tmp_in(group: &str, name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(group).join(name);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
@@ -55,6 +63,19 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
 
 pub fn evojit(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_evojit")).args(args).output().expect("run evojit")
+}
+
+/// `evojit run <file> --out <out> --json <extra…>`.
+pub fn run(file: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--json"];
+    args.extend_from_slice(extra);
+    evojit(&args)
+}
+
+/// The JSON summary that `--json` prints as the last line of stdout.
+pub fn summary(stdout: &str) -> serde_json::Value {
+    let last = stdout.lines().last().unwrap_or_default();
+    serde_json::from_str(last).unwrap_or_else(|e| panic!("{e}: {stdout}"))
 }
 
 pub fn ok(out: &Output) -> String {
