@@ -1,4 +1,4 @@
-//! Broad phase for the things that move: a BVH (parry2d's [`Bvh`]) over the bounding circles of
+//! Broad phase for the things that move: a BVH ([`LeafBvh`]) over the bounding circles of
 //! all bodies (leaves `0..n_bodies`) and robots (leaves `n_bodies..`), kept across substeps.
 //!
 //! Each leaf box is the bounding circle's box at the position the tree was built with, grown by
@@ -9,11 +9,10 @@
 //! robots cross 1 cm in about 15 substeps at a Khepera's top speed, bodies only when pushed.
 
 use crate::body::Body;
+use crate::bvh::{LeafBvh, square_aabb};
 use crate::geometry::DVec2;
 use crate::robot::Robot;
-use crate::walls::{AABB_PAD, LINEAR_MAX, square_aabb};
 use parry2d::bounding_volume::{Aabb, BoundingVolume};
-use parry2d::partitioning::{Bvh, BvhBuildStrategy, TraversalAction};
 use parry2d::query::{Ray, RayCast};
 
 /// How far (m) objects may move before the tree is rebuilt.
@@ -21,8 +20,8 @@ pub(crate) const DRIFT: f64 = 0.01;
 
 #[derive(Clone, Debug, Default)]
 pub(crate) struct BroadPhase {
-    bvh: Bvh,
-    /// Leaf boxes; small worlds (see [`LINEAR_MAX`]) scan these instead of building a tree.
+    tree: LeafBvh,
+    /// Leaf boxes; small worlds (see [`crate::bvh::LINEAR_MAX`]) scan these instead of building a tree.
     leaves: Vec<Aabb>,
     /// Half-size of each leaf's square before padding (bounding radius + [`DRIFT`]).
     half: Vec<f64>,
@@ -50,12 +49,8 @@ impl BroadPhase {
             self.half.push(r + DRIFT);
             self.leaves.push(square_aabb(p, r + DRIFT));
         }
-        let small = self.leaves.len() <= LINEAR_MAX;
-        self.bvh = if small {
-            Bvh::new()
-        } else {
-            Bvh::from_leaves(BvhBuildStrategy::Binned, &self.leaves)
-        };
+        self.tree = LeafBvh::new(&self.leaves);
+        let small = self.tree.linear();
         self.drift = 0.0;
         self.body_pairs.clear();
         for i in 0..nb {
@@ -66,7 +61,7 @@ impl BroadPhase {
                 self.body_pairs.extend(found.map(|j| (i as u32, j as u32)));
             } else {
                 let found =
-                    self.bvh.intersect_aabb(li).filter(|&j| (j as usize) > i && (j as usize) < nb);
+                    self.tree.intersect_aabb(li).filter(|&j| (j as usize) > i && (j as usize) < nb);
                 self.body_pairs.extend(found.map(|j| (i as u32, j)));
                 self.body_pairs[start..].sort_unstable();
             }
@@ -103,59 +98,38 @@ impl BroadPhase {
         &self.body_pairs
     }
 
-    /// Like [`Self::candidates`], but small worlds (see [`LINEAR_MAX`]) get every index:
+    /// Like [`Self::candidates`], but small worlds (see [`crate::bvh::LINEAR_MAX`]) get every index:
     /// for callers that run their own cheap distance test on each candidate anyway, as the
     /// contact loops do, so that filtering twice would only cost time.
     pub fn nearby(&self, c: DVec2, reach: f64, out: &mut Vec<u32>) {
-        let n = self.leaves.len();
-        if n <= LINEAR_MAX {
-            out.clear();
-            out.extend(0..n as u32);
-        } else {
-            self.candidates(c, reach, out);
-        }
+        self.tree.nearby(c, reach, out, |i, r| self.near(i, c, r));
     }
 
     /// Leaves, ascending, whose object may lie within the square of half-size `reach` around
     /// `c` (while [`Self::valid`]).
     pub fn candidates(&self, c: DVec2, reach: f64, out: &mut Vec<u32>) {
-        out.clear();
-        let q = square_aabb(c, reach);
-        if self.leaves.len() <= LINEAR_MAX {
-            // Leaf i is the square of half-size `half[i]` around `built_at[i]`, grown by the pad.
-            let r = reach + 2.0 * AABB_PAD;
-            let n = self.leaves.len() as u32;
-            for i in 0..n {
-                let (p, h) = (self.built_at[i as usize], self.half[i as usize] + r);
-                if (p.x - c.x).abs() <= h && (p.y - c.y).abs() <= h {
-                    out.push(i);
-                }
-            }
-        } else {
-            out.extend(self.bvh.intersect_aabb(&q));
-            out.sort_unstable();
-        }
+        self.tree.candidates(c, reach, out, |i, r| self.near(i, c, r));
+    }
+
+    /// Whether leaf `i`'s box meets the square of half-size `r` around `c`, with `r` already
+    /// grown by both boxes' pad: leaf `i` is the square of half-size `half[i]` around
+    /// `built_at[i]`, grown by the pad.
+    #[inline]
+    fn near(&self, i: usize, c: DVec2, r: f64) -> bool {
+        let (p, h) = (self.built_at[i], self.half[i] + r);
+        (p.x - c.x).abs() <= h && (p.y - c.y).abs() <= h
     }
 
     /// Visits every leaf whose box the ray enters within `*best`, letting `hit` shorten it.
     pub fn cast_ray(&self, ray: &Ray, best: &mut f32, mut hit: impl FnMut(u32, &mut f32)) {
-        if self.leaves.len() <= LINEAR_MAX {
-            for (i, b) in self.leaves.iter().enumerate() {
-                if b.cast_local_ray(ray, *best, true).is_some() {
-                    hit(i as u32, best);
-                }
-            }
-            return;
+        if !self.tree.linear() {
+            return self.tree.traverse_ray(ray, best, hit);
         }
-        self.bvh.traverse(|node| {
-            if node.aabb().cast_local_ray(ray, *best, true).is_none() {
-                return TraversalAction::Prune;
+        for (i, b) in self.leaves.iter().enumerate() {
+            if b.cast_local_ray(ray, *best, true).is_some() {
+                hit(i as u32, best);
             }
-            if let Some(i) = node.leaf_data() {
-                hit(i, best);
-            }
-            TraversalAction::Continue
-        });
+        }
     }
 }
 

@@ -32,6 +32,7 @@ pub mod arena;
 mod body;
 pub mod boxpush;
 mod broad;
+mod bvh;
 mod contact;
 pub mod error;
 #[cfg(test)]
