@@ -6,6 +6,7 @@ use evojit_engine::cases::Cases;
 use evojit_engine::edge::f32_edges_and;
 use evojit_engine::fitness::FitnessSpec;
 use evojit_engine::isa::Op;
+use evojit_engine::machine::Kind;
 use evojit_engine::tree::control::{self, World};
 use evojit_engine::tree::create::{self, Method};
 use evojit_engine::tree::genome::{Limits, Node, Tree, TreeError};
@@ -20,22 +21,12 @@ use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-const ALL_F32: [Op; 11] = [
-    Op::Add,
-    Op::Sub,
-    Op::Mul,
-    Op::Div,
-    Op::Sin,
-    Op::Cos,
-    Op::Exp,
-    Op::Log,
-    Op::Sqrt,
-    Op::Abs,
-    Op::Aq,
-];
-
 fn expr_set() -> PrimitiveSet {
-    PrimitiveSet::expression(&ALL_F32, vec!["x".into(), "y".into()], vec![0.0, 1.0, -2.5, 0.5])
+    PrimitiveSet::expression(
+        &Kind::F32.ops(),
+        vec!["x".into(), "y".into()],
+        vec![0.0, 1.0, -2.5, 0.5],
+    )
 }
 
 fn sets() -> Vec<PrimitiveSet> {

@@ -2,9 +2,9 @@
 //! programs, then input values, then genome words (each repaired for the machine), split into
 //! that many programs, all checked as one batch per entry (`diff::check_batch`).
 
+use evojit_engine::Cases;
 use evojit_engine::edge::F32_EDGES;
 use evojit_engine::machine::{Kind, MachineSpec};
-use evojit_engine::{Cases, Op};
 use evojit_jit::{JitEvaluator, JitValue, diff};
 
 pub fn machine(kind: Kind, calc: usize, inputs: usize, outputs: usize) -> MachineSpec {
@@ -13,24 +13,7 @@ pub fn machine(kind: Kind, calc: usize, inputs: usize, outputs: usize) -> Machin
         calc_registers: calc,
         inputs: (0..inputs).map(|k| format!("x{k}")).collect(),
         outputs: (0..outputs).map(|k| format!("y{k}")).collect(),
-        ops: match kind {
-            Kind::I32 => {
-                vec![Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Shl, Op::Shr, Op::And, Op::Or, Op::Xor]
-            }
-            Kind::F32 => vec![
-                Op::Add,
-                Op::Sub,
-                Op::Mul,
-                Op::Div,
-                Op::Sin,
-                Op::Cos,
-                Op::Exp,
-                Op::Log,
-                Op::Sqrt,
-                Op::Abs,
-                Op::Aq,
-            ],
-        },
+        ops: kind.ops(),
         constants: match kind {
             Kind::I32 => Vec::new(),
             Kind::F32 => F32_EDGES.iter().copied().chain([f32::MAX, 0.5, 2.0, 3.5]).collect(),

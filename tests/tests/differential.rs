@@ -61,22 +61,6 @@ static VARIANTS: LazyLock<Vec<JitEvaluator>> = LazyLock::new(|| {
     .collect()
 });
 
-const INT_OPS: [Op; 9] =
-    [Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Shl, Op::Shr, Op::And, Op::Or, Op::Xor];
-const FLOAT_OPS: [Op; 11] = [
-    Op::Add,
-    Op::Sub,
-    Op::Mul,
-    Op::Div,
-    Op::Sin,
-    Op::Cos,
-    Op::Exp,
-    Op::Log,
-    Op::Sqrt,
-    Op::Abs,
-    Op::Aq,
-];
-
 const INT_EDGE: [i32; 14] =
     [0, 1, -1, i32::MIN, i32::MAX, i32::MIN + 1, 2, 31, 32, 33, -31, -32, 0x7fff, 8191];
 const FLOAT_EDGE: [f32; 22] = f32_edges_and([
@@ -102,10 +86,7 @@ fn machine(kind: Kind, calc: usize, inputs: usize, outputs: usize) -> MachineSpe
         calc_registers: calc,
         inputs: (0..inputs).map(|k| format!("x{k}")).collect(),
         outputs: (0..outputs).map(|k| format!("y{k}")).collect(),
-        ops: match kind {
-            Kind::I32 => INT_OPS.to_vec(),
-            Kind::F32 => FLOAT_OPS.to_vec(),
-        },
+        ops: kind.ops(),
         constants: match kind {
             Kind::I32 => Vec::new(),
             Kind::F32 => FLOAT_EDGE.to_vec(),
@@ -135,11 +116,7 @@ fn case_count() -> impl Strategy<Value = usize> {
 
 /// A word: raw random bits (to be repaired) or a valid instruction built from fields.
 fn word(kind: Kind, ops: Option<&'static [Op]>) -> impl Strategy<Value = u32> {
-    let ops = match (ops, kind) {
-        (Some(ops), _) => ops.to_vec(),
-        (None, Kind::I32) => INT_OPS.to_vec(),
-        (None, Kind::F32) => FLOAT_OPS.to_vec(),
-    };
+    let ops = ops.map_or_else(|| kind.ops(), <[Op]>::to_vec);
     prop_oneof![
         1 => any::<u32>(),
         3 => (prop::sample::select(ops), 0..32u8, 0..32u8, 0..32u8, any::<bool>(), 0..8192u16).prop_map(
