@@ -291,6 +291,14 @@ impl Emit<'_> {
         }
     }
 
+    /// Stores tile neuron `acc`'s `G` vectors as value `value` of the buffer at `base`.
+    fn store_tile(&mut self, base: Gpr, value: usize, acc: usize) {
+        for g in 0..self.shape.g {
+            let m = self.at(base, value, g);
+            self.a.store(m, Xmm((acc * self.shape.g + g) as u8));
+        }
+    }
+
     /// Tiles of at most [`Shape::tile`] neurons covering `size`, as even as possible.
     fn tiles(&self, size: usize) -> Vec<(usize, usize)> {
         let n = size.div_ceil(self.shape.tile());
@@ -302,7 +310,6 @@ impl Emit<'_> {
         let p = self.p;
         let spec = &p.spec;
         let (ni, nh) = (spec.num_inputs, spec.num_net_hidden);
-        let gn = self.shape.g;
         let ctrnn = spec.robot_controller_type.is_ctrnn();
         self.sanitize_inputs();
         if ctrnn {
@@ -315,16 +322,10 @@ impl Emit<'_> {
                 if ctrnn {
                     self.euler(kk, i);
                 } else {
-                    for g in 0..gn {
-                        let m = self.at(STATE, kk, g);
-                        self.a.store(m, Xmm((i * gn + g) as u8));
-                    }
+                    self.store_tile(STATE, kk, i);
                     // This step's hidden rates, read by the outputs' sums.
                     self.activate(kk, i, false);
-                    for g in 0..gn {
-                        let m = self.src(ni + kk, g);
-                        self.a.store(m, Xmm((i * gn + g) as u8));
-                    }
+                    self.store_tile(SCRATCH, ni + kk, i);
                 }
             }
         }
@@ -335,19 +336,13 @@ impl Emit<'_> {
                 if ctrnn {
                     self.euler(kk, i);
                 } else {
-                    for g in 0..gn {
-                        let m = self.at(STATE, kk, g);
-                        self.a.store(m, Xmm((i * gn + g) as u8));
-                    }
+                    self.store_tile(STATE, kk, i);
                 }
             }
             for i in 0..t {
                 let kk = nh + first + i;
                 self.activate(kk, i, ctrnn);
-                for g in 0..gn {
-                    let m = self.at(OUTPUTS, first + i, g);
-                    self.a.store(m, Xmm((i * gn + g) as u8));
-                }
+                self.store_tile(OUTPUTS, first + i, i);
             }
         }
     }
