@@ -10,7 +10,10 @@
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use cranelift_codegen::Context;
+use cranelift_codegen::control::ControlPlane;
 use cranelift_codegen::ir::Signature;
+use cranelift_codegen::isa::TargetIsa;
 use cranelift_jit::{ArenaMemoryProvider, JITBuilder, JITMemoryProvider, JITModule};
 use cranelift_module::{Module, ModuleError};
 
@@ -49,6 +52,29 @@ impl Drop for CodeBatch {
 pub struct CodeBytes {
     pub bytes: Vec<u8>,
     pub alignment: u64,
+}
+
+/// Why [`compile`] produced no [`CodeBytes`]; each compiler maps it into its own error type.
+#[derive(Debug)]
+pub enum CompileFailure {
+    /// Cranelift's error (its inner codegen error, `{:?}`-formatted).
+    Codegen(String),
+    /// The code needs relocations: [`CodeBytes`] must be position independent.
+    Relocations,
+}
+
+/// Compiles the function in `ctx` for `isa` into position-independent bytes.
+pub fn compile(ctx: &mut Context, isa: &dyn TargetIsa) -> Result<CodeBytes, CompileFailure> {
+    let compiled = ctx
+        .compile(isa, &mut ControlPlane::default())
+        .map_err(|e| CompileFailure::Codegen(format!("{:?}", e.inner)))?;
+    if !compiled.buffer.relocs().is_empty() {
+        return Err(CompileFailure::Relocations);
+    }
+    Ok(CodeBytes {
+        bytes: compiled.code_buffer().to_vec(),
+        alignment: compiled.buffer.alignment as u64,
+    })
 }
 
 /// Copies already-compiled functions into a fresh module and makes them executable.

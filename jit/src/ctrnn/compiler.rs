@@ -3,7 +3,6 @@
 use std::sync::Arc;
 
 use cranelift_codegen::Context;
-use cranelift_codegen::control::ControlPlane;
 use cranelift_codegen::ir::Signature;
 use cranelift_frontend::FunctionBuilderContext;
 use evojit_engine::neural::{NetParams, NetSpec, NetSpecError};
@@ -31,6 +30,15 @@ pub enum CtrnnJitError {
     /// Boxed: Cranelift's error is large, and every `Result` of the compile path carries it.
     #[error(transparent)]
     Module(Box<cranelift_module::ModuleError>),
+}
+
+impl From<arena::CompileFailure> for CtrnnJitError {
+    fn from(e: arena::CompileFailure) -> CtrnnJitError {
+        match e {
+            arena::CompileFailure::Codegen(s) => CtrnnJitError::Codegen(s),
+            arena::CompileFailure::Relocations => CtrnnJitError::Relocations,
+        }
+    }
 }
 
 impl From<cranelift_module::ModuleError> for CtrnnJitError {
@@ -169,16 +177,7 @@ impl CtrnnCompiler {
                         cc,
                         self.isa.frontend_config(),
                     );
-                    let compiled = ctx
-                        .compile(&*self.isa, &mut ControlPlane::default())
-                        .map_err(|e| CtrnnJitError::Codegen(format!("{:?}", e.inner)))?;
-                    if !compiled.buffer.relocs().is_empty() {
-                        return Err(CtrnnJitError::Relocations);
-                    }
-                    Ok(CodeBytes {
-                        bytes: compiled.code_buffer().to_vec(),
-                        alignment: compiled.buffer.alignment as u64,
-                    })
+                    arena::compile(ctx, &*self.isa).map_err(CtrnnJitError::from)
                 },
             )
             .collect()

@@ -11,7 +11,6 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use cranelift_codegen::Context;
-use cranelift_codegen::control::ControlPlane;
 use cranelift_codegen::ir::Signature;
 use cranelift_frontend::FunctionBuilderContext;
 use evojit_engine::cases::Cases;
@@ -42,6 +41,15 @@ pub enum JitError {
     Module(Box<cranelift_module::ModuleError>),
     #[error(transparent)]
     Invalid(#[from] InvalidCode),
+}
+
+impl From<arena::CompileFailure> for JitError {
+    fn from(e: arena::CompileFailure) -> JitError {
+        match e {
+            arena::CompileFailure::Codegen(s) => JitError::Codegen(s),
+            arena::CompileFailure::Relocations => JitError::Relocations,
+        }
+    }
 }
 
 impl From<cranelift_module::ModuleError> for JitError {
@@ -118,19 +126,8 @@ impl Compiler {
                         cc,
                         self.isa.frontend_config(),
                     );
-                    let compiled = ctx
-                        .compile(&*self.isa, &mut ControlPlane::default())
-                        .map_err(|e| JitError::Codegen(format!("{:?}", e.inner)))?;
-                    if !compiled.buffer.relocs().is_empty() {
-                        return Err(JitError::Relocations);
-                    }
-                    Ok((
-                        CodeBytes {
-                            bytes: compiled.code_buffer().to_vec(),
-                            alignment: compiled.buffer.alignment as u64,
-                        },
-                        (WIDTH * self.settings.groups, false),
-                    ))
+                    let block = (WIDTH * self.settings.groups, false);
+                    arena::compile(ctx, &*self.isa).map(|b| (b, block)).map_err(JitError::from)
                 },
             )
             .collect::<Result<_, _>>()?;
