@@ -3,22 +3,15 @@
 //! that many programs, all checked as one batch per entry (`diff::check_batch`).
 
 use evojit_engine::Cases;
-use evojit_engine::edge::F32_EDGES;
+use evojit_engine::edge::f32_edges_and;
 use evojit_engine::machine::{Kind, MachineSpec};
-use evojit_jit::{JitEvaluator, JitValue, diff};
+use evojit_jit::{JitEvaluator, JitValue, diff, workload};
+
+/// The float machine's constant table.
+const CONSTANTS: [f32; 12] = f32_edges_and([f32::MAX, 0.5, 2.0, 3.5]);
 
 pub fn machine(kind: Kind, calc: usize, inputs: usize, outputs: usize) -> MachineSpec {
-    MachineSpec {
-        kind,
-        calc_registers: calc,
-        inputs: (0..inputs).map(|k| format!("x{k}")).collect(),
-        outputs: (0..outputs).map(|k| format!("y{k}")).collect(),
-        ops: kind.ops(),
-        constants: match kind {
-            Kind::I32 => Vec::new(),
-            Kind::F32 => F32_EDGES.iter().copied().chain([f32::MAX, 0.5, 2.0, 3.5]).collect(),
-        },
-    }
+    workload::full_machine(kind, calc, inputs, outputs, &CONSTANTS)
 }
 
 /// Programs per input at most: enough that compiling and loading a batch, not the harness,

@@ -17,6 +17,30 @@ pub use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::linear::JitValue;
 
+/// A machine with every operation of `kind` ([`Kind::ops`]), `calc` calculation registers,
+/// inputs `x0..` and outputs `y0..`, and `constants` as the constant table of a float
+/// machine (an integer machine has none): the machine of the differential tests and fuzz
+/// targets.
+pub fn full_machine(
+    kind: Kind,
+    calc: usize,
+    inputs: usize,
+    outputs: usize,
+    constants: &[f32],
+) -> MachineSpec {
+    MachineSpec {
+        kind,
+        calc_registers: calc,
+        inputs: (0..inputs).map(|k| format!("x{k}")).collect(),
+        outputs: (0..outputs).map(|k| format!("y{k}")).collect(),
+        ops: kind.ops(),
+        constants: match kind {
+            Kind::I32 => Vec::new(),
+            Kind::F32 => constants.to_vec(),
+        },
+    }
+}
+
 /// A machine as benchmarked: the engine's default op sets (`nordin` / `float`), 4 inputs.
 pub fn bench_machine(kind: Kind) -> MachineSpec {
     let inputs: Vec<String> = (0..4).map(|k| format!("x{k}")).collect();

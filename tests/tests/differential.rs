@@ -20,7 +20,7 @@ use evojit_engine::isa::{self, Instr, Op, Operand};
 use evojit_engine::machine::{Kind, MachineSpec};
 use evojit_engine::{Cases, Program};
 use evojit_jit::linear::x86;
-use evojit_jit::{JitEvaluator, JitSettings, diff};
+use evojit_jit::{JitEvaluator, JitSettings, diff, workload};
 use proptest::prelude::*;
 use proptest::test_runner::{FailurePersistence, FileFailurePersistence};
 
@@ -81,17 +81,7 @@ const FLOAT_EDGE: [f32; 22] = f32_edges_and([
 ]);
 
 fn machine(kind: Kind, calc: usize, inputs: usize, outputs: usize) -> MachineSpec {
-    MachineSpec {
-        kind,
-        calc_registers: calc,
-        inputs: (0..inputs).map(|k| format!("x{k}")).collect(),
-        outputs: (0..outputs).map(|k| format!("y{k}")).collect(),
-        ops: kind.ops(),
-        constants: match kind {
-            Kind::I32 => Vec::new(),
-            Kind::F32 => FLOAT_EDGE.to_vec(),
-        },
-    }
+    workload::full_machine(kind, calc, inputs, outputs, &FLOAT_EDGE)
 }
 
 fn int_value() -> impl Strategy<Value = i32> {
