@@ -3,8 +3,10 @@
 //! files, and thread-count independence of the generational algorithm.
 
 use evojit_engine::cases::Cases;
+use evojit_engine::edge::f32_edges_and;
 use evojit_engine::fitness::FitnessSpec;
 use evojit_engine::isa::Op;
+use evojit_engine::machine::Kind;
 use evojit_engine::tree::control::{self, World};
 use evojit_engine::tree::create::{self, Method};
 use evojit_engine::tree::genome::{Limits, Node, Tree, TreeError};
@@ -19,22 +21,12 @@ use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-const ALL_F32: [Op; 11] = [
-    Op::Add,
-    Op::Sub,
-    Op::Mul,
-    Op::Div,
-    Op::Sin,
-    Op::Cos,
-    Op::Exp,
-    Op::Log,
-    Op::Sqrt,
-    Op::Abs,
-    Op::Aq,
-];
-
 fn expr_set() -> PrimitiveSet {
-    PrimitiveSet::expression(&ALL_F32, vec!["x".into(), "y".into()], vec![0.0, 1.0, -2.5, 0.5])
+    PrimitiveSet::expression(
+        &Kind::F32.ops(),
+        vec!["x".into(), "y".into()],
+        vec![0.0, 1.0, -2.5, 0.5],
+    )
 }
 
 fn sets() -> Vec<PrimitiveSet> {
@@ -78,7 +70,7 @@ proptest! {
     fn interpreter_paths_agree(seed in any::<u64>(), n in 1usize..200) {
         let set = expr_set();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-        let edge = [0.0f32, -0.0, 1.0, -1.0, f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 1e-40, -1e-40, 3.5];
+        let edge: [f32; 10] = f32_edges_and([-1e-40, 3.5]);
         let xs: Vec<f32> = (0..n).map(|i| edge[i % edge.len()] * if i % 3 == 0 { 1.0 } else { 0.7 }).collect();
         let ys: Vec<f32> = (0..n).map(|i| edge[(i * 7 + 3) % edge.len()]).collect();
         let cases = Cases::new(vec![xs.clone(), ys], xs).unwrap();

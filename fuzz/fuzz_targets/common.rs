@@ -2,52 +2,16 @@
 //! programs, then input values, then genome words (each repaired for the machine), split into
 //! that many programs, all checked as one batch per entry (`diff::check_batch`).
 
+use evojit_engine::Cases;
+use evojit_engine::edge::f32_edges_and;
 use evojit_engine::machine::{Kind, MachineSpec};
-use evojit_engine::{Cases, Op};
-use evojit_jit::{JitEvaluator, JitValue, diff};
+use evojit_jit::{JitEvaluator, JitValue, diff, workload};
+
+/// The float machine's constant table.
+const CONSTANTS: [f32; 12] = f32_edges_and([f32::MAX, 0.5, 2.0, 3.5]);
 
 pub fn machine(kind: Kind, calc: usize, inputs: usize, outputs: usize) -> MachineSpec {
-    MachineSpec {
-        kind,
-        calc_registers: calc,
-        inputs: (0..inputs).map(|k| format!("x{k}")).collect(),
-        outputs: (0..outputs).map(|k| format!("y{k}")).collect(),
-        ops: match kind {
-            Kind::I32 => {
-                vec![Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Shl, Op::Shr, Op::And, Op::Or, Op::Xor]
-            }
-            Kind::F32 => vec![
-                Op::Add,
-                Op::Sub,
-                Op::Mul,
-                Op::Div,
-                Op::Sin,
-                Op::Cos,
-                Op::Exp,
-                Op::Log,
-                Op::Sqrt,
-                Op::Abs,
-                Op::Aq,
-            ],
-        },
-        constants: match kind {
-            Kind::I32 => Vec::new(),
-            Kind::F32 => vec![
-                0.0,
-                -0.0,
-                1.0,
-                -1.0,
-                f32::NAN,
-                f32::INFINITY,
-                f32::NEG_INFINITY,
-                1e-40,
-                f32::MAX,
-                0.5,
-                2.0,
-                3.5,
-            ],
-        },
-    }
+    workload::full_machine(kind, calc, inputs, outputs, &CONSTANTS)
 }
 
 /// Programs per input at most: enough that compiling and loading a batch, not the harness,

@@ -130,29 +130,36 @@ impl Emit<'_> {
         self.a.vblendvps(a, a, k(c), mask);
     }
 
+    /// `acc = (…(lead·u2 + c₀)·u2 + c₁…)·u2 + cₙ`, the polynomial by Horner's rule in the
+    /// reference's operation order. `lead: None` is a monic polynomial, whose first step is
+    /// `u2 + c₀` (the reference never multiplies by the 1).
+    fn horner(&mut self, acc: Xmm, u2: Xmm, lead: Option<f32>, coeffs: &[f32]) {
+        let (first, rest) = coeffs.split_first().expect("a coefficient");
+        match lead {
+            Some(l) => {
+                self.a.v3(VMULPS, acc, u2, k(l));
+                self.a.v3(VADDPS, acc, acc, k(*first));
+            }
+            None => self.a.v3(VADDPS, acc, u2, k(*first)),
+        }
+        for &c in rest {
+            self.a.v3(VMULPS, acc, acc, Rm::Reg(u2));
+            self.a.v3(VADDPS, acc, acc, k(c));
+        }
+    }
+
     /// The engine's `sigmoid` of `x`, in place, operation for operation.
     fn sigmoid(&mut self, x: Xmm) {
         let [u2, n, m] = TEMPS;
-        let a = &mut self.a;
-        a.v3(VMULPS, x, x, k(0.5));
+        self.a.v3(VMULPS, x, x, k(0.5));
         self.clamp(x, m, GT_OQ, U_MAX);
         self.clamp(x, m, LT_OQ, -U_MAX);
-        let a = &mut self.a;
-        a.v3(VMULPS, u2, x, Rm::Reg(x));
-        a.v3(VADDPS, n, u2, k(P[0]));
-        a.v3(VMULPS, n, n, Rm::Reg(u2));
-        a.v3(VADDPS, n, n, k(P[1]));
-        a.v3(VMULPS, n, n, Rm::Reg(u2));
-        a.v3(VADDPS, n, n, k(P[2]));
-        a.v3(VMULPS, n, x, Rm::Reg(n));
+        self.a.v3(VMULPS, u2, x, Rm::Reg(x));
+        self.horner(n, u2, None, &P);
+        self.a.v3(VMULPS, n, x, Rm::Reg(n));
         // u is dead: the denominator takes its register.
-        a.v3(VMULPS, x, u2, k(Q[0]));
-        a.v3(VADDPS, x, x, k(Q[1]));
-        a.v3(VMULPS, x, x, Rm::Reg(u2));
-        a.v3(VADDPS, x, x, k(Q[2]));
-        a.v3(VMULPS, x, x, Rm::Reg(u2));
-        a.v3(VADDPS, x, x, k(Q[3]));
-        a.v3(VDIVPS, x, n, Rm::Reg(x));
+        self.horner(x, u2, Some(Q[0]), &Q[1..]);
+        self.a.v3(VDIVPS, x, n, Rm::Reg(x));
         self.clamp(x, m, GT_OQ, 1.0);
         self.clamp(x, m, LT_OQ, -1.0);
         self.a.v3(VMULPS, x, x, k(0.5));
@@ -284,6 +291,14 @@ impl Emit<'_> {
         }
     }
 
+    /// Stores tile neuron `acc`'s `G` vectors as value `value` of the buffer at `base`.
+    fn store_tile(&mut self, base: Gpr, value: usize, acc: usize) {
+        for g in 0..self.shape.g {
+            let m = self.at(base, value, g);
+            self.a.store(m, Xmm((acc * self.shape.g + g) as u8));
+        }
+    }
+
     /// Tiles of at most [`Shape::tile`] neurons covering `size`, as even as possible.
     fn tiles(&self, size: usize) -> Vec<(usize, usize)> {
         let n = size.div_ceil(self.shape.tile());
@@ -295,7 +310,6 @@ impl Emit<'_> {
         let p = self.p;
         let spec = &p.spec;
         let (ni, nh) = (spec.num_inputs, spec.num_net_hidden);
-        let gn = self.shape.g;
         let ctrnn = spec.robot_controller_type.is_ctrnn();
         self.sanitize_inputs();
         if ctrnn {
@@ -308,16 +322,10 @@ impl Emit<'_> {
                 if ctrnn {
                     self.euler(kk, i);
                 } else {
-                    for g in 0..gn {
-                        let m = self.at(STATE, kk, g);
-                        self.a.store(m, Xmm((i * gn + g) as u8));
-                    }
+                    self.store_tile(STATE, kk, i);
                     // This step's hidden rates, read by the outputs' sums.
                     self.activate(kk, i, false);
-                    for g in 0..gn {
-                        let m = self.src(ni + kk, g);
-                        self.a.store(m, Xmm((i * gn + g) as u8));
-                    }
+                    self.store_tile(SCRATCH, ni + kk, i);
                 }
             }
         }
@@ -328,19 +336,13 @@ impl Emit<'_> {
                 if ctrnn {
                     self.euler(kk, i);
                 } else {
-                    for g in 0..gn {
-                        let m = self.at(STATE, kk, g);
-                        self.a.store(m, Xmm((i * gn + g) as u8));
-                    }
+                    self.store_tile(STATE, kk, i);
                 }
             }
             for i in 0..t {
                 let kk = nh + first + i;
                 self.activate(kk, i, ctrnn);
-                for g in 0..gn {
-                    let m = self.at(OUTPUTS, first + i, g);
-                    self.a.store(m, Xmm((i * gn + g) as u8));
-                }
+                self.store_tile(OUTPUTS, first + i, i);
             }
         }
     }
