@@ -35,11 +35,14 @@ fn koza1_run(threads: usize, optimize: bool) -> (f64, String, u64, serde_json::V
             TreeSearch::new(&config, &problem, Arc::new(CountingInterpreter::default())).unwrap();
         let (result, fitted) = drive(&mut search, &config, None, &mut |_| Ok(())).unwrap();
         assert_eq!(result.representation, "tree");
-        assert_eq!(
-            result.interpreted,
-            result.evaluations + 1 + result.front.len() as u64,
-            "every tree, plus the fit and the scaling of each front point"
-        );
+        // Every tree, plus the fit and the scaling of each front point; with constant
+        // optimisation, pruning the model scores its candidates too.
+        let scored = result.evaluations + 1 + result.front.len() as u64;
+        if optimize {
+            assert!(result.interpreted >= scored, "{} < {scored}", result.interpreted);
+        } else {
+            assert_eq!(result.interpreted, scored);
+        }
         assert_eq!(search.evolution().params.operators.coefficients, optimize);
         (result.error, result.program, result.evaluations, fitted.model)
     })
@@ -84,7 +87,9 @@ fn the_model_is_the_smallest_front_tree_within_the_tolerance() {
             ..RegressOptions::default()
         };
         let problem = Problem::load(&source, options.seed).unwrap();
-        let config = RegressConfig::resolve(&options, &problem).unwrap();
+        let mut config = RegressConfig::resolve(&options, &problem).unwrap();
+        // The front's own choice; pruning edits it afterwards (tested in `regress::prune`).
+        config.tree.as_mut().unwrap().prune = false;
         let mut search =
             TreeSearch::new(&config, &problem, Arc::new(CountingInterpreter::default())).unwrap();
         let (result, _) = drive(&mut search, &config, None, &mut |_| Ok(())).unwrap();

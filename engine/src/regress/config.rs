@@ -205,6 +205,9 @@ pub struct TreeRun {
     pub optimize: Option<LmOptions>,
     /// [`RegressOptions::front_tolerance`].
     pub front_tolerance: f64,
+    /// Prune the chosen model within the same bound (`super::prune`; with constant
+    /// optimisation only, which re-fits the pruned trees). On by default.
+    pub prune: bool,
 }
 
 /// The name of a model's output column: `y_out`, with `_` appended until no input has it.
@@ -440,5 +443,6 @@ fn tree_run(
         params.optimize_probability = probability;
     }
     params.validate(&primitive_set).map_err(|e| RegressError::input(e.to_string()))?;
-    Ok(TreeRun { primitive_set, params, optimize, front_tolerance })
+    let prune = optimize.is_some();
+    Ok(TreeRun { primitive_set, params, optimize, front_tolerance, prune })
 }

@@ -17,6 +17,7 @@
 pub mod config;
 pub mod driver;
 pub mod problem;
+pub mod prune;
 pub mod search;
 pub mod tree_search;
 

@@ -24,6 +24,7 @@ use crate::tree::model::TreeModel;
 use super::RegressError;
 use super::config::{RegressConfig, TreeRun};
 use super::problem::Problem;
+use super::prune::Pruner;
 use super::search::{Fitted, FrontPoint, Search, cases, provenance, solved_at};
 
 /// Tree GP on one regression problem.
@@ -109,6 +110,24 @@ impl TreeSearch {
             .unwrap_or(Score::WORST)
     }
 
+    /// The chosen model pruned within the model rule's bound (`best_error` plus the front
+    /// tolerance), if pruning is on and removed anything.
+    fn prune(&self, tree: &Tree, error: f64, best_error: Option<f64>) -> Option<(Tree, f64)> {
+        let optimizer = self.optimizer.as_ref().filter(|_| self.run.prune)?;
+        let n = self.train_target.n as f64;
+        let bound = best_error? + self.run.front_tolerance * self.train_target.sst() / n.max(1.0);
+        let pruner = Pruner {
+            set: &self.run.primitive_set,
+            evaluator: self.evaluator.as_ref(),
+            train: &self.train,
+            target: &self.train_target,
+            spec: &self.config.fitness,
+            optimizer,
+        };
+        let (t, e) = pruner.prune(tree, error, bound);
+        (t.len() < tree.len()).then_some((t, e))
+    }
+
     /// Scaled predictions of `tree` on `cases` and their R².
     fn predict(
         &self,
@@ -180,6 +199,11 @@ impl Search for TreeSearch {
         let (best, error) = match chosen {
             Some(k) => (points[k].1, points[k].0),
             None => self.evolution.best(),
+        };
+        let pruned = self.prune(best, error, points.last().map(|p| p.0));
+        let (best, error) = match &pruned {
+            Some((t, e)) => (t, *e),
+            None => (best, error),
         };
         let front = points
             .iter()

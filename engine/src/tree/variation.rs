@@ -44,7 +44,7 @@ pub fn choose_point(t: &Tree, function_rate: f64, rng: &mut Xoshiro256PlusPlus) 
 }
 
 /// `a` with its subtree `[i, end)` replaced by `graft`.
-fn splice(a: &[Node], i: usize, end: usize, graft: &[Node]) -> Tree {
+pub(crate) fn splice(a: &[Node], i: usize, end: usize, graft: &[Node]) -> Tree {
     let mut nodes = Vec::with_capacity(a.len() - (end - i) + graft.len());
     nodes.extend_from_slice(&a[..i]);
     nodes.extend_from_slice(graft);
