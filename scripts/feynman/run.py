@@ -89,6 +89,8 @@ def evojit_finish(a, proc_out, out, names):
             if "seconds" in rec and rec["best"] <= error:
                 tts = min(rec["seconds"], res["seconds"])
                 break
+    # The model is chosen (and pruned) after the search stops: that time counts too.
+    tts += res.get("fit_seconds", 0.0)
     _, _, ytr = load(out / "train.csv")
     _, _, yte = load(out / "test.csv")
     expr = res.get("simplified") or res.get("expression") or ""

@@ -47,6 +47,11 @@ pub const TREE_POPULATION: usize = 1000;
 pub const TREE_TOURNAMENT: usize = 5;
 pub const TREE_MAX_SIZE: usize = 50;
 pub const TREE_MAX_DEPTH: usize = 10;
+/// Chunks a generation's new trees are optimised and scored in, in parallel
+/// ([`TreeParams::score_chunks`]): the evaluator's serial work per call (translation,
+/// de-duplication, loading compiled code) overlaps across threads. A constant, not the
+/// thread count, and the errors are per tree, so results do not depend on either.
+pub const TREE_SCORE_CHUNKS: usize = 4;
 
 /// Which genome a regression run evolves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, Serialize)]
@@ -404,6 +409,7 @@ fn tree_run(
         },
         optimize_probability: 0.0,
         parsimony: 0.0,
+        score_chunks: TREE_SCORE_CHUNKS,
     };
     let iterations = options.optimize_iterations.unwrap_or(OPTIMIZE_ITERATIONS);
     let probability = options.optimize_probability.unwrap_or(OPTIMIZE_PROBABILITY);

@@ -53,7 +53,10 @@ pub struct RegressResult {
     pub stop: Stop,
     pub generations: u64,
     pub evaluations: u64,
+    /// Wall time of the search (from the first generation to the stop).
     pub seconds: f64,
+    /// Wall time after the stop to choose, prune and fit the model (`Search::fitted`).
+    pub fit_seconds: f64,
     pub evaluations_per_second: f64,
     pub length: usize,
     pub effective_length: usize,
@@ -98,6 +101,7 @@ pub fn drive(
     };
     let seconds = started.elapsed().as_secs_f64();
     let fitted = search.fitted();
+    let fit_seconds = started.elapsed().as_secs_f64() - seconds;
     let stats = search.eval_stats();
     let evaluations = search.evaluations();
     let result = RegressResult {
@@ -114,6 +118,7 @@ pub fn drive(
         generations: generation,
         evaluations,
         seconds,
+        fit_seconds,
         evaluations_per_second: evaluations as f64 / seconds.max(1e-9),
         length: fitted.length,
         effective_length: fitted.effective_length,

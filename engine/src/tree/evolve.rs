@@ -8,6 +8,7 @@
 
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::create;
@@ -77,6 +78,18 @@ pub struct TreeParams {
     /// Parsimony pressure: selection (and elitism) ranks members by error + this × nodes;
     /// [`TreeEvolution::best`] still reads the plain error. 0: off.
     pub parsimony: f64,
+    /// New members are improved and scored in this many consecutive chunks, run in
+    /// parallel, instead of one call: an objective's own serial work per call (a JIT's
+    /// translation, de-duplication and code loading) then overlaps across threads. The
+    /// result is the same for every value when the objective scores each tree on its own
+    /// (regression does); an objective whose errors depend on the batch (shared trials)
+    /// must keep 1, the default, which calls it exactly as before.
+    #[serde(skip_serializing_if = "is_one")]
+    pub score_chunks: usize,
+}
+
+fn is_one(v: &usize) -> bool {
+    *v == 1
 }
 
 impl Default for TreeParams {
@@ -91,6 +104,7 @@ impl Default for TreeParams {
             operators: TreeOperators::default(),
             optimize_probability: 0.0,
             parsimony: 0.0,
+            score_chunks: 1,
         }
     }
 }
@@ -115,6 +129,9 @@ impl TreeParams {
         };
         if !(2..=10_000_000).contains(&self.population) {
             return param("population", self.population.to_string(), "must be in 2..=10000000");
+        }
+        if !(1..=1_000_000).contains(&self.score_chunks) {
+            return param("score_chunks", self.score_chunks.to_string(), "must be in 1..=1000000");
         }
         if self.tournament_size == 0 {
             return param("tournament_size", "0".into(), "must be at least 1");
@@ -205,9 +222,8 @@ impl TreeEvolution {
                 t.lift_constants(&set);
             }
         }
-        improve(&params, &set, objective, population.iter_mut(), &mut rng);
-        let refs: Vec<&Tree> = population.iter().collect();
-        let errors = objective.errors(&set, &refs);
+        let picks = picks(&params, population.len(), &mut rng);
+        let errors = improve_and_score(&params, &set, objective, &mut population, &picks);
         Ok(TreeEvolution {
             params,
             set,
@@ -249,17 +265,11 @@ impl TreeEvolution {
                 }
             }
         }
-        improve(
-            &self.params,
-            &self.set,
-            objective,
-            children.iter_mut().map(|(_, t)| t),
-            &mut self.rng,
-        );
-        let refs: Vec<&Tree> = children.iter().map(|(_, t)| t).collect();
-        let errors = objective.errors(&self.set, &refs);
-        self.evaluations += refs.len() as u64;
-        for ((slot, tree), e) in children.into_iter().zip(errors) {
+        let picks = picks(&self.params, children.len(), &mut self.rng);
+        let (slots, mut trees): (Vec<usize>, Vec<Tree>) = children.into_iter().unzip();
+        let errors = improve_and_score(&self.params, &self.set, objective, &mut trees, &picks);
+        self.evaluations += trees.len() as u64;
+        for ((slot, tree), e) in slots.into_iter().zip(trees).zip(errors) {
             self.population[slot] = tree;
             self.errors[slot] = e;
         }
@@ -284,22 +294,45 @@ impl TreeEvolution {
     }
 }
 
-/// Runs the objective's local search on the members picked with
-/// `params.optimize_probability` (the draws are sequential, one per member, and only when
-/// the probability is positive, so a run without it draws exactly as before).
-fn improve<'t>(
+/// Which of `n` new members go through the objective's local search, drawn with
+/// `params.optimize_probability` (sequentially, one draw per member, and only when the
+/// probability is positive, so a run without it draws exactly as before).
+fn picks(params: &TreeParams, n: usize, rng: &mut Xoshiro256PlusPlus) -> Vec<bool> {
+    let p = params.optimize_probability;
+    if p <= 0.0 {
+        return vec![false; n];
+    }
+    (0..n).map(|_| rng.random_bool(p.min(1.0))).collect()
+}
+
+/// Runs the objective's local search on the picked trees, then scores every tree, in
+/// `params.score_chunks` consecutive chunks processed in parallel; the errors in tree order.
+fn improve_and_score(
     params: &TreeParams,
     set: &PrimitiveSet,
     objective: &dyn TreeObjective,
-    trees: impl Iterator<Item = &'t mut Tree>,
-    rng: &mut Xoshiro256PlusPlus,
-) {
-    let p = params.optimize_probability;
-    if p <= 0.0 {
-        return;
+    trees: &mut [Tree],
+    picks: &[bool],
+) -> Vec<f64> {
+    let run = |trees: &mut [Tree], picks: &[bool]| {
+        let mut picked: Vec<&mut Tree> =
+            trees.iter_mut().zip(picks).filter(|(_, p)| **p).map(|(t, _)| t).collect();
+        if !picked.is_empty() {
+            objective.improve(set, &mut picked);
+        }
+        let refs: Vec<&Tree> = trees.iter().collect();
+        objective.errors(set, &refs)
+    };
+    if params.score_chunks <= 1 || trees.len() < 2 {
+        return run(trees, picks);
     }
-    let mut picked: Vec<&mut Tree> = trees.filter(|_| rng.random_bool(p.min(1.0))).collect();
-    objective.improve(set, &mut picked);
+    let size = trees.len().div_ceil(params.score_chunks);
+    trees
+        .par_chunks_mut(size)
+        .zip(picks.par_chunks(size))
+        .map(|(t, p)| run(t, p))
+        .collect::<Vec<_>>()
+        .concat()
 }
 
 /// A tree-GP run between generations, for checkpoints: the population, its errors (as
@@ -403,5 +436,33 @@ mod state_tests {
         let mut short = b.state();
         short.population.pop();
         assert!(TreeEvolution::from_state(params, set, short).is_err());
+    }
+
+    /// Scoring in parallel chunks gives the very run of one call, on any thread count (the
+    /// errors are per tree; the draws come before the chunks).
+    #[test]
+    fn chunked_scoring_is_the_same_run() {
+        let set = PrimitiveSet::expression(&[Op::Add, Op::Mul], vec!["x".into()], vec![1.0, 2.0]);
+        let xs: Vec<f32> = (0..30).map(|i| i as f32 / 4.0).collect();
+        let ys: Vec<f32> = xs.iter().map(|x| x * x * x + 2.0).collect();
+        let cases = Cases::new(vec![xs], ys).unwrap();
+        let interp = TreeInterpreter::default();
+        let obj = ExprObjective::new(&interp, &cases, FitnessSpec::sae());
+        let run = |chunks: usize, threads: usize| {
+            let params =
+                TreeParams { population: 90, score_chunks: chunks, ..TreeParams::default() };
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let mut e = TreeEvolution::new(params, set.clone(), 7, &obj).unwrap();
+                e.step(&obj);
+                e.step(&obj);
+                e.state()
+            })
+        };
+        let one = run(1, 1);
+        assert_eq!(one, run(4, 2));
+        assert_eq!(one, run(7, 1));
+        let bad = TreeParams { score_chunks: 0, ..TreeParams::default() };
+        assert!(bad.validate(&set).unwrap_err().to_string().contains("score_chunks"));
     }
 }
