@@ -47,6 +47,11 @@ pub const TREE_POPULATION: usize = 1000;
 pub const TREE_TOURNAMENT: usize = 5;
 pub const TREE_MAX_SIZE: usize = 50;
 pub const TREE_MAX_DEPTH: usize = 10;
+/// Chunks a generation's new trees are optimised and scored in, in parallel
+/// ([`TreeParams::score_chunks`]): the evaluator's serial work per call (translation,
+/// de-duplication, loading compiled code) overlaps across threads. A constant, not the
+/// thread count, and the errors are per tree, so results do not depend on either.
+pub const TREE_SCORE_CHUNKS: usize = 4;
 
 /// Which genome a regression run evolves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, Serialize)]
@@ -205,6 +210,9 @@ pub struct TreeRun {
     pub optimize: Option<LmOptions>,
     /// [`RegressOptions::front_tolerance`].
     pub front_tolerance: f64,
+    /// Prune the chosen model within the same bound (`super::prune`; with constant
+    /// optimisation only, which re-fits the pruned trees). On by default.
+    pub prune: bool,
 }
 
 /// The name of a model's output column: `y_out`, with `_` appended until no input has it.
@@ -401,6 +409,7 @@ fn tree_run(
         },
         optimize_probability: 0.0,
         parsimony: 0.0,
+        score_chunks: TREE_SCORE_CHUNKS,
     };
     let iterations = options.optimize_iterations.unwrap_or(OPTIMIZE_ITERATIONS);
     let probability = options.optimize_probability.unwrap_or(OPTIMIZE_PROBABILITY);
@@ -440,5 +449,6 @@ fn tree_run(
         params.optimize_probability = probability;
     }
     params.validate(&primitive_set).map_err(|e| RegressError::input(e.to_string()))?;
-    Ok(TreeRun { primitive_set, params, optimize, front_tolerance })
+    let prune = optimize.is_some();
+    Ok(TreeRun { primitive_set, params, optimize, front_tolerance, prune })
 }
