@@ -132,7 +132,34 @@ fn small_real(text: &str) -> String {
             ("test_repeats", "2"),
         ],
     );
+    let text = if text.contains("straight_candidates") {
+        with(&text, &[("straight_situations", "1"), ("straight_candidates", "4")])
+    } else {
+        text
+    };
     if text.contains("sim_steps") { with(&text, &[("sim_steps", "3000")]) } else { text }
+}
+
+#[test]
+fn aibo_exploration_schedule_and_failure_backups_are_reproducible() {
+    // ε decaying 0.5 -> 0 over the learning steps and failed episodes backed up as
+    // terminal: the same log whatever the thread count and across interrupt + resume, and
+    // a different learning from the constant-ε run.
+    let constant = with(&small_real(AIBO), &[("epsilon", "0.5")]);
+    let schedule = constant.replace("[rl]", "[rl]\nepsilon_end = 0.0\nfail_terminal = true");
+    let s = lifecycle("aibo-schedule", &schedule, "6", &["tables.json"]);
+    assert_eq!(s["situations"], 3);
+    let dir = tmp("aibo-constant");
+    let file = write(&dir, "c.toml", &constant);
+    ok(&run(&file, &dir.join("res"), &[]));
+    assert_ne!(
+        read(&dir.join("res/tables.json")),
+        read(
+            &Path::new(env!("CARGO_TARGET_TMPDIR"))
+                .join("khepera/aibo-schedule/straight/tables.json")
+        ),
+        "the schedule changes the learning"
+    );
 }
 
 #[test]
@@ -176,4 +203,20 @@ fn real_experiments_malformed_files() {
     malformed("aibo-bad2", &small_real(AIBO), "move_forward", "[\"fly\"]", "nodes.move_forward[0]");
     malformed("hoap-bad", &small_real(HOAP), "methods", "[\"rlrl\"]", "run.methods[0]");
     malformed("hoap-bad2", &small_real(HOAP), "hold_keep_turn", "2.0", "robot.body.hold_keep_turn");
+    let nowhere = "{ box_classes = [\"nowhere\"], goal_classes = [\"near center\"] }";
+    malformed("hoap-bad3", &small_real(HOAP), "success", nowhere, "robot.success.box_classes[0]");
+    malformed(
+        "hoap-bad4",
+        &small_real(HOAP),
+        "straight_situations",
+        "5",
+        "situations.straight_situations",
+    );
+    malformed(
+        "aibo-bad3",
+        &small_real(AIBO),
+        "epsilon",
+        "0.1\nepsilon_end = 2.0",
+        "rl.epsilon_end",
+    );
 }

@@ -6,7 +6,8 @@
 //! * [`QTable`]: states × actions of values;
 //! * [`QLearner`]: the tables, α, γ, λ, the eligibility traces, the update;
 //! * [`epsilon_greedy`]: the exploration policy (greedy ties go to the lowest action, so a
-//!   biased initial value picks the preferred action).
+//!   biased initial value picks the preferred action);
+//! * [`linear_epsilon`]: its schedule, ε decaying linearly over the learning steps.
 //!
 //! Nothing here draws random numbers except [`epsilon_greedy`], from the stream it is given.
 
@@ -161,6 +162,17 @@ pub fn epsilon_greedy(
     }
 }
 
+/// ε after `done` of `steps` learning steps, decaying linearly from `start` to `end` (and
+/// `end` from then on): exploring much while the tables know little, little once they have
+/// been learnt, so that the last episodes are spent on the policy the greedy tests will run.
+/// A pure function of the step count, hence of the seed, whatever the thread count.
+pub fn linear_epsilon(start: f64, end: f64, done: usize, steps: usize) -> f64 {
+    if steps == 0 || done >= steps {
+        return end;
+    }
+    start + (end - start) * (done as f64 / steps as f64)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -226,6 +238,17 @@ mod tests {
         one.update(p(0), 0.0, Some((0, 1)));
         one.update(p(1), 1.0, None);
         assert_eq!((one.q(p(0)), one.q(p(1))), (0.0, 0.5), "one-step: no trace");
+    }
+
+    #[test]
+    fn linear_epsilon_decays_from_start_to_end() {
+        assert_eq!(linear_epsilon(0.3, 0.0, 0, 4000), 0.3);
+        assert!((linear_epsilon(0.3, 0.0, 1000, 4000) - 0.225).abs() < 1e-12);
+        assert_eq!(linear_epsilon(0.3, 0.0, 4000, 4000), 0.0);
+        assert_eq!(linear_epsilon(0.3, 0.05, 9000, 4000), 0.05, "the end value afterwards");
+        assert_eq!(linear_epsilon(0.1, 0.1, 123, 4000), 0.1, "constant when start = end");
+        let v: Vec<f64> = (0..=40).map(|k| linear_epsilon(0.2, 0.0, k * 100, 4000)).collect();
+        assert!(v.windows(2).all(|w| w[1] < w[0]), "strictly decreasing: {v:?}");
     }
 
     #[test]

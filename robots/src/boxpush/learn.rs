@@ -98,7 +98,10 @@ struct RealWorld<'a, 'b> {
     robot: RealRobot,
     rng: &'a mut Xoshiro256PlusPlus,
     learner: &'a mut QLearner,
-    learn: bool,
+    /// `Some(ε)`: learning, exploring with ε; `None`: a greedy test.
+    learn: Option<f64>,
+    /// `[robot.success]` flags per box class and goal class (`None`: the box overlaps the goal).
+    success: Option<&'a (Vec<bool>, Vec<bool>)>,
     pending: Option<(Pair, usize)>,
     ep: Episode,
     dq: &'a mut [u64; DQ_BINS],
@@ -107,6 +110,21 @@ struct RealWorld<'a, 'b> {
 
 fn is_lost(s: Seen) -> bool {
     matches!(s, Seen::Lost { .. })
+}
+
+impl RealWorld<'_, '_> {
+    /// The task is done: by `[robot.success]`'s camera classes if given, else the box
+    /// overlaps the goal.
+    fn reached(&self) -> bool {
+        match self.success {
+            Some((boxes, goals)) => {
+                let p = &self.cfg.robot.params;
+                boxes[p.box_view.index(self.robot.box_seen())]
+                    && goals[p.goal_view.index(self.robot.goal_seen())]
+            }
+            None => self.robot.reached(),
+        }
+    }
 }
 
 impl World for RealWorld<'_, '_> {
@@ -125,14 +143,13 @@ impl World for RealWorld<'_, '_> {
             Some((p, n)) if n == node && p.state == s => p.action,
             prev => {
                 if let Some((p, _)) = prev
-                    && self.learn
+                    && self.learn.is_some()
                 {
                     self.dq[dq_bin(self.learner.update(p, 0.0, Some((t, s))))] += 1;
                 }
-                let col = if self.learn {
-                    epsilon_greedy(self.learner, t, s, self.cfg.rl.epsilon, self.rng)
-                } else {
-                    self.learner.best(t, s).0
+                let col = match self.learn {
+                    Some(eps) => epsilon_greedy(self.learner, t, s, eps, self.rng),
+                    None => self.learner.best(t, s).0,
                 };
                 self.ep.transitions += 1;
                 self.pending = Some((Pair { table: t, state: s, action: col }, node));
@@ -146,10 +163,10 @@ impl World for RealWorld<'_, '_> {
         self.track.push(self.robot.scene);
         self.ep.lost_box += usize::from(!box_lost && is_lost(self.robot.box_seen()));
         self.ep.lost_goal += usize::from(!goal_lost && is_lost(self.robot.goal_seen()));
-        if self.robot.reached() {
+        if self.reached() {
             self.ep.reached = true;
             if let Some((p, _)) = self.pending.take()
-                && self.learn
+                && self.learn.is_some()
             {
                 self.dq[dq_bin(self.learner.update(p, 1.0, None))] += 1;
             }
@@ -159,14 +176,14 @@ impl World for RealWorld<'_, '_> {
     fn done(&self) -> bool {
         let r2 = self.cfg.robot.field_radius * self.cfg.robot.field_radius;
         let sc = &self.robot.scene;
-        self.robot.reached()
+        self.ep.reached
             || sc.robot.minus(sc.goal).norm2() > r2
             || sc.box_at.minus(sc.goal).norm2() > r2
     }
 }
 
-/// One real episode from `scene`; learns if `learn`. Returns what it did and the scene
-/// after every step (the start first).
+/// One real episode from `scene`; learns with exploration ε if `learn` is `Some(ε)`, else
+/// runs greedily. Returns what it did and the scene after every step (the start first).
 #[allow(clippy::too_many_arguments)]
 pub fn episode(
     cfg: &RealConfig,
@@ -174,10 +191,11 @@ pub fn episode(
     learner: &mut QLearner,
     scene: Scene,
     rng: &mut Xoshiro256PlusPlus,
-    learn: bool,
+    learn: Option<f64>,
     dq: &mut [u64; DQ_BINS],
 ) -> (Episode, Vec<Scene>) {
     let max = cfg.robot.max_steps;
+    let success = cfg.success_classes();
     let mut w = RealWorld {
         cfg,
         driver,
@@ -185,6 +203,7 @@ pub fn episode(
         rng,
         learner,
         learn,
+        success: success.as_ref(),
         pending: None,
         ep: Episode::default(),
         dq,
@@ -199,6 +218,13 @@ pub fn episode(
                 w.act(0, 0);
             }
         }
+    }
+    if !w.ep.reached
+        && w.learn.is_some()
+        && cfg.rl.fail_terminal
+        && let Some((p, _)) = w.pending.take()
+    {
+        w.dq[dq_bin(w.learner.update(p, 0.0, None))] += 1;
     }
     w.learner.end_episode();
     (w.ep, w.track)
@@ -342,5 +368,104 @@ pub fn learning_start(
         situations[rng.random_range(0..situations.len())]
     } else {
         draw_start(cfg, rng)
+    }
+}
+
+/// A start whose box is in one of the straight classes ("in front of a leg", seed 004
+/// §5.1), both objects in view: a random start with the robot moved to a random spot
+/// behind the box, at most band 0's distance and the straight lateral offset from it.
+pub fn draw_straight_start(cfg: &RealConfig, rng: &mut Xoshiro256PlusPlus) -> Option<Scene> {
+    let p = &cfg.robot.params;
+    let st = p.box_view.straight.as_ref()?;
+    let reach = p.box_view.bands.get(st.band).copied().unwrap_or(1.0);
+    let touch = p.body.robot_radius + p.body.box_radius;
+    for _ in 0..10_000 {
+        let mut s = cfg.robot.start.draw(rng);
+        let ahead = rng.random_range(touch..reach.max(touch + 1e-3));
+        let left = rng.random_range(-st.lateral..st.lateral);
+        s.robot = s.box_at.minus(s.heading.scale(ahead)).minus(s.heading.left().scale(left));
+        let r = RealRobot::new(p, s);
+        if matches!(r.box_seen(), Seen::Straight { .. }) && !is_lost(r.goal_seen()) {
+            return Some(s);
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use evojit_sim::boxpush::V2;
+    use rand::SeedableRng;
+
+    use super::super::real_config::SuccessSection;
+    use super::*;
+
+    fn hoap() -> RealConfig {
+        toml::from_str(include_str!("../../experiments/hoap-gprl.toml")).unwrap()
+    }
+
+    #[test]
+    fn straight_starts_put_the_box_in_front_of_a_leg() {
+        let c = hoap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        for _ in 0..50 {
+            let s = draw_straight_start(&c, &mut rng).expect("a straight start");
+            let r = RealRobot::new(&c.robot.params, s);
+            assert!(matches!(r.box_seen(), Seen::Straight { .. }), "{s:?}");
+            assert!(!is_lost(r.goal_seen()), "goal in view: {s:?}");
+        }
+    }
+
+    #[test]
+    fn success_by_camera_classes_ends_an_episode_where_the_robot_recognises_it() {
+        let mut c = hoap();
+        c.robot.success = Some(SuccessSection {
+            box_classes: vec!["proximate center".into()],
+            goal_classes: vec!["near center".into()],
+        });
+        c.validate().unwrap();
+        let (boxes, goals) = c.success_classes().unwrap();
+        assert_eq!((boxes.iter().filter(|&&b| b).count(), boxes.len()), (1, 17));
+        assert_eq!((goals.iter().filter(|&&g| g).count(), goals.len()), (1, 14));
+        // The box between the knees, the goal 1.58 m ahead, "near" below 0.6 m: pushed
+        // forward until the goal marker is near (0.53 m), the box then short of the area.
+        c.robot.params.goal_view.bands = vec![0.6, 1.2];
+        let d = Driver::table(c.robot.params.actions.len());
+        let mut l = QLearner::new(c.rl.params, initial_tables(&c, &d));
+        let scene = Scene::along_x(V2::new(0.22, 0.0), 1.58);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        for p in &mut c.robot.params.actions {
+            (p.forward_sd, p.lateral_sd, p.turn_sd_deg) = (0.0, 0.0, 0.0);
+        }
+        c.robot.params.body.slide_sd = 0.0;
+        let (e, track) = episode(&c, &d, &mut l, scene, &mut rng, None, &mut [0; DQ_BINS]);
+        assert!(e.reached, "{e:?}");
+        let end = RealRobot::new(&c.robot.params, *track.last().unwrap());
+        assert_eq!(c.robot.params.goal_view.index(end.goal_seen()), 1, "near center");
+        assert!(!end.reached(), "recognised before the box overlaps the goal area");
+        c.robot.success.as_mut().unwrap().goal_classes = vec!["near middle".into()];
+        let err = c.validate().unwrap_err();
+        assert!(err.contains("robot.success.goal_classes[0]") && err.contains("near center"));
+    }
+
+    #[test]
+    fn a_failed_learning_episode_backs_its_last_pair_up_to_zero_only_if_asked() {
+        let mut c = hoap();
+        c.robot.max_steps = 3;
+        let d = Driver::table(c.robot.params.actions.len());
+        let scene = Scene::along_x(V2::new(0.22, 0.0), 2.5);
+        let run = |fail_terminal| {
+            let mut c = c.clone();
+            c.rl.fail_terminal = fail_terminal;
+            let mut l = QLearner::new(c.rl.params, initial_tables(&c, &d));
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+            let mut dq = [0; DQ_BINS];
+            let (e, _) = episode(&c, &d, &mut l, scene, &mut rng, Some(0.0), &mut dq);
+            assert!(!e.reached);
+            (dq.iter().sum::<u64>(), l.tables[0].q.iter().sum::<f64>())
+        };
+        let ((n0, sum0), (n1, sum1)) = (run(false), run(true));
+        assert_eq!(n1, n0 + 1, "one more backup: the last pair, as terminal");
+        assert!(sum1 < sum0, "the terminal backup lowers the preferred value: {sum1} {sum0}");
     }
 }

@@ -39,6 +39,20 @@ pub struct RobotSection {
     /// Names of the box bands, for tables (e.g. `["near", "middle", "far"]`).
     pub box_bands: Vec<String>,
     pub goal_bands: Vec<String>,
+    /// When the task counts as done: absent, the box overlaps the goal area (seed 001); set,
+    /// the robot's own recognition by its camera classes (seed 004 §3.1.2: goal marker "near
+    /// center" and the box in one of the classes in front of the robot).
+    #[serde(default)]
+    pub success: Option<SuccessSection>,
+}
+
+/// `[robot.success]`: the camera classes (by name, e.g. `"proximate center"`) in which the
+/// robot recognises that the task is complete; both must hold.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuccessSection {
+    pub box_classes: Vec<String>,
+    pub goal_classes: Vec<String>,
 }
 
 /// `[nodes]`: the real actions each action node's Q-table selects from, the preferred one
@@ -63,8 +77,16 @@ pub struct NodesSection {
 pub struct RlSection {
     #[serde(flatten)]
     pub params: RlParams,
-    /// Exploration: ε-greedy with this ε while learning (tests are greedy).
+    /// Exploration: ε-greedy with this ε while learning (tests are greedy) ...
     pub epsilon: f64,
+    /// ... decaying linearly to this value over `learn_steps` (absent: constant `epsilon`).
+    #[serde(default)]
+    pub epsilon_end: Option<f64>,
+    /// A failed episode (the step limit, or robot or box out of the field) backs its last
+    /// pair up to 0 as a terminal state: without it, an action that keeps the state unchanged
+    /// until the limit (the deviation rule repeats it) is never updated, so never unlearnt.
+    #[serde(default)]
+    pub fail_terminal: bool,
     /// Real learning steps (seed 001: ~4000 in ten hours; seed 004: ~1800 in six).
     pub learn_steps: usize,
 }
@@ -92,6 +114,13 @@ pub struct SituationsSection {
     /// Only starts where both box and goal are in view (seed 004 §4).
     #[serde(default)]
     pub both_visible: bool,
+    /// The first this many situations start with the box in one of the straight classes
+    /// (seed 004 §5.1: four of the six situations in the states added for the real robot);
+    /// `straight_candidates` such starts are screened like the others.
+    #[serde(default)]
+    pub straight_situations: usize,
+    #[serde(default)]
+    pub straight_candidates: usize,
 }
 
 /// `[rlrl]`: Q-learning in the ideal simulator with distance bands (144 states), then on the
@@ -121,7 +150,26 @@ pub struct RealConfig {
     pub rlrl: Option<RlRlSection>,
 }
 
+/// The names of a camera's classes, in class order.
+fn class_names(view: &ViewSpec, bands: &[String]) -> Vec<String> {
+    let bands: Vec<&str> = bands.iter().map(String::as_str).collect();
+    (0..view.classes()).map(|k| view.name(k, &bands)).collect()
+}
+
 impl RealConfig {
+    /// `[robot.success]` as flags per box class and per goal class (validated names).
+    pub fn success_classes(&self) -> Option<(Vec<bool>, Vec<bool>)> {
+        let r = &self.robot;
+        let sc = r.success.as_ref()?;
+        let flags = |view: &ViewSpec, bands: &[String], names: &[String]| {
+            class_names(view, bands).iter().map(|n| names.contains(n)).collect()
+        };
+        Some((
+            flags(&r.params.box_view, &r.box_bands, &sc.box_classes),
+            flags(&r.params.goal_view, &r.goal_bands, &sc.goal_classes),
+        ))
+    }
+
     pub fn validate(&self) -> Result<(), String> {
         self.gp.validate()?;
         let r = &self.robot;
@@ -169,6 +217,31 @@ impl RealConfig {
         if !(0.0..=1.0).contains(&self.rl.epsilon) {
             return Err(format!("rl.epsilon = {}: must be in 0..=1", self.rl.epsilon));
         }
+        if let Some(e) = self.rl.epsilon_end
+            && !(0.0..=1.0).contains(&e)
+        {
+            return Err(format!("rl.epsilon_end = {e}: must be in 0..=1"));
+        }
+        if let Some(sc) = &r.success {
+            let p = &r.params;
+            for (field, view, bands, names) in [
+                ("box_classes", &p.box_view, &r.box_bands, &sc.box_classes),
+                ("goal_classes", &p.goal_view, &r.goal_bands, &sc.goal_classes),
+            ] {
+                let all = class_names(view, bands);
+                if names.is_empty() {
+                    return Err(format!("robot.success.{field}: at least one class"));
+                }
+                for (k, n) in names.iter().enumerate() {
+                    if !all.contains(n) {
+                        return Err(format!(
+                            "robot.success.{field}[{k}] = \"{n}\": not a class (allowed: {})",
+                            all.join(", ")
+                        ));
+                    }
+                }
+            }
+        }
         if !(1..=10_000_000).contains(&self.rl.learn_steps) {
             return Err(format!(
                 "rl.learn_steps = {}: must be in 1..=10000000",
@@ -187,6 +260,26 @@ impl RealConfig {
         ] {
             if !(1..=100_000).contains(&v) {
                 return Err(format!("situations.{name} = {v}: must be in 1..=100000"));
+            }
+        }
+        if s.straight_situations > s.count {
+            return Err(format!(
+                "situations.straight_situations = {}: more than situations.count = {}",
+                s.straight_situations, s.count
+            ));
+        }
+        if s.straight_situations > 0 {
+            if s.straight_candidates < s.straight_situations {
+                return Err(format!(
+                    "situations.straight_candidates = {}: must be at least situations.straight_situations = {}",
+                    s.straight_candidates, s.straight_situations
+                ));
+            }
+            if r.params.box_view.straight.is_none() {
+                return Err(format!(
+                    "situations.straight_situations = {}: robot.box_view has no straight classes",
+                    s.straight_situations
+                ));
             }
         }
         if s.count > s.candidates {

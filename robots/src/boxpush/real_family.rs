@@ -6,7 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
-use evojit_engine::rl::QLearner;
+use evojit_engine::rl::{QLearner, linear_epsilon};
 use evojit_engine::tree::{Node, PrimitiveSet, Tree, TreeModel};
 use evojit_sim::boxpush::Scene;
 use plotters::style::RGBColor;
@@ -28,6 +28,7 @@ const TAG_SITUATIONS: u64 = 1 << 40;
 const TAG_SCREEN: u64 = 2 << 40;
 const TAG_TEST: u64 = 3 << 40;
 const TAG_LEARN: u64 = 4 << 40;
+const TAG_STRAIGHT: u64 = 5 << 40;
 
 /// Greedy test results of one situation (means over the test runs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -110,7 +111,7 @@ fn test(c: &RealConfig, d: &Driver, learner: &QLearner, situations: &[Scene]) ->
                 let mut rng = stream(c.run.seed, TAG_TEST + (i * 100_000 + rep) as u64);
                 let mut l = learner.clone();
                 let mut dq = [0; DQ_BINS];
-                let (e, _) = learn::episode(c, d, &mut l, *scene, &mut rng, false, &mut dq);
+                let (e, _) = learn::episode(c, d, &mut l, *scene, &mut rng, None, &mut dq);
                 add(&mut sum, &e, c.robot.max_steps);
             }
             scale(sum, n)
@@ -163,8 +164,16 @@ impl RealExperiment {
         let d = driver(c, "gprl", tree, &set);
         let init = QLearner::new(c.rl.params, learn::initial_tables(c, &d));
         let mut rng = stream(c.run.seed, TAG_SITUATIONS);
-        let candidates: Vec<Scene> =
+        let mut candidates: Vec<Scene> =
             (0..c.situations.candidates).map(|_| learn::draw_start(c, &mut rng)).collect();
+        let regular = candidates.len();
+        if c.situations.straight_situations > 0 {
+            let mut rng = stream(c.run.seed, TAG_STRAIGHT);
+            candidates.extend(
+                (0..c.situations.straight_candidates)
+                    .filter_map(|_| learn::draw_straight_start(c, &mut rng)),
+            );
+        }
         let screened: Vec<(f64, f64)> = candidates
             .par_iter()
             .enumerate()
@@ -174,7 +183,7 @@ impl RealExperiment {
                     let mut rng = stream(c.run.seed, TAG_SCREEN + (i * 1000 + rep) as u64);
                     let mut l = init.clone();
                     let mut dq = [0; DQ_BINS];
-                    let (e, _) = learn::episode(c, &d, &mut l, *scene, &mut rng, false, &mut dq);
+                    let (e, _) = learn::episode(c, &d, &mut l, *scene, &mut rng, None, &mut dq);
                     total += if e.reached { e.steps } else { c.robot.max_steps } as f64;
                     ok += f64::from(u8::from(e.reached));
                 }
@@ -186,21 +195,30 @@ impl RealExperiment {
         let is_hard = |i: usize| {
             means[i] > c.situations.hard_steps && screened[i].1 >= c.situations.min_success
         };
-        let mut hard: Vec<usize> = (0..candidates.len()).filter(|&i| is_hard(i)).collect();
-        if hard.len() < c.situations.count {
-            // Too few: the hardest of those that are not hopeless, then of the rest.
-            let mut rest: Vec<usize> =
-                (0..candidates.len()).filter(|i| !hard.contains(i)).collect();
-            let solvable = |i: usize| screened[i].1 >= c.situations.min_success;
-            rest.sort_by(|a, b| {
-                solvable(*b).cmp(&solvable(*a)).then(means[*b].total_cmp(&means[*a])).then(a.cmp(b))
-            });
-            hard.extend(rest);
-        }
-        hard.truncate(c.situations.count);
-        hard.sort_unstable();
-        self.s.situations = hard.iter().map(|&i| candidates[i]).collect();
-        self.s.screen = hard.iter().map(|&i| means[i]).collect();
+        // The first `count` hard candidates of a pool; too few: the hardest of those that
+        // are not hopeless, then of the rest.
+        let pick = |pool: std::ops::Range<usize>, count: usize| {
+            let mut hard: Vec<usize> = pool.clone().filter(|&i| is_hard(i)).collect();
+            if hard.len() < count {
+                let mut rest: Vec<usize> = pool.filter(|i| !hard.contains(i)).collect();
+                let solvable = |i: usize| screened[i].1 >= c.situations.min_success;
+                rest.sort_by(|a, b| {
+                    solvable(*b)
+                        .cmp(&solvable(*a))
+                        .then(means[*b].total_cmp(&means[*a]))
+                        .then(a.cmp(b))
+                });
+                hard.extend(rest);
+            }
+            hard.truncate(count);
+            hard.sort_unstable();
+            hard
+        };
+        let straight = c.situations.straight_situations.min(candidates.len() - regular);
+        let mut chosen = pick(regular..candidates.len(), straight);
+        chosen.extend(pick(0..regular, c.situations.count - straight));
+        self.s.situations = chosen.iter().map(|&i| candidates[i]).collect();
+        self.s.screen = chosen.iter().map(|&i| means[i]).collect();
         let qualified = (0..candidates.len()).filter(|&i| is_hard(i)).count();
         for (k, m) in c.run.methods.iter().enumerate() {
             let d = driver(c, m, tree, &set);
@@ -242,7 +260,11 @@ impl RealExperiment {
         let (mut eps, mut ok) = (0, 0);
         while m.steps < target {
             let scene = learn::learning_start(c, &self.s.situations, &mut m.rng);
-            let (e, _) = learn::episode(c, &d, &mut m.learner, scene, &mut m.rng, true, &mut m.dq);
+            let epsilon = c.rl.epsilon_end.map_or(c.rl.epsilon, |end| {
+                linear_epsilon(c.rl.epsilon, end, m.steps, c.rl.learn_steps)
+            });
+            let learn = Some(epsilon);
+            let (e, _) = learn::episode(c, &d, &mut m.learner, scene, &mut m.rng, learn, &mut m.dq);
             m.steps += e.steps;
             eps += 1;
             ok += usize::from(e.reached);
@@ -429,7 +451,7 @@ fn view(config: &RealConfig, dir: &Path, at: Option<f64>) -> error::Result<Repor
         let mut rng = stream(config.run.seed, TAG_TEST + (k * 100_000) as u64);
         let mut l = learner.clone();
         let (e, track) =
-            learn::episode(config, &d, &mut l, scene, &mut rng, false, &mut [0; DQ_BINS]);
+            learn::episode(config, &d, &mut l, scene, &mut rng, None, &mut [0; DQ_BINS]);
         let pic = dir.join(format!("view-{name}-situation-{k}.svg"));
         let title = format!("{name}, situation {k}: {} steps, reached {}", e.steps, e.reached);
         render::trial_svg(&pic, &title, &track, (b.robot_radius, b.box_radius, b.goal_radius))?;

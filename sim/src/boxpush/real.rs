@@ -55,6 +55,12 @@ pub struct RealBody {
     pub slide_sd: f64,
     /// σ of the tangential slide of a box pushed by the body (m).
     pub push_noise_sd: f64,
+    /// The legs confine a held box: its sideways slide while carried stops at the edge of
+    /// the hold zone (`hold_half_width`) instead of carrying it out (seed 001 §2.2.1: the
+    /// box "fits into the two front legs"; §2.3: a box near the centre always reached the
+    /// goal). Off (the default) the slide is a free random walk.
+    #[serde(default)]
+    pub legs_confine: bool,
 }
 
 /// A real robot: body, actions, cameras.
@@ -196,7 +202,10 @@ impl RealRobot {
         self.scene.heading = mid.rotate(c, s);
         if held && fwd >= 0.0 && !drop {
             let h = self.scene.heading;
-            let left = box_left + if fwd > 0.0 { slide } else { 0.0 };
+            let mut left = box_left + if fwd > 0.0 { slide } else { 0.0 };
+            if body.legs_confine {
+                left = left.clamp(-body.hold_half_width, body.hold_half_width);
+            }
             self.scene.box_at =
                 self.scene.robot.plus(h.scale(box_ahead)).plus(h.left().scale(left));
         }
@@ -263,6 +272,7 @@ mod tests {
                 hold_keep_turn: 1.0,
                 slide_sd: 0.0,
                 push_noise_sd: 0.0,
+                legs_confine: false,
             },
             actions: vec![act("forward", 0.1, 0.0), act("turn_left", 0.05, 30.0)],
             box_view: view(Some(super::super::view::Straight { band: 0, lateral: 0.15 })),
@@ -308,5 +318,25 @@ mod tests {
         };
         assert_eq!(run(3), run(3));
         assert_ne!(run(3), run(4));
+    }
+
+    #[test]
+    fn confining_legs_keep_a_carried_box_between_them() {
+        let mut p = params();
+        p.body.slide_sd = 0.05;
+        let carry = |confine| {
+            let mut p = p.clone();
+            p.body.legs_confine = confine;
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+            let mut r = RealRobot::new(&p, scene(V2::new(0.25, 0.0)));
+            let mut held = 0;
+            for _ in 0..20 {
+                held += usize::from(r.held());
+                r.act(0, &mut rng);
+            }
+            held
+        };
+        assert_eq!(carry(true), 20, "confined: held every step");
+        assert!(carry(false) < 20, "free: a 5 cm slide per step carries it out");
     }
 }
