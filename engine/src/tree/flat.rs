@@ -18,7 +18,8 @@ enum Op {
     Act(u32),
     /// Sensor, arity, offset of the children in `children`.
     Branch(u32, u32, u32),
-    /// A sequence: its first child is the next node.
+    /// A sequence: never visited by a step (every pointer into the table skips sequences
+    /// to the first node they run), kept so that node `i` of the tree is entry `i`.
     Seq,
 }
 
@@ -26,10 +27,12 @@ enum Op {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct FlatControl {
     ops: Vec<Op>,
+    /// The children of every function node, in argument order, each already past the
+    /// sequences it starts with.
     children: Vec<u32>,
     /// `(action, node)` of action number `k + 1`.
     actions: Vec<(usize, usize)>,
-    /// The node that runs after action number `k + 1` (0: the head again).
+    /// The first node to run after action number `k` (`k = 0`: the start), past sequences.
     succ: Vec<u32>,
 }
 
@@ -37,60 +40,71 @@ impl FlatControl {
     pub fn new(tree: &Tree, set: &PrimitiveSet) -> Result<FlatControl, ControlError> {
         control::check(tree, set)?;
         let n = tree.len();
-        let mut f = FlatControl {
-            ops: vec![Op::Seq; n],
-            children: Vec::new(),
-            actions: Vec::new(),
-            succ: Vec::new(),
-        };
-        // (node, continuation) pairs still to lay out; the continuation of the head is the
-        // head.
-        let mut todo = vec![(0usize, 0u32)];
-        let mut action_of = vec![0u32; n];
-        let mut succ_of = vec![0u32; n];
-        while let Some((i, cont)) = todo.pop() {
+        let arity = |i: usize| tree.nodes[i].arity(set);
+        // Backwards over the prefix order, a stack of the subtrees seen so far gives every
+        // node its children (the first child is on top) in one linear pass, and `first[i]`,
+        // the first non-sequence node that running the subtree at `i` reaches (a sequence
+        // runs its first child, the next node, first).
+        let mut children = vec![0u32; n - 1];
+        let mut offset = vec![0u32; n];
+        let mut first = vec![0u32; n];
+        let mut open: Vec<u32> = Vec::new();
+        let mut free = n - 1;
+        for i in (0..n).rev() {
+            let a = arity(i);
+            free -= a;
+            offset[i] = free as u32;
+            for slot in &mut children[free..free + a] {
+                *slot = open.pop().expect("checked tree");
+            }
+            open.push(i as u32);
+            let is_seq = matches!(tree.nodes[i], Node::Func(g)
+                if set.functions[g as usize].kind != FunctionKind::Branch);
+            first[i] = if is_seq { first[i + 1] } else { i as u32 };
+        }
+        // Forwards (parents before children), every node's continuation: what runs after
+        // its subtree (the head again after the head's).
+        let mut cont = vec![0u32; n];
+        let mut ops = vec![Op::Seq; n];
+        let mut actions = Vec::new();
+        let mut succ = vec![first[0]];
+        for i in 0..n {
+            let kids = offset[i] as usize..offset[i] as usize + arity(i);
             match tree.nodes[i] {
-                Node::Term(_) => succ_of[i] = cont,
+                Node::Term(a) => {
+                    actions.push((a as usize, i));
+                    succ.push(first[cont[i] as usize]);
+                    ops[i] = Op::Act(actions.len() as u32);
+                }
                 Node::Const(_) | Node::Coef(_) => unreachable!("checked control tree"),
-                Node::Func(g) => {
-                    let kids = tree.children(i, set);
-                    match set.functions[g as usize].kind {
-                        FunctionKind::Branch => {
-                            let sensor = set.sensor_of(g as usize).expect("branch has a sensor");
-                            f.ops[i] = Op::Branch(
-                                sensor as u32,
-                                kids.len() as u32,
-                                f.children.len() as u32,
-                            );
-                            f.children.extend(kids.iter().map(|&c| c as u32));
-                            todo.extend(kids.iter().map(|&c| (c, cont)));
-                        }
-                        _ => {
-                            for (k, &c) in kids.iter().enumerate() {
-                                let next = kids.get(k + 1).map_or(cont, |&s| s as u32);
-                                todo.push((c, next));
-                            }
+                Node::Func(g) => match set.functions[g as usize].kind {
+                    FunctionKind::Branch => {
+                        let sensor = set.sensor_of(g as usize).expect("branch has a sensor");
+                        ops[i] = Op::Branch(sensor as u32, kids.len() as u32, kids.start as u32);
+                        for &c in &children[kids] {
+                            cont[c as usize] = cont[i];
                         }
                     }
-                }
+                    _ => {
+                        for k in kids.clone() {
+                            let next = if k + 1 < kids.end { children[k + 1] } else { cont[i] };
+                            cont[children[k] as usize] = next;
+                        }
+                    }
+                },
             }
         }
-        for (i, node) in tree.nodes.iter().enumerate() {
-            if let Node::Term(a) = *node {
-                f.actions.push((a as usize, i));
-                f.succ.push(succ_of[i]);
-                action_of[i] = f.actions.len() as u32;
-                f.ops[i] = Op::Act(action_of[i]);
-            }
+        for c in &mut children {
+            *c = first[*c as usize];
         }
-        Ok(f)
+        Ok(FlatControl { ops, children, actions, succ })
     }
 
     /// Runs from `state` (`0`: the start, else the number of the last action) to the next
     /// action and returns its number; `sense(s)` is sensor `s`'s outcome now.
     #[inline]
     pub fn step(&self, state: u32, mut sense: impl FnMut(usize) -> usize) -> u32 {
-        let mut n = if state == 0 { 0 } else { self.succ[state as usize - 1] as usize };
+        let mut n = self.succ[state as usize] as usize;
         loop {
             match self.ops[n] {
                 Op::Act(k) => return k,
@@ -98,9 +112,78 @@ impl FlatControl {
                     let o = sense(sensor as usize).min(arity as usize - 1);
                     n = self.children[off as usize + o] as usize;
                 }
-                Op::Seq => n += 1,
+                Op::Seq => unreachable!("pointers skip sequences"),
             }
         }
+    }
+
+    /// The node a step from `state` starts at (`0`: the start, else the number of the last
+    /// action); a row of [`FlatControl::fill_table`].
+    #[inline]
+    pub fn entry(&self, state: u32) -> u32 {
+        self.succ[state as usize]
+    }
+
+    /// Every step of the program at once, for a world of `m` joint sensor situations in
+    /// which sensor `s` shows `outcomes[s][j]` in situation `j`: entry `node * m + j` of
+    /// `table` (grown as needed) becomes `pack(k)`, `k` the number of the action that a
+    /// step starting at `node` takes in situation `j`, for every branch node (the rows of
+    /// other nodes are left as they were but for their first entry: a step that starts at
+    /// an action node, [`FlatControl::entry`], takes that action in every situation).
+    /// Linear in the tree times `m`: children before parents, so a branch's row takes,
+    /// situation by situation, the row of the child its outcome runs. A caller that steps a
+    /// program many times in few situations trades the walks' unpredictable jumps for one
+    /// load.
+    pub fn fill_table(
+        &self,
+        m: usize,
+        outcomes: &[&[u8]],
+        pack: impl Fn(u32) -> u32,
+        table: &mut Vec<u32>,
+    ) {
+        let n = self.ops.len();
+        if table.len() < n * m {
+            table.resize(n * m, 0);
+        }
+        for i in (0..n).rev() {
+            let (head, tail) = table.split_at_mut((i + 1) * m);
+            let row = &mut head[i * m..];
+            match self.ops[i] {
+                Op::Act(k) => row[0] = pack(k),
+                Op::Branch(sensor, arity, off) => {
+                    // Where each outcome's child row starts in `tail`, and a mask that keeps
+                    // the situation for a branch child and drops it for an action child
+                    // (whose one entry holds for every situation).
+                    let kids = &self.children[off as usize..(off + arity) as usize];
+                    let (mut small, mut large) = ([(0, 0); 8], Vec::new());
+                    let from: &mut [(usize, usize)] = if kids.len() <= small.len() {
+                        &mut small[..kids.len()]
+                    } else {
+                        large.resize(kids.len(), (0, 0));
+                        &mut large
+                    };
+                    for (f, &c) in from.iter_mut().zip(kids) {
+                        let keep = matches!(self.ops[c as usize], Op::Branch(..));
+                        *f = ((c as usize - i - 1) * m, if keep { usize::MAX } else { 0 });
+                    }
+                    let last = from.len() - 1;
+                    for (j, (r, &o)) in
+                        row.iter_mut().zip(&outcomes[sensor as usize][..m]).enumerate()
+                    {
+                        let (base, mask) = from[usize::from(o).min(last)];
+                        *r = tail[base + (j & mask)];
+                    }
+                }
+                Op::Seq => {}
+            }
+        }
+    }
+
+    /// Whether `node` is a branch (its row of [`FlatControl::fill_table`] depends on the
+    /// situation; an action node's is its first entry).
+    #[inline]
+    pub fn is_branch(&self, node: u32) -> bool {
+        matches!(self.ops[node as usize], Op::Branch(..))
     }
 
     /// Number of action leaves: the action numbers are `1..=actions()`.
@@ -178,5 +261,32 @@ mod tests {
             sizes += t.len();
         }
         assert!(sizes > 300 * 5, "the trees are not trivial");
+    }
+
+    #[test]
+    fn filled_table_is_every_step() {
+        // Two sensors of 3 and 4 outcomes (beyond every arity: the last argument runs).
+        let set = PrimitiveSet::box_pushing();
+        let m = 12;
+        let outcomes: [Vec<u8>; 3] = [
+            (0..m).map(|j| (j / 6) as u8).collect(),
+            (0..m).map(|j| (j % 6 + 1) as u8).collect(),
+            (0..m).map(|j| (j * 7 % 9) as u8).collect(),
+        ];
+        let views: Vec<&[u8]> = outcomes.iter().map(|o| o.as_slice()).collect();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
+        let mut table = Vec::new();
+        for t in ramped_half_and_half(&set, &Limits::default(), 100, 1, 7, &mut rng) {
+            let f = FlatControl::new(&t, &set).unwrap();
+            f.fill_table(m, &views, |k| k * 10, &mut table);
+            for state in 0..=f.actions() as u32 {
+                for j in 0..m {
+                    let want = f.step(state, |s| usize::from(outcomes[s][j]));
+                    let row = f.entry(state) as usize * m;
+                    let got = if f.is_branch(f.entry(state)) { table[row + j] } else { table[row] };
+                    assert_eq!(got, want * 10, "{}", t.to_sexpr(&set));
+                }
+            }
+        }
     }
 }

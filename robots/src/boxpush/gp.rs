@@ -32,8 +32,8 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Value as Json, json};
 
 use super::config::GpSection;
-use super::memo::{Situated, StepMemo};
-use super::trie::TrialTrie;
+use super::memo::{FlatTable, Memoised, StepMemo};
+use super::trie::{self, TrialTrie};
 
 /// The GP's three actions in the ideal simulator, in the set's terminal order.
 pub const IDEAL_ACTIONS: [Move; 3] = [Move::FORWARD, Move::TURN_LEFT, Move::TURN_RIGHT];
@@ -157,32 +157,43 @@ impl Programs<'_> {
         }
     }
 
-    /// [`Programs::run`] through `memo`, which holds program `k`'s transitions (the
-    /// interpreter, the reference, has no step function and runs plainly).
-    #[inline]
-    fn run_memo<W: Situated>(&self, k: usize, memo: &mut StepMemo, w: &mut W, max: usize) -> usize {
-        match self {
-            Programs::Flat(_, _, f) if f[k].is_some() => {
-                let f = f[k].as_ref().expect("checked");
-                memo.run_trial(
-                    f.actions(),
-                    |s, o| f.step(s, |i| usize::from(o[i])),
-                    |s| f.action(s),
-                    w,
-                    max,
-                )
-            }
-            Programs::Jit(p, actions) => {
+    /// Program `k` from the start of every trie ([`trie::run_block`]: interleaved, with
+    /// all its transitions in `table` when flat, else memoised in `memo`); `ends[j]` =
+    /// (steps, end node) of trie `j`. The interpreter, the reference, has no step function
+    /// and walks each trie plainly.
+    fn run_block(
+        &self,
+        k: usize,
+        tries: &mut [TrialTrie],
+        scratch: &mut (FlatTable, StepMemo),
+        max: usize,
+        ends: &mut [(usize, u32)],
+    ) {
+        let (table, memo) = scratch;
+        let flat = match self {
+            Programs::Flat(_, _, f) => f[k].as_ref().and_then(|f| table.load(f)),
+            _ => None,
+        };
+        match (self, flat) {
+            (_, Some(start)) => trie::run_block(tries, &*table, start, max, ends),
+            (Programs::Jit(p, actions), _) if memo.start(actions[k]) => {
                 let p = &p[k];
-                memo.run_trial(
-                    actions[k],
-                    |s, o| p.step(s, &[u32::from(o[0]), u32::from(o[1]), u32::from(o[2])]),
-                    |s| p.action(s),
-                    w,
-                    max,
-                )
+                let program = Memoised {
+                    memo,
+                    step: |s, o: [u8; 3]| {
+                        p.step(s, &[u32::from(o[0]), u32::from(o[1]), u32::from(o[2])])
+                    },
+                    terminal: |s| p.action(s).0,
+                };
+                trie::run_block(tries, program, 0, max, ends);
             }
-            _ => self.run(k, w, max),
+            _ => {
+                for (t, end) in tries.iter_mut().zip(ends.iter_mut()) {
+                    let mut w = t.walk();
+                    let steps = self.run(k, &mut w, max);
+                    *end = (steps, w.node);
+                }
+            }
         }
     }
 }
@@ -278,8 +289,10 @@ thread_local! {
     static POOL: std::cell::RefCell<Vec<TrialTrie>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
-/// Starts per task of [`shared_trials`].
-const START_BLOCK: usize = 10;
+/// Starts per task of [`shared_trials`]: four tasks of 100 starts. Every task fills each
+/// program's transition table once, so fewer, larger blocks fill less; 25 measured as
+/// fast as 50 and faster than 10 or 20 (docs/gprl.md), and four tasks balance two threads.
+const START_BLOCK: usize = 25;
 
 /// Every program over `starts`, one [`TrialTrie`] per start. Returns (mean error, success
 /// share) per program, summed over the starts in order as [`score_with`] sums them.
@@ -292,50 +305,45 @@ fn shared_trials(section: &GpSection, starts: &[Scene], progs: &Programs) -> Vec
     // cache over a block's trials, and the block's tries over its programs (one start per
     // task, all programs in turn, reloads every program's tables from memory 100 times and
     // measured slower than no sharing at all).
-    let per_start: Vec<Vec<(f64, bool)>> = starts
+    let per_block: Vec<Vec<(f64, bool)>> = starts
         .par_chunks(START_BLOCK)
-        .flat_map_iter(|block| {
-            let mut pooled = POOL.with_borrow_mut(|pool| {
+        .map(|block| {
+            let mut tries: Vec<TrialTrie> = POOL.with_borrow_mut(|pool| {
                 let keep = pool.len().saturating_sub(block.len());
                 pool.split_off(keep)
             });
-            let mut tries: Vec<(TrialTrie, f64)> = block
-                .iter()
-                .map(|s| {
-                    let mut t = match pooled.pop() {
-                        Some(mut t) => {
-                            t.restart(section, *s);
-                            t
-                        }
-                        None => TrialTrie::new(section, *s),
-                    };
-                    let d0 = t.outcome(0).1;
-                    (t, d0)
-                })
-                .collect();
-            let mut out: Vec<Vec<(f64, bool)>> =
-                block.iter().map(|_| Vec::with_capacity(n)).collect();
-            let mut memo = StepMemo::default();
-            for k in 0..n {
-                memo.clear();
-                for ((trie, d0), res) in tries.iter_mut().zip(&mut out) {
-                    let mut w = trie.walk();
-                    let steps = progs.run_memo(k, &mut memo, &mut w, section.max_steps);
-                    let end = w.node;
-                    let (ok, d) = trie.outcome(end);
-                    res.push((trial_error(ok, steps, section.max_steps, *d0, d), ok));
+            tries.truncate(block.len());
+            for (j, s) in block.iter().enumerate() {
+                match tries.get_mut(j) {
+                    Some(t) => t.restart(section, *s),
+                    None => tries.push(TrialTrie::new(section, *s)),
                 }
             }
-            POOL.with_borrow_mut(|pool| pool.extend(tries.into_iter().map(|(t, _)| t)));
+            let d0: Vec<f64> = tries.iter_mut().map(|t| t.outcome(0).1).collect();
+            // Program-major: entry `k * block.len() + j` is program k's trial from start j.
+            let mut out: Vec<(f64, bool)> = Vec::with_capacity(n * block.len());
+            let mut ends = vec![(0usize, 0u32); block.len()];
+            let mut scratch = (FlatTable::default(), StepMemo::default());
+            for k in 0..n {
+                progs.run_block(k, &mut tries, &mut scratch, section.max_steps, &mut ends);
+                for ((t, &(steps, end)), &d0) in tries.iter_mut().zip(&ends).zip(&d0) {
+                    let (ok, d) = t.outcome(end);
+                    out.push((trial_error(ok, steps, section.max_steps, d0, d), ok));
+                }
+            }
+            POOL.with_borrow_mut(|pool| pool.extend(tries));
             out
         })
         .collect();
+    // Summed over the starts in their order, as `score_with` sums them.
     (0..n)
         .map(|k| {
             let (mut err, mut reached) = (0.0, 0usize);
-            for trials in &per_start {
-                err += trials[k].0;
-                reached += usize::from(trials[k].1);
+            for (block, trials) in starts.chunks(START_BLOCK).zip(&per_block) {
+                for &(e, ok) in &trials[k * block.len()..(k + 1) * block.len()] {
+                    err += e;
+                    reached += usize::from(ok);
+                }
             }
             (err / starts.len() as f64, reached as f64 / starts.len() as f64)
         })
@@ -351,14 +359,20 @@ pub struct Objective<'a> {
 
 impl TreeObjective for Objective<'_> {
     fn errors(&self, set: &PrimitiveSet, trees: &[&Tree]) -> Vec<f64> {
-        // Identical trees (copies from failed crossovers, elites) are scored once.
-        let mut first: HashMap<&Tree, usize> = HashMap::with_capacity(trees.len());
+        // Identical trees (copies from failed crossovers, elites) are scored once. The
+        // trees are hashed in parallel (hashing every node was a measurable serial part).
+        let hasher = std::hash::RandomState::new();
+        let keys: Vec<Prehashed> = trees
+            .par_iter()
+            .map(|t| Prehashed { hash: std::hash::BuildHasher::hash_one(&hasher, t), tree: t })
+            .collect();
+        let mut first: HashMap<&Prehashed, usize> = HashMap::with_capacity(trees.len());
         let mut unique: Vec<&Tree> = Vec::with_capacity(trees.len());
-        let slot: Vec<usize> = trees
+        let slot: Vec<usize> = keys
             .iter()
-            .map(|t| {
-                *first.entry(*t).or_insert_with(|| {
-                    unique.push(*t);
+            .map(|key| {
+                *first.entry(key).or_insert_with(|| {
+                    unique.push(key.tree);
                     unique.len() - 1
                 })
             })
@@ -375,6 +389,26 @@ impl TreeObjective for Objective<'_> {
             .collect()
     }
 }
+
+/// A tree with its hash computed beforehand: hashing it is hashing one number.
+struct Prehashed<'a> {
+    hash: u64,
+    tree: &'a Tree,
+}
+
+impl std::hash::Hash for Prehashed<'_> {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        state.write_u64(self.hash);
+    }
+}
+
+impl PartialEq for Prehashed<'_> {
+    fn eq(&self, other: &Self) -> bool {
+        self.hash == other.hash && self.tree == other.tree
+    }
+}
+
+impl Eq for Prehashed<'_> {}
 
 /// The checkpointed state of a GP stage.
 #[derive(Serialize, Deserialize)]
@@ -458,8 +492,15 @@ impl GpStage {
     }
 
     pub fn state(&self) -> anyhow::Result<Json> {
-        let st = StageState { evolution: self.evo.state(), seconds: self.seconds };
-        Ok(serde_json::to_value(st)?)
+        // The JSON of `StageState`, with the population (nearly all of it: one map per
+        // node) built in parallel; a checkpoint was the largest serial part of the stage.
+        let mut evolution = self.evo.state();
+        let population = std::mem::take(&mut evolution.population);
+        let mut json = serde_json::to_value(StageState { evolution, seconds: self.seconds })?;
+        let trees: Vec<Json> =
+            population.par_iter().map(serde_json::to_value).collect::<Result<_, _>>()?;
+        json["evolution"]["population"] = Json::Array(trees);
+        Ok(json)
     }
 
     pub fn restore(section: &GpSection, seed: u64, state: &Json) -> anyhow::Result<GpStage> {
@@ -481,5 +522,53 @@ impl GpStage {
             runner: Runner::new(section.backend),
             seconds: st.seconds,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use evojit_engine::tree::Limits;
+    use evojit_engine::tree::create::ramped_half_and_half;
+
+    use super::*;
+    use crate::boxpush::config::GpConfig;
+
+    fn section(idle_limit: usize, max_steps: usize, turn_deg: f64, share: bool) -> GpSection {
+        let c: GpConfig = toml::from_str(include_str!("../../experiments/boxpush-gp.toml"))
+            .expect("the shipped file");
+        let mut s = c.gp;
+        s.idle_limit = idle_limit;
+        s.max_steps = max_steps;
+        s.world.turn_deg = turn_deg;
+        s.share_trials = share;
+        s
+    }
+
+    /// The shared path (tries, flat tables, memoised JIT steps, interleaved trials; blocks
+    /// of starts including a short last one) gives every program the interpreter's
+    /// plain per-trial result, bit for bit, in several worlds.
+    #[test]
+    fn shared_trials_equal_the_plain_interpreter() {
+        let set = PrimitiveSet::box_pushing();
+        let limits = Limits { max_size: 150, max_depth: 15 };
+        let mut reached = 0.0;
+        for (seed, idle, max, turn) in [(1, 30, 100, 30.0), (2, 0, 60, 45.0), (3, 5, 7, 20.0)] {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+            let mut trees = ramped_half_and_half(&set, &limits, 40, 2, 9, &mut rng);
+            trees.push(trees[3].clone());
+            let refs: Vec<&Tree> = trees.iter().collect();
+            let plain = section(idle, max, turn, false);
+            let st = starts(&plain.start, seed, 1, START_BLOCK + 7);
+            let want = Runner::Interp.score(&plain, &set, &refs, &st);
+            reached += want.iter().map(|w| w.1).sum::<f64>();
+            for runner in [Runner::Flat, Runner::new(BackendKind::Jit)] {
+                for share in [true, false] {
+                    let got = runner.score(&section(idle, max, turn, share), &set, &refs, &st);
+                    let name = runner.name();
+                    assert_eq!(got, want, "{name} share {share} seed {seed}");
+                }
+            }
+        }
+        assert!(reached > 0.0, "some program reaches the goal");
     }
 }

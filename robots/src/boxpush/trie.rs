@@ -6,25 +6,39 @@
 //! action sequences others have already simulated. A [`TrialTrie`] keeps, for one start,
 //! every world state reached so far, keyed by the action sequence (a trie with one child per
 //! action); a program runs against it through [`TrieWalk`], a control-program [`World`]
-//! that simulates a move only when no program took it from that state before. What a
-//! program senses, when its trial ends and how far the box ends from the goal are exactly
-//! what the plain simulator gives (the same code computed the stored states), so fitness and
-//! logs do not change; only the repeated simulation goes.
+//! that simulates a move only when no program took it from that state before, or, with its
+//! transitions memoised, through [`run_block`], which runs one program from a block of
+//! starts at once. What a program senses, when its trial ends and how far the box ends from
+//! the goal are exactly what the plain simulator gives (the same code computed the stored
+//! states), so fitness and logs do not change; only the repeated simulation goes.
 
 use evojit_engine::tree::control::World;
 use evojit_sim::boxpush::{IdealParams, IdealSim, IdealState, Scene};
 
 use super::config::GpSection;
 use super::gp::{IDEAL_ACTIONS, IdealWorld};
-use super::memo::Situated;
+use super::memo::{Transitions, situation};
 
-/// What a program may ask of a state (the three sensors' outcomes, whether the trial is
-/// over there) and the states after each action: 16 bytes, one load per step of a walk.
+/// What a program may ask of a state (the three sensors' outcomes, their situation number
+/// and whether the trial is over there) and the states after each action: 16 bytes, one
+/// load per step of a walk.
 #[derive(Clone, Copy, Debug)]
 struct Node {
     sensors: [u8; 3],
-    done: bool,
+    /// The situation number (`memo::situation`), plus 128 when the trial is over here.
+    tag: u8,
     kids: [u32; 3],
+}
+
+impl Node {
+    #[inline]
+    fn done(&self) -> bool {
+        self.tag >= 128
+    }
+    #[inline]
+    fn situation(&self) -> usize {
+        usize::from(self.tag & 127)
+    }
 }
 
 /// The states reached from one start (see the module doc). Node 0 is the start; a child
@@ -57,11 +71,9 @@ impl TrialTrie {
     /// Records the world's current state as a new node; returns its index.
     fn push(&mut self) -> u32 {
         let w = &self.world;
-        self.nodes.push(Node {
-            sensors: [w.sense(0) as u8, w.sense(1) as u8, w.sense(2) as u8],
-            done: w.done(),
-            kids: [0; 3],
-        });
+        let sensors = [w.sense(0) as u8, w.sense(1) as u8, w.sense(2) as u8];
+        let tag = situation(sensors) as u8 | if w.done() { 128 } else { 0 };
+        self.nodes.push(Node { sensors, tag, kids: [0; 3] });
         self.states.push(w.sim.state());
         (self.nodes.len() - 1) as u32
     }
@@ -70,9 +82,12 @@ impl TrialTrie {
     #[inline]
     fn child(&mut self, node: u32, action: usize) -> u32 {
         let k = self.nodes[node as usize].kids[action];
-        if k != 0 {
-            return k;
-        }
+        if k != 0 { k } else { self.grow(node, action) }
+    }
+
+    /// Simulates `action` from `node` and records the new state as its child.
+    #[inline(never)]
+    fn grow(&mut self, node: u32, action: usize) -> u32 {
         self.world.sim.set_state(self.states[node as usize]);
         self.world.sim.act(IDEAL_ACTIONS[action]);
         let k = self.push();
@@ -117,19 +132,66 @@ impl TrialTrie {
     }
 }
 
+/// One trial in flight in [`run_block`].
+#[derive(Clone, Copy)]
+struct Lane {
+    trie: usize,
+    node: u32,
+    state: u32,
+    steps: usize,
+}
+
+/// One trial of a program from the start of each of `tries`, with the semantics of
+/// `FlatControl::run_trial`: from state `start`, each step goes to the state and action
+/// `program.next` gives. `ends[k]` becomes (actions taken, node where trial `k` ended).
+///
+/// The trials run interleaved, one step of each in turn: a step is a chain of dependent
+/// loads (node → transition → child → node), and the chains of different trials are
+/// independent, so the processor overlaps them instead of waiting on each in turn. Each
+/// trie is walked by one trial only, and a program's transitions do not depend on the
+/// order they are asked for, so the states and steps are those of the trials one after
+/// another.
+pub fn run_block(
+    tries: &mut [TrialTrie],
+    mut program: impl Transitions,
+    start: u32,
+    max_steps: usize,
+    ends: &mut [(usize, u32)],
+) {
+    debug_assert_eq!(tries.len(), ends.len());
+    let mut lanes: Vec<Lane> = Vec::with_capacity(tries.len());
+    for (k, (t, end)) in tries.iter().zip(ends.iter_mut()).enumerate() {
+        *end = (0, 0);
+        if max_steps > 0 && !t.nodes[0].done() {
+            lanes.push(Lane { trie: k, node: 0, state: start, steps: 0 });
+        }
+    }
+    while !lanes.is_empty() {
+        let mut i = 0;
+        while i < lanes.len() {
+            let l = &mut lanes[i];
+            let t = &mut tries[l.trie];
+            let here = t.nodes[l.node as usize];
+            let (next, a) = program.next(l.state, here.sensors, here.situation());
+            l.state = next;
+            l.node = t.child(l.node, a);
+            l.steps += 1;
+            if l.steps >= max_steps || t.nodes[l.node as usize].done() {
+                ends[l.trie] = (l.steps, l.node);
+                lanes.swap_remove(i);
+            } else {
+                i += 1;
+            }
+        }
+    }
+}
+
 /// A program's position in a [`TrialTrie`]: a [`World`] with the ideal world's sensors and
 /// actions.
 pub struct TrieWalk<'a> {
     trie: &'a mut TrialTrie,
     /// The node (world state) the walk is at.
     pub node: u32,
-}
-
-impl Situated for TrieWalk<'_> {
-    #[inline]
-    fn sensors(&self) -> [u8; 3] {
-        self.trie.nodes[self.node as usize].sensors
-    }
 }
 
 impl World for TrieWalk<'_> {
@@ -143,6 +205,6 @@ impl World for TrieWalk<'_> {
     }
     #[inline]
     fn done(&self) -> bool {
-        self.trie.nodes[self.node as usize].done
+        self.trie.nodes[self.node as usize].done()
     }
 }
