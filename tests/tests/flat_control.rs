@@ -36,7 +36,7 @@ impl World for Stream {
             .wrapping_mul(0x94D0_49BB_1331_11EB);
     }
     fn done(&self) -> bool {
-        self.log.len() >= self.stop || self.state % 61 == 0
+        self.log.len() >= self.stop || self.state.is_multiple_of(61)
     }
 }
 
