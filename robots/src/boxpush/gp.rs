@@ -130,7 +130,9 @@ enum Programs<'a> {
     Interp(&'a PrimitiveSet, &'a [&'a Tree]),
     /// A tree the table cannot hold (none is known: it checks what the interpreter checks)
     /// is interpreted.
-    Flat(&'a PrimitiveSet, &'a [&'a Tree], Vec<Option<FlatControl>>),
+    /// With every program's transition table and start state when trials are shared
+    /// (filled once per program, in parallel, for all blocks of starts).
+    Flat(&'a PrimitiveSet, &'a [&'a Tree], Vec<Option<FlatControl>>, Vec<Option<(FlatTable, u32)>>),
     /// The compiled programs and their numbers of action leaves (the compiler numbers
     /// one action per leaf).
     Jit(Vec<Arc<CompiledControl>>, Vec<usize>),
@@ -139,7 +141,7 @@ enum Programs<'a> {
 impl Programs<'_> {
     fn len(&self) -> usize {
         match self {
-            Programs::Interp(_, t) | Programs::Flat(_, t, _) => t.len(),
+            Programs::Interp(_, t) | Programs::Flat(_, t, ..) => t.len(),
             Programs::Jit(p, _) => p.len(),
         }
     }
@@ -149,7 +151,7 @@ impl Programs<'_> {
     fn run<W: World>(&self, k: usize, w: &mut W, max: usize) -> usize {
         match self {
             Programs::Interp(set, t) => control::run_trial(t[k], set, w, max).unwrap_or(max),
-            Programs::Flat(set, t, f) => match &f[k] {
+            Programs::Flat(set, t, f, _) => match &f[k] {
                 Some(f) => f.run_trial(w, max),
                 None => control::run_trial(t[k], set, w, max).unwrap_or(max),
             },
@@ -158,24 +160,23 @@ impl Programs<'_> {
     }
 
     /// Program `k` from the start of every trie ([`trie::run_block`]: interleaved, with
-    /// all its transitions in `table` when flat, else memoised in `memo`); `ends[j]` =
+    /// all its transitions in its table when flat, else memoised in `memo`); `ends[j]` =
     /// (steps, end node) of trie `j`. The interpreter, the reference, has no step function
     /// and walks each trie plainly.
     fn run_block(
         &self,
         k: usize,
         tries: &mut [TrialTrie],
-        scratch: &mut (FlatTable, StepMemo),
+        memo: &mut StepMemo,
         max: usize,
         ends: &mut [(usize, u32)],
     ) {
-        let (table, memo) = scratch;
         let flat = match self {
-            Programs::Flat(_, _, f) => f[k].as_ref().and_then(|f| table.load(f)),
+            Programs::Flat(.., tables) => tables.get(k).and_then(Option::as_ref),
             _ => None,
         };
         match (self, flat) {
-            (_, Some(start)) => trie::run_block(tries, &*table, start, max, ends),
+            (_, Some((table, start))) => trie::run_block(tries, table, *start, max, ends),
             (Programs::Jit(p, actions), _) if memo.start(actions[k]) => {
                 let p = &p[k];
                 let program = Memoised {
@@ -266,11 +267,23 @@ impl Runner {
                 }
             }
             Runner::Interp => Programs::Interp(set, trees),
-            Runner::Flat => Programs::Flat(
-                set,
-                trees,
-                trees.par_iter().map(|t| FlatControl::new(t, set).ok()).collect(),
-            ),
+            Runner::Flat => {
+                let flat: Vec<Option<FlatControl>> =
+                    trees.par_iter().map(|t| FlatControl::new(t, set).ok()).collect();
+                // A table serves every block of starts: filled once here, not per block.
+                let tables = if section.share_trials {
+                    flat.par_iter()
+                        .map(|f| {
+                            let mut table = FlatTable::default();
+                            let start = table.load(f.as_ref()?)?;
+                            Some((table, start))
+                        })
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                Programs::Flat(set, trees, flat, tables)
+            }
         };
         if section.share_trials {
             shared_trials(section, starts, &progs)
@@ -289,9 +302,9 @@ thread_local! {
     static POOL: std::cell::RefCell<Vec<TrialTrie>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
-/// Starts per task of [`shared_trials`]: four tasks of 100 starts. Every task fills each
-/// program's transition table once, so fewer, larger blocks fill less; 25 measured as
-/// fast as 50 and faster than 10 or 20 (docs/gprl.md), and four tasks balance two threads.
+/// Starts per task of [`shared_trials`]: four tasks of 100 starts balance two threads, and
+/// 25 trials in flight overlap their loads; measured faster than 10 or 20 and as fast as
+/// 50 (docs/gprl.md; then with the tables filled per block, now once per call).
 const START_BLOCK: usize = 25;
 
 /// Every program over `starts`, one [`TrialTrie`] per start. Returns (mean error, success
@@ -323,9 +336,9 @@ fn shared_trials(section: &GpSection, starts: &[Scene], progs: &Programs) -> Vec
             // Program-major: entry `k * block.len() + j` is program k's trial from start j.
             let mut out: Vec<(f64, bool)> = Vec::with_capacity(n * block.len());
             let mut ends = vec![(0usize, 0u32); block.len()];
-            let mut scratch = (FlatTable::default(), StepMemo::default());
+            let mut memo = StepMemo::default();
             for k in 0..n {
-                progs.run_block(k, &mut tries, &mut scratch, section.max_steps, &mut ends);
+                progs.run_block(k, &mut tries, &mut memo, section.max_steps, &mut ends);
                 for ((t, &(steps, end)), &d0) in tries.iter_mut().zip(&ends).zip(&d0) {
                     let (ok, d) = t.outcome(end);
                     out.push((trial_error(ok, steps, section.max_steps, d0, d), ok));
