@@ -24,17 +24,6 @@ fn small_gp() -> String {
     )
 }
 
-fn run(file: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
-    let mut args = vec!["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--json"];
-    args.extend_from_slice(extra);
-    evojit(&args)
-}
-
-fn summary(stdout: &str) -> serde_json::Value {
-    let last = stdout.lines().last().unwrap_or_default();
-    serde_json::from_str(last).unwrap_or_else(|e| panic!("{e}: {stdout}"))
-}
-
 /// Threads 1 vs 2 give the same log; interrupting and resuming gives the same log and
 /// `compare` files as a straight run; returns the straight run's summary.
 fn lifecycle(name: &str, text: &str, at: &str, compare: &[&str]) -> serde_json::Value {
