@@ -2,7 +2,8 @@
 //! a program can compare what it reads (Koza's IFLTE) and compute with it (seed 001 §3.4:
 //! level 2 of evolutionary subsumption compares level 1's assessed distances).
 //!
-//! Semantics (the reference; no compiled form exists, the control JIT refuses such sets):
+//! Semantics (the reference; no compiled form exists, the control JIT refuses such sets;
+//! [`Prepared`] only precomputes where subtrees end):
 //! * a terminal the world reads ([`ValuedWorld::read`] is `Some`) yields that value and is
 //!   not a step; any other terminal is an action: it is carried out (one step of the trial)
 //!   and yields 0;
@@ -42,11 +43,66 @@ pub fn check(tree: &Tree, set: &PrimitiveSet) -> Result<(), ControlError> {
     Ok(())
 }
 
-struct Run<'a, W: ?Sized> {
+/// A checked valued program with what every run needs precomputed: one past the end of
+/// each node's subtree, and each function's sensor or effect number. A trial jumps over
+/// subtrees (branches, IFLTE) on every pass, and a program is run on many maps, so this is
+/// built once per program and shared by its trials ([`Prepared::run`]).
+pub struct Prepared<'a> {
     tree: &'a Tree,
     set: &'a PrimitiveSet,
+    ends: Vec<u32>,
     sensors: Vec<Option<usize>>,
     effects: Vec<Option<usize>>,
+}
+
+impl<'a> Prepared<'a> {
+    /// Checks `tree` against `set` ([`check`]) and precomputes its subtree ends.
+    pub fn new(tree: &'a Tree, set: &'a PrimitiveSet) -> Result<Prepared<'a>, ControlError> {
+        check(tree, set)?;
+        // Backwards: a function's subtree ends where its last argument's does.
+        let n = tree.len();
+        let mut ends = vec![0u32; n];
+        let mut open: Vec<u32> = Vec::new();
+        for i in (0..n).rev() {
+            let arity = tree.nodes[i].arity(set);
+            ends[i] = if arity == 0 {
+                i as u32 + 1
+            } else {
+                let mut end = 0;
+                for _ in 0..arity {
+                    end = open.pop().expect("checked tree");
+                }
+                end
+            };
+            open.push(ends[i]);
+        }
+        Ok(Prepared {
+            tree,
+            set,
+            ends,
+            sensors: (0..set.functions.len()).map(|f| set.sensor_of(f)).collect(),
+            effects: (0..set.functions.len()).map(|f| set.effect_of(f)).collect(),
+        })
+    }
+
+    /// Runs one trial; returns the number of actions performed.
+    pub fn run<W: ValuedWorld + ?Sized>(&self, world: &mut W, max_steps: usize) -> usize {
+        if max_steps == 0 || world.done() {
+            return 0;
+        }
+        let mut run = Run { p: self, world, steps: 0, max_steps };
+        loop {
+            let before = run.steps;
+            let (go, _, _) = run.exec(0);
+            if !go || run.steps == before {
+                return run.steps;
+            }
+        }
+    }
+}
+
+struct Run<'a, W: ?Sized> {
+    p: &'a Prepared<'a>,
     world: &'a mut W,
     steps: usize,
     max_steps: usize,
@@ -70,8 +126,9 @@ impl<W: ValuedWorld + ?Sized> Run<'_, W> {
     }
 
     fn exec(&mut self, i: usize) -> Eval {
-        let (tree, set) = (self.tree, self.set);
-        match tree.nodes[i] {
+        let p = self.p;
+        let end_of = |c: usize| p.ends[c] as usize;
+        match p.tree.nodes[i] {
             Node::Term(t) => match self.world.read(t as usize) {
                 Some(v) => (true, v, i + 1),
                 None => {
@@ -82,22 +139,22 @@ impl<W: ValuedWorld + ?Sized> Run<'_, W> {
             },
             Node::Const(_) | Node::Coef(_) => unreachable!("checked control tree"),
             Node::Func(f) => {
-                let func = &set.functions[f as usize];
-                let end = tree.subtree_end(i, set);
+                let func = &p.set.functions[f as usize];
+                let end = end_of(i);
                 match func.kind {
                     FunctionKind::Branch => {
-                        let sensor = self.sensors[f as usize].expect("branch has a sensor");
+                        let sensor = p.sensors[f as usize].expect("branch has a sensor");
                         let outcome = self.world.sense(sensor).min(func.arity - 1);
                         let mut c = i + 1;
                         for _ in 0..outcome {
-                            c = tree.subtree_end(c, set);
+                            c = end_of(c);
                         }
                         let (go, v, _) = self.exec(c);
                         (go, v, end)
                     }
                     FunctionKind::Seq => self.args_from(i + 1, func.arity),
                     FunctionKind::Effect => {
-                        let effect = self.effects[f as usize].expect("effect function");
+                        let effect = p.effects[f as usize].expect("effect function");
                         self.world.effect(effect);
                         self.args_from(i + 1, func.arity)
                     }
@@ -110,7 +167,7 @@ impl<W: ValuedWorld + ?Sized> Run<'_, W> {
                         if !go {
                             return (false, b, end);
                         }
-                        let c = if a <= b { c } else { tree.subtree_end(c, set) };
+                        let c = if a <= b { c } else { end_of(c) };
                         let (go, v, _) = self.exec(c);
                         (go, v, end)
                     }
@@ -129,32 +186,14 @@ impl<W: ValuedWorld + ?Sized> Run<'_, W> {
 }
 
 /// Runs one trial with the reference interpreter; returns the number of actions performed.
+/// (Many trials of one program: [`Prepared`] once, then [`Prepared::run`].)
 pub fn run_trial<W: ValuedWorld + ?Sized>(
     tree: &Tree,
     set: &PrimitiveSet,
     world: &mut W,
     max_steps: usize,
 ) -> Result<usize, ControlError> {
-    check(tree, set)?;
-    if max_steps == 0 || world.done() {
-        return Ok(0);
-    }
-    let mut run = Run {
-        tree,
-        set,
-        sensors: (0..set.functions.len()).map(|f| set.sensor_of(f)).collect(),
-        effects: (0..set.functions.len()).map(|f| set.effect_of(f)).collect(),
-        world,
-        steps: 0,
-        max_steps,
-    };
-    loop {
-        let before = run.steps;
-        let (go, _, _) = run.exec(0);
-        if !go || run.steps == before {
-            return Ok(run.steps);
-        }
-    }
+    Ok(Prepared::new(tree, set)?.run(world, max_steps))
 }
 
 #[cfg(test)]
@@ -274,6 +313,26 @@ mod tests {
         let mut w = Counter::default();
         run_trial(&t, &s, &mut w, 4).unwrap();
         assert_eq!(w.log, vec![1, 1, 1, 1]);
+    }
+
+    #[test]
+    fn prepared_ends_are_the_subtree_ends() {
+        let s = set();
+        for text in ["iflte x prog2 inc snap seen inc dec", "big add x seen prog2 inc dec", "inc"] {
+            let t = parse(&s, text);
+            let p = Prepared::new(&t, &s).unwrap();
+            let want: Vec<u32> = (0..t.len()).map(|i| t.subtree_end(i, &s) as u32).collect();
+            assert_eq!(p.ends, want, "{text}");
+        }
+        // One preparation serves many trials, each the same as a fresh run.
+        let t = parse(&s, "iflte x prog2 inc snap seen inc dec");
+        let p = Prepared::new(&t, &s).unwrap();
+        for x in [-3, 0, 2] {
+            let (mut a, mut b) =
+                (Counter { x, ..Counter::default() }, Counter { x, ..Counter::default() });
+            assert_eq!(p.run(&mut a, 50), run_trial(&t, &s, &mut b, 50).unwrap());
+            assert_eq!(a.log, b.log);
+        }
     }
 
     #[test]

@@ -180,7 +180,7 @@ impl SubsumptionRun {
         let levels = self.levels();
         let aggregate = self.cfg.aggregate();
         let deliver = self.cfg.level2.trial == "deliver";
-        let objective = PlanObjective { levels, maps: &maps, rules, aggregate, deliver };
+        let objective = PlanObjective::new(levels, &maps, rules, aggregate, deliver);
         let evo = match taken {
             None => TreeEvolution::new(
                 level2::params(&self.cfg.level2),

@@ -15,14 +15,14 @@ use evojit_engine::cases::Cases;
 use evojit_engine::fitness::FitnessSpec;
 use evojit_engine::isa::Op;
 use evojit_engine::tree::{
-    ExprObjective, Postfix, PrimitiveSet, Tree, TreeEvaluator, TreeEvolution, TreeObjective,
-    TreeParams,
+    ExprObjective, PrimitiveSet, Tree, TreeEvaluator, TreeEvolution, TreeObjective, TreeParams,
 };
 use evojit_sim::eyehand::{Colour, EyeHand, Map};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
+use super::formula::Formula;
 use super::level0::{INPUTS, Percept};
 
 /// Largest distance (cm) level 1 reports as valid.
@@ -53,29 +53,30 @@ pub struct Assessed {
     pub v_obj: bool,
 }
 
-/// A [`Level1Model`] ready to evaluate.
+/// A [`Level1Model`] ready to evaluate (its trees as [`Formula`]s: level 2 assesses every
+/// picture).
 #[derive(Clone, Debug)]
 pub struct Assessor {
-    hand: Postfix,
-    obj: Postfix,
+    hand: Formula,
+    obj: Formula,
 }
 
 impl Assessor {
     pub fn new(model: &Level1Model) -> anyhow::Result<Assessor> {
         let set = primitive_set();
         Ok(Assessor {
-            hand: Postfix::new(&model.hand, &set)?,
-            obj: Postfix::new(&model.obj, &set)?,
+            hand: Formula::new(&model.hand, &set)?,
+            obj: Formula::new(&model.obj, &set)?,
         })
     }
 
-    /// Equation (1) on one percept.
+    /// Equation (1) on one percept. A distance of something not in view is not valid
+    /// whatever the tree says, so its tree is not run (the distance is reported as 0).
     pub fn assess(&self, p: &Percept) -> Assessed {
         let x = p.inputs();
-        let mut stack = Vec::with_capacity(16);
-        let dis_hand = self.hand.run(&x, &mut stack);
-        let dis_obj = self.obj.run(&x, &mut stack);
         let ok = |d: f32| d > 0.0 && d <= MAX_VALID_CM;
+        let dis_hand = if p.b_hand { self.hand.eval(&x) } else { 0.0 };
+        let dis_obj = if p.b_obj { self.obj.eval(&x) } else { 0.0 };
         Assessed {
             dis_hand,
             v_hand: p.b_hand && ok(dis_hand),

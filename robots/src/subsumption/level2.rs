@@ -19,11 +19,13 @@
 //! measures the whole task: the share of fresh maps in which the cylinder reaches the goal.
 
 use evojit_engine::isa::Op;
-use evojit_engine::tree::valued;
+use evojit_engine::tree::valued::Prepared;
 use evojit_engine::tree::{Function, FunctionKind, PrimitiveSet, Representation, Tree};
 use evojit_engine::tree::{TreeObjective, TreeParams};
 use evojit_sim::eyehand::Map;
 use rayon::prelude::*;
+use std::collections::{HashMap, HashSet};
+use std::sync::Mutex;
 
 use super::config::Level2Section;
 use super::trial::{Levels, Rules, Trial};
@@ -161,17 +163,43 @@ pub fn run(
     rules: Rules,
     stop_at_grip: bool,
 ) -> Outcome {
+    match Prepared::new(tree, set) {
+        Ok(p) => run_prepared(&p, levels, map, rules, stop_at_grip),
+        // Trees come from the engine's operators on this set, so they always check; a tree
+        // that does not is a program that does nothing.
+        Err(_) => Trial::new(map, levels, rules, stop_at_grip).outcome(),
+    }
+}
+
+/// [`run`] with the program prepared once for all its maps.
+pub fn run_prepared(
+    program: &Prepared,
+    levels: Levels,
+    map: Map,
+    rules: Rules,
+    stop_at_grip: bool,
+) -> Outcome {
     let mut trial = Trial::new(map, levels, rules, stop_at_grip);
-    // Trees come from the engine's operators on this set, so they always check.
-    let _ = valued::run_trial(tree, set, &mut trial, MAX_ACTIONS);
-    Outcome {
-        distance_cm: trial.distance_cm(),
-        delivered: trial.delivered(),
-        goal_cm: if trial.delivered() { 0.0 } else { trial.goal_cm() },
+    program.run(&mut trial, MAX_ACTIONS);
+    trial.outcome()
+}
+
+impl Trial<'_> {
+    /// How the trial ended.
+    pub fn outcome(&self) -> Outcome {
+        Outcome {
+            distance_cm: self.distance_cm(),
+            delivered: self.delivered(),
+            goal_cm: if self.delivered() { 0.0 } else { self.goal_cm() },
+        }
     }
 }
 
 /// §3.4.1's fitness on a generation's maps (trees in parallel, maps in order).
+///
+/// A fitness is a function of the program and the maps alone, so a program the generation
+/// holds several times (copies, children equal to a parent, the elite re-scored) is run
+/// once: the objective remembers every program it scored on its maps.
 pub struct PlanObjective<'a> {
     pub levels: Levels<'a>,
     pub maps: &'a [Map],
@@ -179,19 +207,45 @@ pub struct PlanObjective<'a> {
     pub aggregate: Aggregate,
     /// Run the whole task and count the carry too (see the module doc).
     pub deliver: bool,
+    scored: Mutex<HashMap<Tree, f64>>,
+}
+
+impl<'a> PlanObjective<'a> {
+    pub fn new(
+        levels: Levels<'a>,
+        maps: &'a [Map],
+        rules: Rules,
+        aggregate: Aggregate,
+        deliver: bool,
+    ) -> PlanObjective<'a> {
+        PlanObjective { levels, maps, rules, aggregate, deliver, scored: Mutex::default() }
+    }
+
+    fn fitness(&self, tree: &Tree, set: &PrimitiveSet) -> f64 {
+        let Ok(p) = Prepared::new(tree, set) else {
+            return f64::INFINITY;
+        };
+        let d = self.maps.iter().map(|&m| {
+            run_prepared(&p, self.levels, m, self.rules, !self.deliver).fitness_cm(self.deliver)
+        });
+        self.aggregate.of(d, self.maps.len())
+    }
 }
 
 impl TreeObjective for PlanObjective<'_> {
     fn errors(&self, set: &PrimitiveSet, trees: &[&Tree]) -> Vec<f64> {
-        trees
-            .par_iter()
-            .map(|t| {
-                let d = self.maps.iter().map(|&m| {
-                    run(t, set, self.levels, m, self.rules, !self.deliver).fitness_cm(self.deliver)
-                });
-                self.aggregate.of(d, self.maps.len())
-            })
-            .collect()
+        // The first occurrence of each program not scored before.
+        let fresh: Vec<&Tree> = {
+            let known = self.scored.lock().expect("no panics while scoring");
+            let mut first: HashSet<&Tree> = HashSet::new();
+            trees.iter().filter(|&&t| !known.contains_key(t) && first.insert(t)).copied().collect()
+        };
+        let errors: Vec<f64> = fresh.par_iter().map(|t| self.fitness(t, set)).collect();
+        let mut scored = self.scored.lock().expect("no panics while scoring");
+        for (t, &e) in fresh.iter().zip(&errors) {
+            scored.insert((*t).clone(), e);
+        }
+        trees.iter().map(|t| scored[*t]).collect()
     }
 }
 
@@ -203,9 +257,12 @@ pub fn success_rate(
     maps: &[Map],
     rules: Rules,
 ) -> f64 {
+    let Ok(p) = Prepared::new(tree, set) else {
+        return 0.0;
+    };
     let ok: usize = maps
         .par_iter()
-        .map(|&m| usize::from(run(tree, set, levels, m, rules, false).delivered))
+        .map(|&m| usize::from(run_prepared(&p, levels, m, rules, false).delivered))
         .sum();
     ok as f64 / maps.len().max(1) as f64
 }
@@ -231,7 +288,7 @@ mod tests {
         let s = subsumption_set(false);
         let t = parse(&s, "PROG2 Scan MFh");
         assert!(evojit_engine::tree::control::check(&t, &s).is_err());
-        assert!(valued::check(&t, &s).is_ok());
+        assert!(evojit_engine::tree::valued::check(&t, &s).is_ok());
     }
 
     #[test]

@@ -6,6 +6,7 @@
 //!   the object in the eye's scan line;
 //! * [`level1`], distance assessing, by symbolic regression with the engine's tree GP over
 //!   maps drawn afresh every generation;
+//!   [`formula`] is level 1's fixed result in the form level 2 evaluates it in;
 //! * [`level2`], path planning, by tree GP over level 1's outputs (valued control programs:
 //!   IFLTE, PROG2, Data_req, IFV_hand, IFV_obj), with fitness cases rising from 1 to 10;
 //! * [`level3`], scheduling (fixed code): when the hand picks the cylinder up and puts it down.
@@ -21,6 +22,7 @@ pub mod config;
 pub mod direct;
 pub mod experiment;
 pub mod family;
+pub mod formula;
 pub mod level0;
 pub mod level1;
 pub mod level2;

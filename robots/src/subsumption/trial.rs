@@ -19,7 +19,7 @@
 
 use evojit_engine::tree::World;
 use evojit_engine::tree::valued::ValuedWorld;
-use evojit_sim::eyehand::{Action, EyeHand, Map, Robot, TURN};
+use evojit_sim::eyehand::{Action, Colour, EyeHand, Lens, Map, Robot, TURN};
 use evojit_sim::geometry::wrap_angle;
 use evojit_sim::{DVec2, Pose};
 
@@ -86,8 +86,15 @@ pub struct Trial<'a> {
     /// Bearing of the object from the hand's heading the eye derives (radians, left
     /// positive; `None` unless the hand and the object are valid and `rules.heading`).
     a_ho: Option<f32>,
+    /// What the last picture was taken of (eye, hand, cylinder, object looked for): a
+    /// picture of an unchanged scene gives the same percept, so [`Trial::observe`] skips it.
+    seen: Option<Seen>,
+    lens: Lens,
     pub track: Option<Vec<Frame>>,
 }
+
+/// The inputs of one picture and of levels 0 and 1 on it.
+type Seen = (Pose, Pose, DVec2, Colour);
 
 const EYE_ACTIONS: [Action; 4] = [Action::Forward, Action::Backward, Action::Left, Action::Right];
 
@@ -96,6 +103,7 @@ impl<'a> Trial<'a> {
         let world = EyeHand::new(map);
         let schedule = Scheduler::new(&world, rules.eye_factor, rules.limit, stop_at_grip);
         let mut t = Trial {
+            lens: world.camera.lens(),
             world,
             levels,
             rules,
@@ -105,15 +113,24 @@ impl<'a> Trial<'a> {
             assessed: Assessed::default(),
             d_ho: UNKNOWN_CM,
             a_ho: None,
+            seen: None,
             track: None,
         };
         t.observe();
         t
     }
 
-    /// Takes a picture: levels 0 and 1 on it.
+    /// Takes a picture: levels 0 and 1 on it. Level 0 and 1 are functions of the scene, so
+    /// a picture of the scene the last one showed changes nothing and is skipped (programs
+    /// often ask for pictures between which nothing moved, e.g. nested `Data_req`).
     pub fn observe(&mut self) {
-        let blobs = self.world.blobs();
+        let w = &self.world;
+        let scene = (w.eye, w.hand, w.cylinder_position(), self.schedule.object());
+        if self.seen == Some(scene) {
+            return;
+        }
+        self.seen = Some(scene);
+        let blobs = self.world.blobs_with(&self.lens);
         self.percept = Percept::of_blobs(&blobs, self.schedule.object(), self.world.camera.pixels);
         if let Levels::Subsumption(a) = self.levels {
             self.assessed = a.assess(&self.percept);

@@ -98,6 +98,12 @@ impl Camera {
     }
 }
 
+/// The rotation by one pixel's angle (sine, cosine) of a [`Camera`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lens {
+    rotation: (f64, f64),
+}
+
 /// What the scan line shows of one disc: its pixels (how many, the sum of their indices)
 /// and the first and last of them; of those, the pixels of its front half (a disc with a
 /// [`Disc::front`]).
@@ -140,6 +146,22 @@ impl Camera {
     /// found by arithmetic), and only pixels that two discs cover need a ray to decide which
     /// is nearer. Needs a field of view of at most 180°.
     pub fn blobs<const N: usize>(&self, eye: &Pose, discs: &[Disc; N]) -> [Blob; N] {
+        self.blobs_with(&self.lens(), eye, discs)
+    }
+
+    /// What [`Camera::blobs`] needs of the camera beyond its fields, computed once: a trial
+    /// takes millions of pictures with one camera.
+    pub fn lens(&self) -> Lens {
+        Lens { rotation: (-self.pixel_angle()).sin_cos() }
+    }
+
+    /// [`Camera::blobs`] with this camera's [`Camera::lens`], computed beforehand.
+    pub fn blobs_with<const N: usize>(
+        &self,
+        lens: &Lens,
+        eye: &Pose,
+        discs: &[Disc; N],
+    ) -> [Blob; N] {
         let o = eye.position();
         let pa = self.pixel_angle();
         let n = self.pixels as i64;
@@ -171,7 +193,7 @@ impl Camera {
             ranges.iter().filter(|r| r.0 <= r.1).flat_map(|r| [r.0, r.1 + 1]).collect();
         cuts.sort_unstable();
         cuts.dedup();
-        let (s, c) = (-pa).sin_cos();
+        let (s, c) = lens.rotation;
         for w in cuts.windows(2) {
             let (a, b) = (w[0], w[1] - 1);
             let covers = |r: &(i64, i64)| r.0 <= a && b <= r.1;

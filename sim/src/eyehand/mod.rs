@@ -27,7 +27,7 @@ pub mod camera;
 pub mod map;
 pub mod world;
 
-pub use camera::{Blob, Camera, Colour};
+pub use camera::{Blob, Camera, Colour, Lens};
 pub use map::Map;
 pub use world::{Action, EyeHand, Robot};
 

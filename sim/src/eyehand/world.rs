@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::camera::{Blob, Camera, Colour, Disc};
+use super::camera::{Blob, Camera, Colour, Disc, Lens};
 use super::map::Map;
 use super::{
     ARENA, CYLINDER_RADIUS, GOAL_AREA, GOAL_RADIUS, GRIP_OFFSET, GRIP_RANGE, ROBOT_RADIUS, STEP,
@@ -129,11 +129,13 @@ impl EyeHand {
             Action::Right => (-TURN, STEP),
         };
         self.turn(robot, turn);
+        // The heading is the same in every sub-step.
+        let (sin, cos) = self.pose(robot).theta.sin_cos();
         for _ in 0..SUBSTEPS {
             let p = self.pose(robot);
             let next = Pose::new(
-                p.x + p.theta.cos() * dist / SUBSTEPS as f64,
-                p.y + p.theta.sin() * dist / SUBSTEPS as f64,
+                p.x + cos * dist / SUBSTEPS as f64,
+                p.y + sin * dist / SUBSTEPS as f64,
                 p.theta,
             );
             if self.blocked(robot, next.position()) {
@@ -200,6 +202,11 @@ impl EyeHand {
     /// pixels [`EyeHand::scan`] draws, found without drawing the line).
     pub fn blobs(&self) -> [Blob; 3] {
         self.camera.blobs(&self.eye, &self.discs())
+    }
+
+    /// [`EyeHand::blobs`] with the camera's [`Camera::lens`] computed beforehand.
+    pub fn blobs_with(&self, lens: &Lens) -> [Blob; 3] {
+        self.camera.blobs_with(lens, &self.eye, &self.discs())
     }
 
     fn discs(&self) -> [Disc; 3] {

@@ -1,0 +1,173 @@
+//! Level 1's evolved formulas in the form level 2 runs them in: once level 1 is done, its two
+//! trees are fixed, and a level-2 run evaluates them on every picture the eye takes (tens of
+//! millions of times), one case at a time. [`Formula`] is the engine's postfix program
+//! ([`Postfix`]) with constant subtrees folded and a fixed-size stack, so that a picture
+//! costs a few arithmetic operations per node instead of an interpreted dispatch and a
+//! growing vector.
+//!
+//! Folding evaluates a constant subtree with the same f32 operation the interpreter applies
+//! at run time ([`Value::apply`]), in the same order, so a formula's value equals the
+//! tree's bit for bit (test `formulas_equal_the_interpreter_bit_for_bit`).
+
+use evojit_engine::isa::Op;
+use evojit_engine::machine::Value;
+use evojit_engine::tree::expr::Step;
+use evojit_engine::tree::{Postfix, PrimitiveSet, Tree};
+
+/// Stack slots of a [`Formula`]; deeper programs keep the interpreter's growing stack.
+const SLOTS: usize = 32;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Code {
+    Var(u8),
+    Const(f32),
+    Add,
+    Sub,
+    Mul,
+    Div,
+    /// Any other operation, through [`Value::apply`].
+    Other(Op),
+}
+
+/// A fixed expression tree ready to evaluate on one case at a time.
+#[derive(Clone, Debug)]
+pub struct Formula {
+    code: Vec<Code>,
+    /// The interpreter's program, for a stack deeper than [`SLOTS`].
+    deep: Option<Postfix>,
+}
+
+impl Formula {
+    /// Translates `tree` (checked against `set`) and folds its constant subtrees.
+    pub fn new(tree: &Tree, set: &PrimitiveSet) -> anyhow::Result<Formula> {
+        let postfix = Postfix::new(tree, set)?;
+        if postfix.stack > SLOTS {
+            return Ok(Formula { code: Vec::new(), deep: Some(postfix) });
+        }
+        let mut code: Vec<Code> = Vec::with_capacity(postfix.steps.len());
+        for step in &postfix.steps {
+            match *step {
+                Step::Var(k) => code.push(Code::Var(u8::try_from(k)?)),
+                Step::Const(c) => code.push(Code::Const(c)),
+                Step::Op(op) => {
+                    // In postfix, constant operands are the last codes emitted.
+                    let n = code.len();
+                    let folded = match (op.is_unary(), &code[n.saturating_sub(2)..]) {
+                        (true, [.., Code::Const(a)]) => Some((1, f32::apply(op, *a, 0.0))),
+                        (false, [Code::Const(a), Code::Const(b)]) => {
+                            Some((2, f32::apply(op, *a, *b)))
+                        }
+                        _ => None,
+                    };
+                    match folded {
+                        Some((k, v)) => {
+                            code.truncate(n - k);
+                            code.push(Code::Const(v));
+                        }
+                        None => code.push(match op {
+                            Op::Add => Code::Add,
+                            Op::Sub => Code::Sub,
+                            Op::Mul => Code::Mul,
+                            Op::Div => Code::Div,
+                            _ => Code::Other(op),
+                        }),
+                    }
+                }
+            }
+        }
+        Ok(Formula { code, deep: None })
+    }
+
+    /// The value on one case (`inputs` in the set's variable order).
+    pub fn eval(&self, inputs: &[f32]) -> f32 {
+        if let Some(p) = &self.deep {
+            return p.run(inputs, &mut Vec::with_capacity(p.stack));
+        }
+        let mut stack = [0.0f32; SLOTS];
+        // `sp` is the number of values on the stack; a checked tree never underflows.
+        let mut sp = 0usize;
+        for c in &self.code {
+            match *c {
+                Code::Var(k) => {
+                    stack[sp] = inputs[k as usize];
+                    sp += 1;
+                }
+                Code::Const(v) => {
+                    stack[sp] = v;
+                    sp += 1;
+                }
+                Code::Other(op) if op.is_unary() => {
+                    stack[sp - 1] = f32::apply(op, stack[sp - 1], 0.0);
+                }
+                binary => {
+                    sp -= 1;
+                    let (a, b) = (stack[sp - 1], stack[sp]);
+                    stack[sp - 1] = match binary {
+                        Code::Add => a + b,
+                        Code::Sub => a - b,
+                        Code::Mul => a * b,
+                        Code::Div => f32::apply(Op::Div, a, b),
+                        Code::Other(op) => f32::apply(op, a, b),
+                        Code::Var(_) | Code::Const(_) => unreachable!("pushes matched above"),
+                    };
+                }
+            }
+        }
+        stack[0]
+    }
+
+    /// Number of codes after folding (for tests and docs).
+    pub fn len(&self) -> usize {
+        self.deep.as_ref().map_or(self.code.len(), |p| p.steps.len())
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::subsumption::level1::{handwritten_model, primitive_set};
+
+    #[test]
+    fn the_handwritten_model_folds_to_a_division() {
+        let set = primitive_set();
+        let m = handwritten_model();
+        let f = Formula::new(&m.hand, &set).unwrap();
+        // (div (add 1000 (mul 5 10)) W_hand) -> 1050 W_hand div.
+        assert_eq!(f.code, vec![Code::Const(1050.0), Code::Var(0), Code::Div]);
+        assert_eq!(f.eval(&[21.0, 0.0, 0.0, 0.0, 1.0, 0.0]), 50.0);
+        assert_eq!(Formula::new(&m.obj, &set).unwrap().len(), 3);
+    }
+
+    #[test]
+    fn formulas_equal_the_interpreter_bit_for_bit() {
+        use evojit_engine::tree::create::{Method, generate};
+        use rand::{RngExt, SeedableRng};
+        let set = primitive_set();
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(16);
+        let (mut folded, mut stack) = (0, Vec::new());
+        for k in 0..3000 {
+            let method = if k % 2 == 0 { Method::Grow } else { Method::Full };
+            let depth = 1 + k % 8;
+            let t = Tree::new(generate(&set, method, depth, 60, true, &mut rng).unwrap());
+            let p = Postfix::new(&t, &set).unwrap();
+            let f = Formula::new(&t, &set).unwrap();
+            folded += usize::from(f.len() < p.steps.len());
+            for _ in 0..20 {
+                let x: Vec<f32> = (0..6)
+                    .map(|_| match rng.random_range(0..4) {
+                        0 => 0.0,
+                        1 => 1.0,
+                        _ => rng.random_range(-500.0f32..500.0),
+                    })
+                    .collect();
+                let want = p.run(&x, &mut stack);
+                assert_eq!(f.eval(&x).to_bits(), want.to_bits(), "{} at {x:?}", t.to_sexpr(&set));
+            }
+        }
+        assert!(folded > 100, "{folded} of 3000 trees had constant subtrees");
+    }
+}
