@@ -132,6 +132,11 @@ impl Blob {
         self.last = b;
     }
 
+    /// First and last pixel, if any.
+    pub fn range(&self) -> Option<(usize, usize)> {
+        (self.pixels > 0).then_some((self.first, self.last))
+    }
+
     /// Pixel `k`, one of the disc's, shows its front half.
     fn add_front(&mut self, k: usize) {
         self.front_pixels += 1;
@@ -189,10 +194,29 @@ impl Camera {
         }
         // Segments between range ends are covered by a fixed set of discs: one disc takes
         // its segment whole; where several overlap, a ray per pixel decides.
-        let mut cuts: Vec<i64> =
-            ranges.iter().filter(|r| r.0 <= r.1).flat_map(|r| [r.0, r.1 + 1]).collect();
-        cuts.sort_unstable();
-        cuts.dedup();
+        // On the stack for a few discs (a trial takes millions of pictures).
+        let (mut stack, mut heap) = ([0i64; 16], Vec::new());
+        let cuts: &mut [i64] = if 2 * N <= stack.len() {
+            &mut stack[..]
+        } else {
+            heap.resize(2 * N, 0);
+            &mut heap[..]
+        };
+        let mut len = 0;
+        for r in ranges.iter().filter(|r| r.0 <= r.1) {
+            cuts[len] = r.0;
+            cuts[len + 1] = r.1 + 1;
+            len += 2;
+        }
+        cuts[..len].sort_unstable();
+        let mut kept = 0;
+        for i in 0..len {
+            if kept == 0 || cuts[i] != cuts[kept - 1] {
+                cuts[kept] = cuts[i];
+                kept += 1;
+            }
+        }
+        let cuts = &cuts[..kept];
         let (s, c) = lens.rotation;
         for w in cuts.windows(2) {
             let (a, b) = (w[0], w[1] - 1);
@@ -203,17 +227,9 @@ impl Camera {
                     let i = ranges.iter().position(covers).expect("one covers");
                     out[i].add_range(a as usize, b as usize);
                     if discs[i].front.is_some() {
-                        // Front or back: where each pixel's ray meets the disc.
                         let a0 = eye.theta + self.bearing(a as usize);
-                        let mut d = DVec2::new(a0.cos(), a0.sin());
-                        for k in a..=b {
-                            if let Some(t) = ray_disc(o, d, discs[i].centre, discs[i].radius)
-                                && discs[i].colour_at(o + d * t) == Colour::Gripper
-                            {
-                                out[i].add_front(k as usize);
-                            }
-                            d = DVec2::new(c * d.x - s * d.y, s * d.x + c * d.y);
-                        }
+                        let d = DVec2::new(a0.cos(), a0.sin());
+                        front_pixels(o, d, (s, c), &discs[i], a as usize, b as usize, &mut out[i]);
                     }
                 }
                 _ => {
@@ -243,6 +259,58 @@ impl Camera {
             }
         }
         out
+    }
+}
+
+/// Does pixel ray `d` from `o` meet `disc` on its front half?
+fn shows_front(o: DVec2, d: DVec2, disc: &Disc) -> bool {
+    ray_disc(o, d, disc.centre, disc.radius)
+        .is_some_and(|t| disc.colour_at(o + d * t) == Colour::Gripper)
+}
+
+/// Adds to `blob` the pixels `a..=b` (all the disc's; the first ray `d`, each next one
+/// rotated by `rotation`) whose ray meets the disc's front half.
+///
+/// The rays of a segment meet the visible arc of the disc in order, and the front and
+/// back halves split that arc (less than half the circle) at one point at most, so the
+/// front pixels are one run at an end of the segment. Hence only every 4th pixel, and the
+/// segment's first and last two (where a ray grazing the disc's edge may miss it), is
+/// tested; a pixel between two tested ones of the same kind is of that kind (the split
+/// lies between them otherwise), and between tested ones of different kinds every pixel
+/// is tested. Each tested pixel is the same ray with the same test as in an exhaustive
+/// loop, so the result is that loop's (test `sampled_front_equals_every_pixel_tested`).
+fn front_pixels(
+    o: DVec2,
+    mut d: DVec2,
+    (s, c): (f64, f64),
+    disc: &Disc,
+    a: usize,
+    b: usize,
+    blob: &mut Blob,
+) {
+    const STRIDE: usize = 4;
+    let mut pending = [(0usize, DVec2::ZERO); STRIDE];
+    let (mut waiting, mut last) = (0usize, None::<bool>);
+    for k in a..=b {
+        let tested = k < a + 2 || k + 2 > b || (k - a) % STRIDE == 0;
+        if tested {
+            let front = shows_front(o, d, disc);
+            for &(j, dj) in &pending[..waiting] {
+                let between = if last == Some(front) { front } else { shows_front(o, dj, disc) };
+                if between {
+                    blob.add_front(j);
+                }
+            }
+            waiting = 0;
+            last = Some(front);
+            if front {
+                blob.add_front(k);
+            }
+        } else {
+            pending[waiting] = (k, d);
+            waiting += 1;
+        }
+        d = DVec2::new(c * d.x - s * d.y, s * d.x + c * d.y);
     }
 }
 
@@ -335,6 +403,50 @@ mod tests {
         }
         assert!(seen > 1000, "{seen} discs in view");
         assert!(fronts > 100, "{fronts} hands seen with front and back");
+    }
+
+    #[test]
+    fn sampled_front_equals_every_pixel_tested() {
+        use rand::{RngExt, SeedableRng};
+        let cam = Camera::default();
+        let (s, c) = cam.lens().rotation;
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(19);
+        let (mut split, mut checked) = (0, 0);
+        for _ in 0..20_000 {
+            let eye = Pose::new(0.5, 0.5, rng.random_range(-3.2..3.2));
+            let (dist, bearing) = (rng.random_range(0.03..1.0), rng.random_range(-1.0..1.0f64));
+            let at = eye.theta + bearing;
+            let facing = rng.random_range(-3.2..3.2f64);
+            let disc = Disc {
+                centre: eye.position() + DVec2::new(at.cos(), at.sin()) * dist,
+                radius: 0.0275,
+                colour: Colour::Hand,
+                front: Some(DVec2::new(facing.cos(), facing.sin())),
+            };
+            // The disc's pixels as `blobs` finds them, and sub-segments of them (a segment
+            // another disc cuts short).
+            let Some((lo, hi)) = cam.blobs(&eye, &[disc])[0].range() else { continue };
+            let a = rng.random_range(lo..=hi);
+            let b = rng.random_range(a..=hi);
+            for (a, b) in [(lo, hi), (a, b)] {
+                let a0 = eye.theta + cam.bearing(a);
+                let d0 = DVec2::new(a0.cos(), a0.sin());
+                let mut sampled = Blob::default();
+                front_pixels(eye.position(), d0, (s, c), &disc, a, b, &mut sampled);
+                let mut every = Blob::default();
+                let mut d = d0;
+                for k in a..=b {
+                    if shows_front(eye.position(), d, &disc) {
+                        every.add_front(k);
+                    }
+                    d = DVec2::new(c * d.x - s * d.y, s * d.x + c * d.y);
+                }
+                assert_eq!(sampled, every, "eye {eye:?} disc {disc:?} pixels {a}..={b}");
+                checked += 1;
+                split += usize::from(every.front_pixels > 0 && every.front_pixels <= b - a);
+            }
+        }
+        assert!(checked > 10_000 && split > 2000, "{checked} segments, {split} split");
     }
 
     #[test]
