@@ -292,7 +292,7 @@ fn front_pixels(
     let mut pending = [(0usize, DVec2::ZERO); STRIDE];
     let (mut waiting, mut last) = (0usize, None::<bool>);
     for k in a..=b {
-        let tested = k < a + 2 || k + 2 > b || (k - a) % STRIDE == 0;
+        let tested = k < a + 2 || k + 2 > b || (k - a).is_multiple_of(STRIDE);
         if tested {
             let front = shows_front(o, d, disc);
             for &(j, dj) in &pending[..waiting] {
