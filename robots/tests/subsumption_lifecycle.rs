@@ -4,10 +4,9 @@
 //! and plot, batch with both methods, and malformed files → exit 2 naming the field.
 
 mod khepera_common;
-use khepera_common::{evojit, ok, read, with};
+use khepera_common::{evojit, ok, read, run, summary, tmp_in, with, write};
 
 use std::path::{Path, PathBuf};
-use std::process::Output;
 
 const SUBSUMPTION: &str = include_str!("../experiments/subsumption.toml");
 const DIRECT: &str = include_str!("../experiments/subsumption-direct.toml");
@@ -27,33 +26,13 @@ fn small(text: &str) -> String {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("subsumption").join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn write(dir: &Path, text: &str) -> PathBuf {
-    let p = dir.join("x.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn run(file: &Path, out: &Path, extra: &[&str]) -> Output {
-    let mut args = vec!["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--json"];
-    args.extend_from_slice(extra);
-    evojit(&args)
-}
-
-fn summary(stdout: &str) -> serde_json::Value {
-    serde_json::from_str(stdout.lines().last().unwrap_or_default())
-        .unwrap_or_else(|e| panic!("{e}: {stdout}"))
+    tmp_in("subsumption", name)
 }
 
 #[test]
 fn run_reports_the_fields_and_view_and_plot_work() {
     let dir = tmp("e2e");
-    let file = write(&dir, &small(SUBSUMPTION));
+    let file = write(&dir, "x.toml", &small(SUBSUMPTION));
     let res = dir.join("res");
     let s = summary(&ok(&run(&file, &res, &[])));
     for key in [
@@ -94,7 +73,7 @@ fn run_reports_the_fields_and_view_and_plot_work() {
 #[test]
 fn resume_equals_uninterrupted_across_the_levels() {
     let dir = tmp("resume");
-    let file = write(&dir, &small(SUBSUMPTION));
+    let file = write(&dir, "x.toml", &small(SUBSUMPTION));
     ok(&run(&file, &dir.join("straight"), &["--threads", "2"]));
     ok(&run(&file, &dir.join("one"), &["--threads", "1"]));
     assert_eq!(
@@ -120,7 +99,7 @@ fn resume_equals_uninterrupted_across_the_levels() {
 #[test]
 fn direct_baseline_runs_and_batch_draws_both_methods() {
     let dir = tmp("batch");
-    let sub = write(&dir.join(""), &small(SUBSUMPTION));
+    let sub = write(&dir, "x.toml", &small(SUBSUMPTION));
     let sub_out = dir.join("sub");
     ok(&evojit(&[
         "batch",
@@ -132,7 +111,7 @@ fn direct_baseline_runs_and_batch_draws_both_methods() {
     ]));
     let direct_dir = dir.join("d");
     std::fs::create_dir_all(&direct_dir).unwrap();
-    let direct = write(&direct_dir, &small(DIRECT));
+    let direct = write(&direct_dir, "x.toml", &small(DIRECT));
     let out = dir.join("direct");
     let text = ok(&evojit(&[
         "batch",
@@ -167,7 +146,7 @@ fn malformed_files_exit_2_naming_the_field() {
         (SUBSUMPTION.replace("[test]", "[test]\nsize = 3"), "unknown field `size`"),
         (with(SUBSUMPTION, &[("population", "\"many\"")]), "[level1] invalid type"),
     ] {
-        let file = write(&dir, &text);
+        let file = write(&dir, "x.toml", &text);
         let out = run(&file, &dir.join("res"), &[]);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{needle}: {err}");
