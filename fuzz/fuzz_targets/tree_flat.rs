@@ -3,35 +3,11 @@
 //! action at the same nodes, and its whole transition table (`FlatControl::fill_table`)
 //! against its own step, state by state, in random sensor situations.
 #![no_main]
-use evojit_engine::tree::control::{self, World};
+use evojit_engine::tree::control;
 use evojit_engine::tree::flat::FlatControl;
 use evojit_engine::tree::{Limits, PrimitiveSet};
-use evojit_jit::tree::diff::{mixed_control_set, tree_from_bytes};
+use evojit_jit::tree::diff::{HashedStream, mixed_control_set, tree_from_bytes};
 use libfuzzer_sys::fuzz_target;
-
-/// Sensor outcomes in 0..9 hashed from everything done so far; ends after `stop` actions
-/// or when the hash says so.
-struct Stream {
-    state: u64,
-    stop: usize,
-    log: Vec<(usize, usize)>,
-}
-
-impl World for Stream {
-    fn sense(&self, sensor: usize) -> usize {
-        let h = (self.state ^ (sensor as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15))
-            .wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        (h >> 43) as usize % 9
-    }
-    fn act(&mut self, action: usize, node: usize) {
-        self.log.push((action, node));
-        self.state = (self.state ^ (action as u64 * 31 + node as u64 + 7))
-            .wrapping_mul(0x94D0_49BB_1331_11EB);
-    }
-    fn done(&self) -> bool {
-        self.log.len() >= self.stop || self.state.is_multiple_of(61)
-    }
-}
 
 fn take(d: &mut &[u8]) -> u8 {
     let Some((&b, rest)) = d.split_first() else { return 0 };
@@ -58,8 +34,8 @@ fuzz_target!(|data: &[u8]| {
         }
         let t = tree_from_bytes(&set, d, &limits);
         let flat = FlatControl::new(&t, &set).expect("a control tree");
-        let mut a = Stream { state: seed ^ k, stop, log: Vec::new() };
-        let mut b = Stream { state: seed ^ k, stop, log: Vec::new() };
+        let mut a = HashedStream::new(seed ^ k, stop);
+        let mut b = HashedStream::new(seed ^ k, stop);
         let na = control::run_trial(&t, &set, &mut a, steps).expect("a control tree");
         let nb = flat.run_trial(&mut b, steps);
         assert_eq!((na, &a.log), (nb, &b.log), "flat vs interpreter: {}", t.to_sexpr(&set));

@@ -10,35 +10,11 @@
 use evojit_engine::tree::control::{self, World};
 use evojit_engine::tree::flat::FlatControl;
 use evojit_engine::tree::{Limits, PrimitiveSet, Tree};
-use evojit_jit::tree::diff::{mixed_control_set, tree_from_bytes};
+use evojit_jit::tree::diff::{HashedStream, mixed_control_set, tree_from_bytes};
 use evojit_sim::boxpush::{IdealParams, IdealSim, Move, Scene, StartSpec};
 use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-
-/// Sensor outcomes in 0..9 hashed from everything done so far; ends after `stop` actions
-/// or when the hash says so; logs every (action, node).
-struct Stream {
-    state: u64,
-    stop: usize,
-    log: Vec<(usize, usize)>,
-}
-
-impl World for Stream {
-    fn sense(&self, sensor: usize) -> usize {
-        let h = (self.state ^ (sensor as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15))
-            .wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        (h >> 43) as usize % 9
-    }
-    fn act(&mut self, action: usize, node: usize) {
-        self.log.push((action, node));
-        self.state = (self.state ^ (action as u64 * 31 + node as u64 + 7))
-            .wrapping_mul(0x94D0_49BB_1331_11EB);
-    }
-    fn done(&self) -> bool {
-        self.log.len() >= self.stop || self.state.is_multiple_of(61)
-    }
-}
 
 /// The GP stage's ideal world (sensor 0 `if_box_ahead`, 1 `box_where`, 2 `goal_where`), as
 /// `robots::boxpush::gp::IdealWorld` defines it, logging every (action, node).
@@ -111,8 +87,8 @@ proptest! {
         let set = if boxpush { PrimitiveSet::box_pushing() } else { mixed_control_set() };
         for (k, t) in trees(&set, &bytes, 8).iter().enumerate() {
             let flat = FlatControl::new(t, &set).expect("a control tree");
-            let mut a = Stream { state: seed ^ k as u64, stop, log: Vec::new() };
-            let mut b = Stream { state: seed ^ k as u64, stop, log: Vec::new() };
+            let mut a = HashedStream::new(seed ^ k as u64, stop);
+            let mut b = HashedStream::new(seed ^ k as u64, stop);
             let na = control::run_trial(t, &set, &mut a, steps).expect("a control tree");
             let nb = flat.run_trial(&mut b, steps);
             prop_assert_eq!((na, &a.log), (nb, &b.log), "{}", t.to_sexpr(&set));

@@ -204,6 +204,38 @@ impl World for Hashed {
     }
 }
 
+/// A world for differential tests of control programs: sensor outcomes in 0..9 hashed from
+/// everything done so far (so they run past every branch's arity), ending after `stop`
+/// actions or when the hash says so; logs every (action, node).
+pub struct HashedStream {
+    state: u64,
+    stop: usize,
+    /// Every (action, node) taken, in order.
+    pub log: Vec<(usize, usize)>,
+}
+
+impl HashedStream {
+    pub fn new(seed: u64, stop: usize) -> Self {
+        HashedStream { state: seed, stop, log: Vec::new() }
+    }
+}
+
+impl World for HashedStream {
+    fn sense(&self, sensor: usize) -> usize {
+        let h = (self.state ^ (sensor as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+            .wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        (h >> 43) as usize % 9
+    }
+    fn act(&mut self, action: usize, node: usize) {
+        self.log.push((action, node));
+        self.state = (self.state ^ (action as u64 * 31 + node as u64 + 7))
+            .wrapping_mul(0x94D0_49BB_1331_11EB);
+    }
+    fn done(&self) -> bool {
+        self.log.len() >= self.stop || self.state.is_multiple_of(61)
+    }
+}
+
 /// A control set beside the box-pushing one: sequences and branches of arity 1-3, no head rule.
 pub fn mixed_control_set() -> PrimitiveSet {
     let f = |name: &str, arity, kind| Function { name: name.into(), arity, kind };
