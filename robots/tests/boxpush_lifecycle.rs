@@ -192,6 +192,8 @@ fn real_experiments_malformed_files() {
     malformed("aibo-bad2", &small_real(AIBO), "move_forward", "[\"fly\"]", "nodes.move_forward[0]");
     malformed("hoap-bad", &small_real(HOAP), "methods", "[\"rlrl\"]", "run.methods[0]");
     malformed("hoap-bad2", &small_real(HOAP), "hold_keep_turn", "2.0", "robot.body.hold_keep_turn");
+    let leg = "{ half_width = 0.12, forward = 1.5 }";
+    malformed("hoap-bad5", &small_real(HOAP), "leg_push", leg, "robot.body.leg_push.forward");
     let nowhere = "{ box_classes = [\"nowhere\"], goal_classes = [\"near center\"] }";
     malformed("hoap-bad3", &small_real(HOAP), "success", nowhere, "robot.success.box_classes[0]");
     malformed(

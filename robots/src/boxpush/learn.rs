@@ -405,6 +405,32 @@ mod tests {
     }
 
     #[test]
+    fn turn_and_sidestep_keep_a_centred_box_in_its_state_a_plain_turn_does_not() {
+        // Seed 004 §3.3: with the box in a centre state, "when the robot takes an action of
+        // the combination of turn and sidestep ..., then the next state remains to be the
+        // same"; turns drift backward, so a plain turn leaves the box off centre.
+        let mut c = hoap();
+        for a in &mut c.robot.params.actions {
+            (a.forward_sd, a.lateral_sd, a.turn_sd_deg) = (0.0, 0.0, 0.0);
+        }
+        let p = &c.robot.params;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        let start = Scene::along_x(V2::new(0.22, 0.0), 2.5);
+        let centre = Seen::In { band: 0, dir: Dir::Center };
+        for (combined, plain) in
+            [("left_turn_right_sidestep", "left_turn"), ("right_turn_left_sidestep", "right_turn")]
+        {
+            let mut r = RealRobot::new(p, start);
+            assert_eq!(r.box_seen(), centre);
+            r.act(p.action(combined).unwrap(), &mut rng);
+            assert_eq!(r.box_seen(), centre, "{combined}: {:?}", r.scene);
+            let mut r = RealRobot::new(p, start);
+            r.act(p.action(plain).unwrap(), &mut rng);
+            assert_ne!(r.box_seen(), centre, "{plain}: {:?}", r.scene);
+        }
+    }
+
+    #[test]
     fn straight_starts_put_the_box_in_front_of_a_leg() {
         let c = hoap();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);

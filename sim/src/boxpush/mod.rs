@@ -18,5 +18,5 @@ pub mod view;
 
 pub use geom::{Scene, StartSpec, V2};
 pub use ideal::{IdealParams, IdealSim, IdealState, Move};
-pub use real::{RealAction, RealBody, RealParams, RealRobot};
+pub use real::{LegPush, RealAction, RealBody, RealParams, RealRobot};
 pub use view::{Camera, Dir, LostMemory, Seen, ViewSpec};

@@ -61,6 +61,25 @@ pub struct RealBody {
     /// goal). Off (the default) the slide is a free random walk.
     #[serde(default)]
     pub legs_confine: bool,
+    /// How walking pushes a box in front of one leg (outside the hold zone); `None` (the
+    /// default): like any other box the body runs into, out along the line between centres.
+    #[serde(default)]
+    pub leg_push: Option<LegPush>,
+}
+
+/// A box in front of one leg of a walking body (seed 004 §2: "if the box is in front of one
+/// leg, the box may be pushed forward or sometimes moved outside of the leg area"; HOAP-1
+/// pushes with its knees, a flat front rather than a circle).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LegPush {
+    /// The legs' outer edge: a box centre at most this far to the side of the axis (and
+    /// outside the hold zone) is in front of a leg.
+    pub half_width: f64,
+    /// Probability that a forward move pushes such a box forward, along the motion and
+    /// keeping its side offset (the ideal simulator's rule 1, plus the tangential slide);
+    /// otherwise it is moved outside the leg area (out along the line between the centres).
+    pub forward: f64,
 }
 
 /// A real robot: body, actions, cameras.
@@ -103,6 +122,12 @@ impl RealParams {
         non_negative(&bf, "push_noise_sd", b.push_noise_sd)?;
         if !(0.0..=1.0).contains(&b.hold_keep_turn) {
             return Err(format!("{bf}.hold_keep_turn = {}: must be in 0..=1", b.hold_keep_turn));
+        }
+        if let Some(lp) = &b.leg_push {
+            positive(&format!("{bf}.leg_push"), "half_width", lp.half_width)?;
+            if !(0.0..=1.0).contains(&lp.forward) {
+                return Err(format!("{bf}.leg_push.forward = {}: must be in 0..=1", lp.forward));
+            }
         }
         if self.actions.is_empty() {
             return Err(format!("{field}.actions: at least one action is needed"));
@@ -195,6 +220,11 @@ impl RealRobot {
         let slide = normal(rng, body.slide_sd);
         let drop = turn.abs() > 1e-9 && rng.random::<f64>() >= body.hold_keep_turn;
         let tangent = normal(rng, body.push_noise_sd);
+        // Drawn only when asked for, so that files without `leg_push` see the same streams.
+        let leg_forward = body.leg_push.as_ref().is_some_and(|lp| {
+            let in_front = box_ahead > 0.0 && box_left.abs() <= lp.half_width;
+            rng.random::<f64>() < lp.forward && in_front && !held && fwd > 0.0
+        });
         // The arc: half the turn, the translation, the other half.
         let (s, c) = (turn / 2.0).sin_cos();
         let mid = self.scene.heading.rotate(c, s);
@@ -213,8 +243,18 @@ impl RealRobot {
         let d = self.scene.box_at.minus(self.scene.robot);
         let n2 = d.norm2();
         if n2 < touch * touch {
-            let n = if n2 > 1e-18 { d.scale(1.0 / n2.sqrt()) } else { self.scene.heading };
-            self.scene.box_at = self.scene.robot.plus(n.scale(touch)).plus(n.left().scale(tangent));
+            let h = self.scene.heading;
+            let (ahead, left) = self.scene.local(self.scene.box_at);
+            if leg_forward && ahead > 0.0 {
+                // Pushed along the motion until it just touches again, as by a flat front.
+                let ahead = (touch * touch - left * left).max(0.0).sqrt();
+                self.scene.box_at =
+                    self.scene.robot.plus(h.scale(ahead)).plus(h.left().scale(left + tangent));
+            } else {
+                let n = if n2 > 1e-18 { d.scale(1.0 / n2.sqrt()) } else { h };
+                self.scene.box_at =
+                    self.scene.robot.plus(n.scale(touch)).plus(n.left().scale(tangent));
+            }
         }
         self.perceive();
     }
@@ -273,6 +313,7 @@ mod tests {
                 slide_sd: 0.0,
                 push_noise_sd: 0.0,
                 legs_confine: false,
+                leg_push: None,
             },
             actions: vec![act("forward", 0.1, 0.0), act("turn_left", 0.05, 30.0)],
             box_view: view(Some(super::super::view::Straight { band: 0, lateral: 0.15 })),
@@ -338,5 +379,27 @@ mod tests {
         };
         assert_eq!(carry(true), 20, "confined: held every step");
         assert!(carry(false) < 20, "free: a 5 cm slide per step carries it out");
+    }
+
+    #[test]
+    fn a_box_in_front_of_a_leg_is_pushed_forward_or_out_as_asked() {
+        let push = |forward: Option<f64>| {
+            let mut p = params();
+            p.body.leg_push = forward.map(|forward| LegPush { half_width: 0.15, forward });
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+            let mut r = RealRobot::new(&p, scene(V2::new(0.24, 0.09)));
+            r.act(0, &mut rng);
+            r.scene.box_at
+        };
+        let ahead = push(Some(1.0));
+        let touch = 0.15 + 0.08;
+        assert!((ahead.y - 0.09).abs() < 1e-12, "keeps its side: {ahead:?}");
+        assert!((ahead.x - 0.1 - (touch * touch - 0.09f64 * 0.09).sqrt()).abs() < 1e-12);
+        let out = push(Some(0.0));
+        assert_eq!(out, push(None), "never forward: the radial push of a body without legs");
+        assert!(out.y > 0.09 + 0.02, "moved outside the leg area: {out:?}");
+        let mut p = params();
+        p.body.leg_push = Some(LegPush { half_width: 0.1, forward: 1.5 });
+        assert!(p.validate("robot").unwrap_err().contains("robot.body.leg_push.forward = 1.5"));
     }
 }
