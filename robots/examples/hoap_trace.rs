@@ -41,6 +41,14 @@ fn ideal_steps(
     w.sim.reached().then_some(n)
 }
 
+/// The real actions of each action node's columns (`[nodes]`).
+fn by_terminal(c: &RealConfig) -> Vec<Vec<usize>> {
+    [&c.nodes.move_forward, &c.nodes.turn_left, &c.nodes.turn_right]
+        .iter()
+        .map(|v| v.iter().filter_map(|a| c.robot.params.action(a)).collect())
+        .collect()
+}
+
 /// Greedy tests of the initial tables: (mean steps with failures at the limit, success).
 fn hoap(
     c: &RealConfig,
@@ -50,10 +58,7 @@ fn hoap(
     reps: usize,
     tag: u64,
 ) -> (f64, f64, f64) {
-    let by: Vec<Vec<usize>> = [&c.nodes.move_forward, &c.nodes.turn_left, &c.nodes.turn_right]
-        .iter()
-        .map(|v| v.iter().filter_map(|a| c.robot.params.action(a)).collect())
-        .collect();
+    let by = by_terminal(c);
     let d = Driver::gprl(tree, set, &by);
     let init = QLearner::new(c.rl.params, learn::initial_tables(c, &d));
     let (mut steps, mut ok, mut tr) = (0.0, 0.0, 0.0);
@@ -143,10 +148,7 @@ impl World for Trace<'_> {
 }
 
 fn trace(c: &RealConfig, tree: &Tree, set: &PrimitiveSet, scene: Scene, tag: u64) {
-    let by: Vec<Vec<usize>> = [&c.nodes.move_forward, &c.nodes.turn_left, &c.nodes.turn_right]
-        .iter()
-        .map(|v| v.iter().filter_map(|a| c.robot.params.action(a)).collect())
-        .collect();
+    let by = by_terminal(c);
     let d = Driver::gprl(tree, set, &by);
     let l = QLearner::new(c.rl.params, learn::initial_tables(c, &d));
     let mut w = Trace {
