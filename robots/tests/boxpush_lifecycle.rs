@@ -187,6 +187,24 @@ fn hoap_lifecycle_and_table() {
 }
 
 #[test]
+fn hoap_learning_steps_count_transitions_or_actions() {
+    // The shipped file counts the learning steps as state transitions: the same number of
+    // them takes more actions, hence more episodes, than counting actions.
+    let episodes = |text: &str, name: &str| {
+        let dir = tmp(name);
+        let s = summary(&ok(&run(&write(&dir, "x.toml", text), &dir.join("res"), &[])));
+        let m = &s["dq"][0];
+        assert!(m["steps"].as_u64().unwrap() >= 250, "{m}");
+        m["episodes"].as_u64().unwrap()
+    };
+    let transitions = small_real(HOAP);
+    assert!(transitions.contains("count_transitions = true"));
+    let actions = with(&transitions, &[("count_transitions", "false")]);
+    let (t, a) = (episodes(&transitions, "hoap-transitions"), episodes(&actions, "hoap-actions"));
+    assert!(t > a, "transitions {t} episodes, actions {a}");
+}
+
+#[test]
 fn real_experiments_malformed_files() {
     malformed("aibo-bad", &small_real(AIBO), "lambda", "1.5", "rl.lambda");
     malformed("aibo-bad2", &small_real(AIBO), "move_forward", "[\"fly\"]", "nodes.move_forward[0]");

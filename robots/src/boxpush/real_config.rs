@@ -89,6 +89,11 @@ pub struct RlSection {
     pub fail_terminal: bool,
     /// Real learning steps (seed 001: ~4000 in ten hours; seed 004: ~1800 in six).
     pub learn_steps: usize,
+    /// `learn_steps` counts state transitions (decisions under the deviation rule) rather
+    /// than actions (seed 004 §5.1: "the step is the state transition because of the
+    /// treatment of state-action deviation"). Off (the default): actions.
+    #[serde(default)]
+    pub count_transitions: bool,
 }
 
 /// `[situations]`: the test situations and the learning episodes' starts.

@@ -265,7 +265,7 @@ impl RealExperiment {
             });
             let learn = Some(epsilon);
             let (e, _) = learn::episode(c, &d, &mut m.learner, scene, &mut m.rng, learn, &mut m.dq);
-            m.steps += e.steps;
+            m.steps += if c.rl.count_transitions { e.transitions } else { e.steps };
             eps += 1;
             ok += usize::from(e.reached);
         }
