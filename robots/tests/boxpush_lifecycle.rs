@@ -174,6 +174,31 @@ fn aibo_lifecycle_and_table() {
     }
 }
 
+/// `text` with `hard_gap = value` as the first key of `[situations]` (any other removed).
+fn with_gap(text: &str, value: &str) -> String {
+    let text: String =
+        text.lines().filter(|l| !l.starts_with("hard_gap")).map(|l| format!("{l}\n")).collect();
+    text.replace("[situations]", &format!("[situations]\nhard_gap = {value}"))
+}
+
+#[test]
+fn aibo_gap_screening_is_reproducible_and_logged() {
+    // Situations screened by the real steps' excess over the ideal simulator's
+    // (`situations.hard_gap`): the same log whatever the thread count and across interrupt +
+    // resume, and the chosen situations' ideal steps recorded in the log.
+    let s = lifecycle("aibo-gap", &with_gap(&small_real(AIBO), "5.0"), "4", &["tables.json"]);
+    assert_eq!(s["situations"], 3);
+    let log =
+        read(&Path::new(env!("CARGO_TARGET_TMPDIR")).join("khepera/aibo-gap/straight/log.ndjson"));
+    let rec = log.lines().find(|l| l.contains("\"phase\":\"situations\"")).expect("situations");
+    let v: serde_json::Value = serde_json::from_str(rec).unwrap();
+    let ideal = v["ideal_steps"].as_array().unwrap_or_else(|| panic!("ideal_steps in {rec}"));
+    assert_eq!(ideal.len(), 3);
+    for i in ideal {
+        assert!((0.0..=60.0).contains(&i.as_f64().unwrap()), "{rec}");
+    }
+}
+
 #[test]
 fn hoap_lifecycle_and_table() {
     let s = lifecycle("hoap", &small_real(HOAP), "4", &["model.json", "tables.json"]);
@@ -208,4 +233,6 @@ fn real_experiments_malformed_files() {
         "0.1\nepsilon_end = 2.0",
         "rl.epsilon_end",
     );
+    let nan_gap = with_gap(&small_real(AIBO), "nan");
+    malformed("aibo-bad4", &nan_gap, "min_success", "0.3", "situations.hard_gap");
 }

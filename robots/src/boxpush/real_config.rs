@@ -103,6 +103,12 @@ pub struct SituationsSection {
     /// A candidate is hard if the initial program's mean steps exceed this (failures count
     /// `max_steps`); the hardest are taken if fewer qualify.
     pub hard_steps: f64,
+    /// ... and (if set) exceed the program's steps in the ideal simulator from the same start
+    /// by more than this (an ideal failure counts `robot.max_steps`): seed 001 §2.4's
+    /// situations are "difficult to complete at the beginning of Q-learning because of the
+    /// gap between the simulation and the real robot", not merely long. Absent: steps only.
+    #[serde(default)]
+    pub hard_gap: Option<f64>,
     /// ... and it reaches the goal in at least this share of the screening runs (hard, not
     /// hopeless: the papers' situations were completed before learning).
     pub min_success: f64,
@@ -287,6 +293,11 @@ impl RealConfig {
                 "situations.count = {}: more than situations.candidates = {}",
                 s.count, s.candidates
             ));
+        }
+        if let Some(g) = s.hard_gap
+            && !g.is_finite()
+        {
+            return Err(format!("situations.hard_gap = {g}: must be finite"));
         }
         if !(0.0..=1.0).contains(&s.min_success) {
             return Err(format!("situations.min_success = {}: must be in 0..=1", s.min_success));

@@ -7,15 +7,16 @@
 use std::path::{Path, PathBuf};
 
 use evojit_engine::rl::{QLearner, linear_epsilon};
+use evojit_engine::tree::control;
 use evojit_engine::tree::{Node, PrimitiveSet, Tree, TreeModel};
-use evojit_sim::boxpush::Scene;
+use evojit_sim::boxpush::{IdealSim, Scene};
 use plotters::style::RGBColor;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value as Json, json};
 
-use super::gp::{GpStage, stream};
+use super::gp::{GpStage, IdealWorld, stream};
 use super::learn::{self, DQ_BINS, Driver, Episode};
 use super::real_config::{AIBO_KEY, HOAP_KEY, RealConfig};
 use super::{render, stats, tables};
@@ -96,6 +97,17 @@ fn driver<'a>(c: &RealConfig, method: &str, tree: &'a Tree, set: &'a PrimitiveSe
         Driver::table(c.robot.params.actions.len())
     } else {
         Driver::gprl(tree, set, &by_terminal(c))
+    }
+}
+
+/// Steps of the GP program in the ideal simulator from `scene` (a failure counts
+/// `robot.max_steps`): the situations' screening by the simulation-reality gap.
+fn ideal_steps(c: &RealConfig, tree: &Tree, set: &PrimitiveSet, scene: Scene) -> f64 {
+    let mut w = IdealWorld { sim: IdealSim::new(&c.gp.world, scene), idle_limit: 0 };
+    let max = c.robot.max_steps;
+    match control::run_trial(tree, set, &mut w, max) {
+        Ok(n) if w.sim.reached() => n as f64,
+        _ => max as f64,
     }
 }
 
@@ -192,8 +204,19 @@ impl RealExperiment {
             })
             .collect();
         let means: Vec<f64> = screened.iter().map(|s| s.0).collect();
+        // With `hard_gap`, hardness is the real steps' excess over the ideal simulator's.
+        let ideal: Option<Vec<f64>> = c
+            .situations
+            .hard_gap
+            .map(|_| candidates.par_iter().map(|s| ideal_steps(c, tree, &set, *s)).collect());
+        let hardness: Vec<f64> = match &ideal {
+            Some(v) => means.iter().zip(v).map(|(m, i)| m - i).collect(),
+            None => means.clone(),
+        };
         let is_hard = |i: usize| {
-            means[i] > c.situations.hard_steps && screened[i].1 >= c.situations.min_success
+            means[i] > c.situations.hard_steps
+                && c.situations.hard_gap.is_none_or(|g| hardness[i] > g)
+                && screened[i].1 >= c.situations.min_success
         };
         // The first `count` hard candidates of a pool; too few: the hardest of those that
         // are not hopeless, then of the rest.
@@ -205,7 +228,7 @@ impl RealExperiment {
                 rest.sort_by(|a, b| {
                     solvable(*b)
                         .cmp(&solvable(*a))
-                        .then(means[*b].total_cmp(&means[*a]))
+                        .then(hardness[*b].total_cmp(&hardness[*a]))
                         .then(a.cmp(b))
                 });
                 hard.extend(rest);
@@ -237,7 +260,11 @@ impl RealExperiment {
                 after: None,
             });
         }
-        json!({"phase": "situations", "candidates": candidates.len(), "hard": qualified, "screen_steps": self.s.screen})
+        let mut rec = json!({"phase": "situations", "candidates": candidates.len(), "hard": qualified, "screen_steps": self.s.screen});
+        if let Some(v) = &ideal {
+            rec["ideal_steps"] = json!(chosen.iter().map(|&i| v[i]).collect::<Vec<_>>());
+        }
+        rec
     }
 
     fn learn_chunk(&mut self, k: usize, tree: &Tree) -> Json {

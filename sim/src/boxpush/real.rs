@@ -19,7 +19,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
 use super::geom::Scene;
-use super::view::{Camera, LostMemory, Seen, ViewSpec};
+use super::view::{Camera, Dir, LostMemory, Seen, ViewSpec};
 
 /// One real action: a mean arc and its noise (σ), per execution.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -61,6 +61,13 @@ pub struct RealBody {
     /// goal). Off (the default) the slide is a free random walk.
     #[serde(default)]
     pub legs_confine: bool,
+    /// The box is held exactly when the box camera sees it "near center" (the first band's
+    /// centre sector, memory aside) instead of in the `hold_reach` x `hold_half_width`
+    /// rectangle: seed 001 §2.2.1 defines "near center" as "where the box fits into the two
+    /// front legs" and says the box stays there when the robot turns. Off (the default) the
+    /// rectangle decides, and a box in the class but outside it is not held.
+    #[serde(default)]
+    pub hold_near_center: bool,
 }
 
 /// A real robot: body, actions, cameras.
@@ -174,6 +181,9 @@ impl RealRobot {
     pub fn held(&self) -> bool {
         let b = &self.params.body;
         let (ahead, left) = self.scene.local(self.scene.box_at);
+        if b.hold_near_center {
+            return self.box_cam.look(ahead, left) == Some(Seen::In { band: 0, dir: Dir::Center });
+        }
         ahead > 0.0 && ahead <= self.touch() + b.hold_reach && left.abs() <= b.hold_half_width
     }
 
@@ -273,6 +283,7 @@ mod tests {
                 slide_sd: 0.0,
                 push_noise_sd: 0.0,
                 legs_confine: false,
+                hold_near_center: false,
             },
             actions: vec![act("forward", 0.1, 0.0), act("turn_left", 0.05, 30.0)],
             box_view: view(Some(super::super::view::Straight { band: 0, lateral: 0.15 })),
@@ -338,5 +349,30 @@ mod tests {
         };
         assert_eq!(carry(true), 20, "confined: held every step");
         assert!(carry(false) < 20, "free: a 5 cm slide per step carries it out");
+    }
+
+    #[test]
+    fn holding_by_the_near_center_class_turns_a_box_the_rectangle_leaves_behind() {
+        // 0.31 m ahead (8 cm in front of the body): outside the 5 cm hold reach, inside
+        // the first band (0.35 m) and its centre sector.
+        let turn = |by_class| {
+            let mut p = params();
+            p.body.hold_near_center = by_class;
+            let mut r = RealRobot::new(&p, scene(V2::new(0.31, 0.0)));
+            assert_eq!(r.box_seen(), Seen::In { band: 0, dir: Dir::Center });
+            let held = r.held();
+            r.act(1, &mut Xoshiro256PlusPlus::seed_from_u64(1));
+            (held, r.box_seen())
+        };
+        assert_eq!(
+            turn(false),
+            (false, Seen::Straight { left: false }),
+            "left behind, to the right"
+        );
+        assert_eq!(turn(true), (true, Seen::In { band: 0, dir: Dir::Center }));
+        let mut p = params();
+        p.body.hold_near_center = true;
+        let side = RealRobot::new(&p, scene(V2::new(0.25, 0.1)));
+        assert!(!side.held(), "near straight left: in front of a leg, not held");
     }
 }
