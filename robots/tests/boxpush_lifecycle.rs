@@ -134,8 +134,9 @@ fn aibo_exploration_schedule_and_failure_backups_are_reproducible() {
     // ε decaying 0.5 -> 0 over the learning steps and failed episodes backed up as
     // terminal: the same log whatever the thread count and across interrupt + resume, and
     // a different learning from the constant-ε run.
-    let constant = with(&small_real(AIBO), &[("epsilon", "0.5")]);
-    let schedule = constant.replace("[rl]", "[rl]\nepsilon_end = 0.0\nfail_terminal = true");
+    let constant = with(&small_real(AIBO), &[("epsilon", "0.5"), ("fail_terminal", "false")]);
+    let schedule =
+        with(&constant, &[("fail_terminal", "true")]).replace("[rl]", "[rl]\nepsilon_end = 0.0");
     let s = lifecycle("aibo-schedule", &schedule, "6", &["tables.json"]);
     assert_eq!(s["situations"], 3);
     let dir = tmp("aibo-constant");
