@@ -308,6 +308,7 @@ pub fn rlrl_sim_table(
     while steps < rl.sim_steps {
         sim.reset(cfg.robot.start.draw(rng));
         let mut pending: Option<Pair> = None;
+        let mut reached = false;
         for _ in 0..rl.sim_max_steps {
             let s = state(&sim);
             let a = match pending {
@@ -328,8 +329,15 @@ pub fn rlrl_sim_table(
                     learner.update(p, 1.0, None);
                 }
                 successes += 1;
+                reached = true;
                 break;
             }
+        }
+        if rl.sim_fail_terminal
+            && !reached
+            && let Some(p) = pending
+        {
+            learner.update(p, 0.0, None);
         }
     }
     let p = &cfg.robot.params;
@@ -446,6 +454,22 @@ mod tests {
         c.robot.success.as_mut().unwrap().goal_classes = vec!["near middle".into()];
         let err = c.validate().unwrap_err();
         assert!(err.contains("robot.success.goal_classes[0]") && err.contains("near center"));
+    }
+
+    #[test]
+    fn rlrl_simulator_failures_are_terminal_only_if_asked() {
+        let mut c: RealConfig =
+            toml::from_str(include_str!("../../experiments/aibo-gprl.toml")).unwrap();
+        let rl = c.rlrl.as_mut().unwrap();
+        (rl.sim_steps, rl.sim_max_steps, rl.sim_fail_terminal) = (3000, 8, false);
+        let run = |c: &RealConfig| {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+            rlrl_sim_table(c, c.rlrl.as_ref().unwrap(), &mut rng).0
+        };
+        let plain = run(&c);
+        assert_eq!(run(&c), plain, "the same stream, the same table");
+        c.rlrl.as_mut().unwrap().sim_fail_terminal = true;
+        assert_ne!(run(&c), plain, "8-step episodes mostly fail: their backups change the table");
     }
 
     #[test]

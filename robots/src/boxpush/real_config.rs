@@ -137,6 +137,10 @@ pub struct RlRlSection {
     pub sim_steps: usize,
     pub sim_max_steps: usize,
     pub sim_epsilon: f64,
+    /// The simulator stage also backs a failed episode's last pair up to 0 as terminal (as
+    /// `rl.fail_terminal` does on the robot), so both stages learn under the same rule.
+    #[serde(default)]
+    pub sim_fail_terminal: bool,
     pub box_view: ViewSpec,
     pub goal_view: ViewSpec,
 }
