@@ -108,6 +108,12 @@ pub struct SituationsSection {
     /// A candidate is hard if the initial program's mean steps exceed this (failures count
     /// `max_steps`); the hardest are taken if fewer qualify.
     pub hard_steps: f64,
+    /// ... and (if set) exceed the program's steps in the ideal simulator from the same start
+    /// by more than this (an ideal failure counts `robot.max_steps`): seed 001 §2.4's
+    /// situations are "difficult to complete at the beginning of Q-learning because of the
+    /// gap between the simulation and the real robot", not merely long. Absent: steps only.
+    #[serde(default)]
+    pub hard_gap: Option<f64>,
     /// ... and it reaches the goal in at least this share of the screening runs (hard, not
     /// hopeless: the papers' situations were completed before learning).
     pub min_success: f64,
@@ -136,6 +142,10 @@ pub struct RlRlSection {
     pub sim_steps: usize,
     pub sim_max_steps: usize,
     pub sim_epsilon: f64,
+    /// The simulator stage also backs a failed episode's last pair up to 0 as terminal (as
+    /// `rl.fail_terminal` does on the robot), so both stages learn under the same rule.
+    #[serde(default)]
+    pub sim_fail_terminal: bool,
     pub box_view: ViewSpec,
     pub goal_view: ViewSpec,
 }
@@ -292,6 +302,11 @@ impl RealConfig {
                 "situations.count = {}: more than situations.candidates = {}",
                 s.count, s.candidates
             ));
+        }
+        if let Some(g) = s.hard_gap
+            && !g.is_finite()
+        {
+            return Err(format!("situations.hard_gap = {g}: must be finite"));
         }
         if !(0.0..=1.0).contains(&s.min_success) {
             return Err(format!("situations.min_success = {}: must be in 0..=1", s.min_success));
