@@ -12,6 +12,18 @@ fn quiet() -> RobotSpec {
     RobotSpec::khepera().noiseless()
 }
 
+/// A movable, axis-aligned rectangular box of `size` (width, height) at `position`.
+fn loose_box(size: [f64; 2], position: [f64; 2], mass: f64, floor_friction: f64) -> BodyConfig {
+    BodyConfig {
+        shape: ShapeConfig::Rect { width: size[0], height: size[1] },
+        position,
+        angle_deg: 0.0,
+        mass,
+        floor_friction,
+        fixed: false,
+    }
+}
+
 #[test]
 fn ir_response_falls_with_distance_and_is_zero_facing_away() {
     let mut world = rect_world(1.0, 1.0);
@@ -128,14 +140,7 @@ fn oblique_wall_contact_slides_tangentially() {
 
 fn push_box(mass: f64) -> (f64, f64) {
     let mut arena = ArenaConfig::rectangle(2.0, 1.0);
-    arena.boxes.push(BodyConfig {
-        shape: ShapeConfig::Rect { width: 0.05, height: 0.05 },
-        position: [0.5, 0.5],
-        angle_deg: 0.0,
-        mass,
-        floor_friction: 0.4,
-        fixed: false,
-    });
+    arena.boxes.push(loose_box([0.05, 0.05], [0.5, 0.5], mass, 0.4));
     let mut world = World::new(&arena, 3).unwrap();
     let id = world.add_robot(quiet(), Pose::new(0.5 - 0.025 - R - 0.01, 0.5, 0.0)).unwrap();
     let x0 = world.robot(id).pose().x;
@@ -165,14 +170,7 @@ fn pushing_boxes_depends_on_mass() {
 #[test]
 fn two_robots_cooperate_to_push_what_one_cannot() {
     let mut arena = ArenaConfig::rectangle(2.0, 1.0);
-    arena.boxes.push(BodyConfig {
-        shape: ShapeConfig::Rect { width: 0.05, height: 0.2 },
-        position: [0.5, 0.5],
-        angle_deg: 0.0,
-        mass: 0.09,
-        floor_friction: 0.4,
-        fixed: false,
-    });
+    arena.boxes.push(loose_box([0.05, 0.2], [0.5, 0.5], 0.09, 0.4));
     let run = |n: usize| {
         let mut world = World::new(&arena, 3).unwrap();
         let ys = [0.45, 0.55];
@@ -483,14 +481,7 @@ fn world_is_clone_and_send() {
 #[test]
 fn box_pinned_against_wall_stops_robot_without_overlap() {
     let mut arena = ArenaConfig::rectangle(1.0, 1.0);
-    arena.boxes.push(BodyConfig {
-        shape: ShapeConfig::Rect { width: 0.05, height: 0.05 },
-        position: [0.8, 0.5],
-        angle_deg: 0.0,
-        mass: 0.01,
-        floor_friction: 0.3,
-        fixed: false,
-    });
+    arena.boxes.push(loose_box([0.05, 0.05], [0.8, 0.5], 0.01, 0.3));
     let mut world = World::new(&arena, 1).unwrap();
     let id = world.add_robot(quiet(), Pose::new(0.7, 0.5, 0.0)).unwrap();
     world.control_step(id, 8, 8, 10.0);
@@ -506,14 +497,7 @@ fn box_pinned_against_wall_stops_robot_without_overlap() {
 #[test]
 fn off_centre_push_rotates_the_box() {
     let mut arena = ArenaConfig::rectangle(2.0, 1.0);
-    arena.boxes.push(BodyConfig {
-        shape: ShapeConfig::Rect { width: 0.05, height: 0.15 },
-        position: [0.5, 0.5],
-        angle_deg: 0.0,
-        mass: 0.01,
-        floor_friction: 0.3,
-        fixed: false,
-    });
+    arena.boxes.push(loose_box([0.05, 0.15], [0.5, 0.5], 0.01, 0.3));
     let mut world = World::new(&arena, 1).unwrap();
     // Robot aims at the upper half of the long face.
     let id = world.add_robot(quiet(), Pose::new(0.44, 0.55, 0.0)).unwrap();
@@ -611,14 +595,7 @@ fn cast_rays_agrees_with_single_casts() {
 #[test]
 fn a_body_teleported_into_a_wall_is_pushed_out_on_the_next_step() {
     let mut arena = ArenaConfig::rectangle(1.0, 1.0);
-    arena.boxes.push(BodyConfig {
-        shape: ShapeConfig::Rect { width: 0.1, height: 0.1 },
-        position: [0.5, 0.5],
-        angle_deg: 0.0,
-        mass: 0.05,
-        floor_friction: 0.4,
-        fixed: false,
-    });
+    arena.boxes.push(loose_box([0.1, 0.1], [0.5, 0.5], 0.05, 0.4));
     let mut world = World::new(&arena, 1).unwrap();
     world.step();
     world.step();
