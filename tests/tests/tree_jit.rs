@@ -5,14 +5,16 @@
 
 use evojit_engine::cases::Cases;
 use evojit_engine::edge::f32_edges_and;
-use evojit_engine::fitness::{FitnessSpec, Metric, Score, TargetStats};
+use evojit_engine::fitness::{FitnessSpec, Metric, TargetStats};
 use evojit_engine::machine::Kind;
-use evojit_engine::tree::control::{self, World};
+use evojit_engine::tree::control;
 use evojit_engine::tree::create;
 use evojit_engine::tree::expr::{Postfix, TreeEvaluator, TreeInterpreter};
 use evojit_engine::tree::genome::{Limits, Node, Tree};
-use evojit_engine::tree::primitives::{Function, FunctionKind, PrimitiveSet, Representation};
+use evojit_engine::tree::primitives::PrimitiveSet;
 use evojit_engine::tree::variation::{TreeOperators, TreeVariation};
+use evojit_jit::diff::same;
+use evojit_jit::tree::diff::{HashedStream, mixed_control_set, same_score};
 use evojit_jit::tree::{ControlCompiler, TreeJit};
 use proptest::prelude::*;
 use rand::SeedableRng;
@@ -32,20 +34,6 @@ fn expr_set(n_vars: usize) -> PrimitiveSet {
 fn jit() -> &'static TreeJit {
     static JIT: OnceLock<TreeJit> = OnceLock::new();
     JIT.get_or_init(TreeJit::new)
-}
-
-fn same(a: f32, b: f32) -> bool {
-    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
-}
-
-fn same_score(a: &Score, b: &Score) -> bool {
-    let f = |x: f64, y: f64| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan());
-    f(a.error, b.error)
-        && match (a.scale, b.scale) {
-            (None, None) => true,
-            (Some((a1, b1)), Some((a2, b2))) => f(a1, a2) && f(b1, b2),
-            _ => false,
-        }
 }
 
 fn cases(n: usize, vars: usize, seed: u64) -> Cases<f32> {
@@ -71,6 +59,22 @@ fn cases(n: usize, vars: usize, seed: u64) -> Cases<f32> {
     let inputs = (0..vars).map(|_| col()).collect();
     let target = (0..n).map(|i| (i as f32 * 0.37).sin()).collect();
     Cases::new(inputs, target).unwrap()
+}
+
+/// `trees` and then the two offspring, bred by `ops`, of each pair `(k, n - 1 - k)` of its
+/// first half.
+fn with_offspring(
+    mut trees: Vec<Tree>,
+    ops: &TreeOperators,
+    set: &PrimitiveSet,
+    rng: &mut Xoshiro256PlusPlus,
+) -> Vec<Tree> {
+    let n = trees.len();
+    for k in 0..n / 2 {
+        let (a, b) = ops.vary(&trees[k], &trees[n - 1 - k], set, rng);
+        trees.extend([a, b]);
+    }
+    trees
 }
 
 fn check_expr(set: &PrimitiveSet, trees: &[Tree], cases: &Cases<f32>) -> Result<(), TestCaseError> {
@@ -108,13 +112,9 @@ proptest! {
         let set = expr_set(vars);
         let limits = Limits { max_size: 150, max_depth: 15 };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-        let mut trees = create::ramped_half_and_half(&set, &limits, 16, 1, 8, &mut rng);
+        let trees = create::ramped_half_and_half(&set, &limits, 16, 1, 8, &mut rng);
         let ops = TreeOperators { limits, mutation_rate: 0.5, ..TreeOperators::default() };
-        for k in 0..8 {
-            let (a, b) = ops.vary(&trees[k], &trees[15 - k], &set, &mut rng);
-            trees.push(a);
-            trees.push(b);
-        }
+        let trees = with_offspring(trees, &ops, &set, &mut rng);
         check_expr(&set, &trees, &cases(n, vars, seed))?;
     }
 
@@ -134,11 +134,7 @@ proptest! {
             coefficients: true,
             ..TreeOperators::default()
         };
-        for k in 0..8 {
-            let (a, b) = ops.vary(&trees[k], &trees[15 - k], &set, &mut rng);
-            trees.push(a);
-            trees.push(b);
-        }
+        let trees = with_offspring(trees, &ops, &set, &mut rng);
         prop_assert!(trees.iter().all(|t| !t.nodes.iter().any(|n| matches!(n, Node::Const(_)))));
         check_expr(&set, &trees, &cases(n, vars, seed))?;
     }
@@ -216,48 +212,6 @@ fn leaves_and_constants_keep_their_bits() {
     assert!(out.iter().all(|v| v.to_bits() == (-0.0f32).to_bits()));
 }
 
-/// A deterministic world: sensor outcomes are a hash of the state, which each action moves.
-struct Hashed {
-    state: u64,
-    log: Vec<(usize, usize)>,
-    stop_at: Option<usize>,
-}
-
-impl World for Hashed {
-    fn sense(&self, sensor: usize) -> usize {
-        let h = (self.state ^ (sensor as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
-            .wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        (h >> 40) as usize % 8
-    }
-    fn act(&mut self, action: usize, node: usize) {
-        self.state =
-            self.state.wrapping_mul(6364136223846793005).wrapping_add(action as u64 * 7 + 1);
-        self.log.push((action, node));
-    }
-    fn done(&self) -> bool {
-        self.stop_at.is_some_and(|s| self.log.len() >= s)
-    }
-}
-
-fn control_sets() -> Vec<PrimitiveSet> {
-    let f = |name: &str, arity, kind| Function { name: name.into(), arity, kind };
-    vec![
-        PrimitiveSet::box_pushing(),
-        PrimitiveSet {
-            representation: Representation::Control,
-            functions: vec![
-                f("prog3", 3, FunctionKind::Seq),
-                f("if_a", 3, FunctionKind::Branch),
-                f("prog1", 1, FunctionKind::Seq),
-                f("if_b", 2, FunctionKind::Branch),
-            ],
-            terminals: vec!["mf".into(), "mb".into(), "ml".into(), "mr".into()],
-            constants: vec![],
-            head: vec![],
-        },
-    ]
-}
-
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(16))]
 
@@ -265,21 +219,17 @@ proptest! {
     #[test]
     fn control_jit_matches_interpreter(seed in any::<u64>(), steps in 0usize..120, stop in proptest::option::of(0usize..60)) {
         let compiler = ControlCompiler::new().unwrap();
-        for set in control_sets() {
+        for set in [PrimitiveSet::box_pushing(), mixed_control_set()] {
             let limits = Limits { max_size: 150, max_depth: 15 };
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-            let mut trees = create::ramped_half_and_half(&set, &limits, 12, 1, 7, &mut rng);
+            let trees = create::ramped_half_and_half(&set, &limits, 12, 1, 7, &mut rng);
             let ops = TreeOperators { limits, mutation_rate: 0.5, ..TreeOperators::default() };
-            for k in 0..6 {
-                let (a, b) = ops.vary(&trees[k], &trees[11 - k], &set, &mut rng);
-                trees.push(a);
-                trees.push(b);
-            }
+            let trees = with_offspring(trees, &ops, &set, &mut rng);
             let refs: Vec<&Tree> = trees.iter().collect();
             let compiled = compiler.compile_batch(&set, &refs).unwrap();
             for (t, c) in trees.iter().zip(&compiled) {
-                let mut w1 = Hashed { state: seed, log: vec![], stop_at: stop };
-                let mut w2 = Hashed { state: seed, log: vec![], stop_at: stop };
+                let stop = stop.unwrap_or(usize::MAX);
+                let (mut w1, mut w2) = (HashedStream::new(seed, stop), HashedStream::new(seed, stop));
                 let n1 = control::run_trial(t, &set, &mut w1, steps).unwrap();
                 let n2 = c.run_trial(&mut w2, steps);
                 prop_assert_eq!(n1, n2);

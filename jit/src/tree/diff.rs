@@ -20,6 +20,7 @@ use evojit_engine::tree::primitives::{
 };
 
 use super::{ControlCompiler, TreeJit};
+use crate::diff::{same, same_f64};
 
 /// Trees per input, at most.
 pub const MAX_TREES: usize = 16;
@@ -80,16 +81,12 @@ pub fn tree_from_bytes(set: &PrimitiveSet, data: &mut &[u8], limits: &Limits) ->
     Tree::new(out)
 }
 
-fn same(a: f32, b: f32) -> bool {
-    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
-}
-
-fn same_score(a: &Score, b: &Score) -> bool {
-    let f = |x: f64, y: f64| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan());
-    f(a.error, b.error)
+/// Canonical NaN equality of scores: the error and the scaling coefficients.
+pub fn same_score(a: &Score, b: &Score) -> bool {
+    same_f64(a.error, b.error)
         && match (a.scale, b.scale) {
             (None, None) => true,
-            (Some((a1, b1)), Some((a2, b2))) => f(a1, a2) && f(b1, b2),
+            (Some((a1, b1)), Some((a2, b2))) => same_f64(a1, a2) && same_f64(b1, b2),
             _ => false,
         }
 }
@@ -181,29 +178,6 @@ pub fn check_expr_bytes(mut data: &[u8]) -> Result<(), String> {
     Ok(())
 }
 
-/// A world whose sensor outcomes hash its state, which every action moves; logs actions.
-struct Hashed {
-    state: u64,
-    log: Vec<(usize, usize)>,
-    stop_at: usize,
-}
-
-impl World for Hashed {
-    fn sense(&self, sensor: usize) -> usize {
-        let h = (self.state ^ (sensor as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
-            .wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        (h >> 40) as usize % 9
-    }
-    fn act(&mut self, action: usize, node: usize) {
-        self.state =
-            self.state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(action as u64 * 7 + 1);
-        self.log.push((action, node));
-    }
-    fn done(&self) -> bool {
-        self.log.len() >= self.stop_at
-    }
-}
-
 /// A world for differential tests of control programs: sensor outcomes in 0..9 hashed from
 /// everything done so far (so they run past every branch's arity), ending after `stop`
 /// actions or when the hash says so; logs every (action, node).
@@ -276,8 +250,8 @@ pub fn check_control_bytes(mut data: &[u8]) -> Result<(), String> {
     let compiler = COMPILER.get_or_init(|| ControlCompiler::new().expect("host supported"));
     let compiled = compiler.compile_batch(&set, &refs).map_err(|e| e.to_string())?;
     for (t, c) in trees.iter().zip(&compiled) {
-        let mut w1 = Hashed { state: seed, log: vec![], stop_at: stop };
-        let mut w2 = Hashed { state: seed, log: vec![], stop_at: stop };
+        let mut w1 = HashedStream::new(seed, stop);
+        let mut w2 = HashedStream::new(seed, stop);
         let n1 = reference::run_trial(t, &set, &mut w1, steps).map_err(|e| e.to_string())?;
         let n2 = c.run_trial(&mut w2, steps);
         if n1 != n2 || w1.log != w2.log {
