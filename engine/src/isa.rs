@@ -119,7 +119,8 @@ impl Op {
         self.is_unary() || matches!(self, Op::Aq)
     }
 
-    /// The C-like operator symbol used by the disassembler (binary operations).
+    /// The C-like operator symbol used by the disassembler (binary operations); the name for
+    /// the operations it writes as calls (the unary ones and `aq`).
     pub const fn symbol(self) -> &'static str {
         match self {
             Op::Add => "+",
@@ -131,17 +132,11 @@ impl Op {
             Op::And => "&",
             Op::Or => "|",
             Op::Xor => "^",
-            Op::Sin => "sin",
-            Op::Cos => "cos",
-            Op::Exp => "exp",
-            Op::Log => "log",
-            Op::Sqrt => "sqrt",
-            Op::Abs => "abs",
-            Op::Aq => "aq",
+            Op::Sin | Op::Cos | Op::Exp | Op::Log | Op::Sqrt | Op::Abs | Op::Aq => self.name(),
         }
     }
 
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             Op::Add => "add",
             Op::Sub => "sub",
