@@ -92,8 +92,9 @@ impl<T: Value> Prepared<T> {
             .copy_from_slice(&regs[self.first_output..self.first_output + self.n_outputs]);
     }
 
-    /// Scalar path: predictions for every case, `out[output][case]`.
-    pub fn predict_scalar(&self, cases: &Cases<T>, out: &mut [Vec<T>]) {
+    /// Scalar path: runs the cases in order, handing `each` the case index and the outputs.
+    #[inline]
+    fn for_each_case(&self, cases: &Cases<T>, mut each: impl FnMut(usize, &[T])) {
         let mut inputs = vec![T::default(); self.n_inputs];
         let mut outputs = vec![T::default(); self.n_outputs];
         for case in 0..cases.len() {
@@ -101,24 +102,23 @@ impl<T: Value> Prepared<T> {
                 inputs[k] = col[case];
             }
             self.run(&inputs, &mut outputs);
+            each(case, &outputs);
+        }
+    }
+
+    /// Scalar path: predictions for every case, `out[output][case]`.
+    pub fn predict_scalar(&self, cases: &Cases<T>, out: &mut [Vec<T>]) {
+        self.for_each_case(cases, |case, outputs| {
             for (o, v) in outputs.iter().enumerate() {
                 out[o][case] = *v;
             }
-        }
+        });
     }
 
     /// Scalar path: the reduction of output 0 against the target.
     pub fn sums_scalar(&self, cases: &Cases<T>, spec: &FitnessSpec) -> LaneSums {
         let mut sums = LaneSums::new(spec.terms());
-        let mut inputs = vec![T::default(); self.n_inputs];
-        let mut outputs = vec![T::default(); self.n_outputs];
-        for case in 0..cases.len() {
-            for (k, col) in cases.inputs.iter().enumerate() {
-                inputs[k] = col[case];
-            }
-            self.run(&inputs, &mut outputs);
-            sums.add(case, outputs[0], cases.target[case]);
-        }
+        self.for_each_case(cases, |case, outputs| sums.add(case, outputs[0], cases.target[case]));
         sums
     }
 
