@@ -121,23 +121,15 @@ impl BitFlipMutation {
         }
         let k = rng.random_range(0..p.len());
         let word = p.code[k];
-        for _ in 0..FLIP_RETRIES {
-            let bit = rng.random_range(0..MEANINGFUL_BITS);
-            let new = isa::repair(word ^ (1 << bit), machine);
-            if new != word {
-                p.code[k] = new;
-                return Some(k);
-            }
-        }
-        // Deterministic scan: guarantees a change whenever one exists.
-        for bit in 0..MEANINGFUL_BITS {
-            let new = isa::repair(word ^ (1 << bit), machine);
-            if new != word {
-                p.code[k] = new;
-                return Some(k);
-            }
-        }
-        None
+        // Random bits first (drawn one at a time, only while needed), then a deterministic
+        // scan, which guarantees a change whenever one exists.
+        let random = (0..FLIP_RETRIES).map(|_| rng.random_range(0..MEANINGFUL_BITS));
+        let new = random
+            .chain(0..MEANINGFUL_BITS)
+            .map(|bit| isa::repair(word ^ (1 << bit), machine))
+            .find(|&new| new != word)?;
+        p.code[k] = new;
+        Some(k)
     }
 }
 
