@@ -2,6 +2,8 @@
 //! resumption from a checkpoint, non-stationary re-scoring, and end-to-end regression runs
 //! on built-in problems.
 
+mod common;
+
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -11,16 +13,6 @@ use evojit_engine::{
     Cases, Evolution, FitnessSpec, GpParams, Interpreter, MachineSpec, Objective, Program,
     Regression, SelectionKind, StepReport,
 };
-
-fn regression_i32(problem: &str) -> (MachineSpec, Regression<i32>) {
-    let p = data::find(problem).unwrap();
-    let (train, _) = p.generate(1).unwrap();
-    let m = MachineSpec::nordin(train.names.clone(), vec!["y".into()]);
-    let cases = Cases::<i32>::from_f64(&train.columns, &train.target).unwrap();
-    let r = Regression::new(m.clone(), Arc::new(Interpreter::default()), cases, FitnessSpec::sae())
-        .unwrap();
-    (m, r)
-}
 
 fn regression_f32(problem: &str) -> (MachineSpec, Regression<f32>) {
     let p = data::find(problem).unwrap();
@@ -170,7 +162,7 @@ fn resumed_run_equals_uninterrupted_run() {
 
 #[test]
 fn corrupt_checkpoints_are_rejected() {
-    let (m, _) = regression_i32("nordin-square-plus");
+    let (m, _) = common::regression_i32("nordin-square-plus");
     let evo = Evolution::new(params(8), m, 1).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&evo.to_json()).unwrap();
     v["population"][2]["code"][0] = serde_json::json!(0u32);
@@ -182,7 +174,7 @@ fn corrupt_checkpoints_are_rejected() {
 
 #[test]
 fn steady_state_counts_and_never_loses_the_best() {
-    let (m, r) = regression_i32("nordin-square-plus");
+    let (m, r) = common::regression_i32("nordin-square-plus");
     let mut evo = Evolution::new(params(100), m, 5).unwrap();
     let mut last = f64::INFINITY;
     for s in 1..=5u64 {
@@ -201,7 +193,7 @@ fn steady_state_counts_and_never_loses_the_best() {
 
 #[test]
 fn generational_with_elitism_keeps_the_best() {
-    let (m, r) = regression_i32("nordin-square-plus");
+    let (m, r) = common::regression_i32("nordin-square-plus");
     let p = GpParams {
         population: 60,
         selection: SelectionKind::Generational,
@@ -221,7 +213,7 @@ fn generational_with_elitism_keeps_the_best() {
 
 #[test]
 fn non_stationary_objective_rescores_competitors() {
-    let (m, _) = regression_i32("nordin-square-plus");
+    let (m, _) = common::regression_i32("nordin-square-plus");
     let calls = AtomicU64::new(0);
     // The error drifts with every call: only fresh scores are meaningful.
     let obj = FnObjective {
@@ -240,7 +232,7 @@ fn non_stationary_objective_rescores_competitors() {
 
 #[test]
 fn solves_nordin_square_plus_exactly() {
-    let (m, r) = regression_i32("nordin-square-plus");
+    let (m, r) = common::regression_i32("nordin-square-plus");
     // Deterministic: this seed solves it in a few steps; most seeds do within 40.
     let mut evo = Evolution::new(params(4000), m.clone(), 3).unwrap();
     let mut steps = 0;

@@ -1,29 +1,16 @@
 //! Nordin's steady-state algorithm is sequential: one 4-tournament, its two offspring
 //! scored and placed, then the next. `gp.batch = 1` must be exactly that loop.
 
-use std::sync::Arc;
+mod common;
 
 use evojit_engine::selection::{distinct, rank_key};
-use evojit_engine::{
-    Cases, Evolution, FitnessSpec, GpParams, Interpreter, MachineSpec, Objective, Regression,
-    Variation, data, init,
-};
+use evojit_engine::{Evolution, GpParams, Objective, Variation, init};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 #[test]
 fn batch_one_is_the_hand_rolled_sequential_loop() {
-    let p = data::find("nordin-square-plus").unwrap();
-    let (train, _) = p.generate(1).unwrap();
-    let machine = MachineSpec::nordin(train.names.clone(), vec!["y".into()]);
-    let cases = Cases::<i32>::from_f64(&train.columns, &train.target).unwrap();
-    let objective = Regression::new(
-        machine.clone(),
-        Arc::new(Interpreter::default()),
-        cases,
-        FitnessSpec::sae(),
-    )
-    .unwrap();
+    let (machine, objective) = common::regression_i32("nordin-square-plus");
     let params = GpParams { population: 60, batch: Some(1), ..GpParams::default() };
     let (seed, steps) = (11, 3);
 
@@ -62,16 +49,7 @@ fn batch_one_is_the_hand_rolled_sequential_loop() {
 
 #[test]
 fn batching_is_a_different_but_reproducible_variant() {
-    let (train, _) = data::find("nordin-square-plus").unwrap().generate(1).unwrap();
-    let machine = MachineSpec::nordin(train.names.clone(), vec!["y".into()]);
-    let cases = Cases::<i32>::from_f64(&train.columns, &train.target).unwrap();
-    let objective = Regression::new(
-        machine.clone(),
-        Arc::new(Interpreter::default()),
-        cases,
-        FitnessSpec::sae(),
-    )
-    .unwrap();
+    let (machine, objective) = common::regression_i32("nordin-square-plus");
     let run = |batch| {
         let params = GpParams { population: 60, batch: Some(batch), ..GpParams::default() };
         let mut evo = Evolution::new(params, machine.clone(), 11).unwrap();
