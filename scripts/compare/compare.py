@@ -73,6 +73,36 @@ def evojit_predict(evojit, model, csv_path):
     return np.array([float(v) for v in out[1:] if v.strip()])
 
 
+def evojit_r2(evojit, model, out):
+    """Train and test R^2 of an evojit model on the train.csv and test.csv in `out`."""
+    _, _, ytr = load(out / "train.csv")
+    _, _, yte = load(out / "test.csv")
+    return dict(r2_train=r2(ytr, evojit_predict(evojit, model, out / "train.csv")),
+                r2_test=r2(yte, evojit_predict(evojit, model, out / "test.csv")))
+
+
+def run_operon(xtr, ytr, xte, yte, seed, ops, population=POPULATION, generations=GENERATIONS):
+    """Operon on one thread with `population` x `generations` (at most that many
+    evaluations) and the functions `ops` plus constants and variables: train and test R^2,
+    fit seconds, evaluations, model length (tree nodes) and the model."""
+    from pyoperon.sklearn import SymbolicRegressor as OperonSR
+
+    # pyoperon 0.6.2: fit needs float32 (its FitLeastSquares rejects mixed dtypes), and
+    # predict() on a C-ordered float32 array returns garbage: pass Fortran order.
+    f32 = lambda a: np.asfortranarray(a, dtype=np.float32)  # noqa: E731
+    m = OperonSR(population_size=population, generations=generations,
+                 max_evaluations=population * generations,
+                 allowed_symbols=",".join(ops) + ",constant,variable",
+                 n_threads=1, random_state=seed)
+    t0 = time.perf_counter()
+    m.fit(f32(xtr), ytr.astype(np.float32))
+    secs = time.perf_counter() - t0
+    st = m.stats_
+    return dict(r2_train=r2(ytr, m.predict(f32(xtr))), r2_test=r2(yte, m.predict(f32(xte))),
+                seconds=secs, evaluations=st["evaluation_count"], size=st["model_length"],
+                expression=m.get_model_string(m.model_, 4))
+
+
 def run_evojit(evojit, problem, seed, out, extra, work):
     cmd = [evojit, "regress", "--seed", str(seed), "--json", "--out", str(out)]
     if problem == "friedman1-10k":
@@ -103,7 +133,7 @@ def main():
     tools = args.tools.split(",")
 
     from gplearn.genetic import SymbolicRegressor as GplearnSR
-    from pyoperon.sklearn import SymbolicRegressor as OperonSR
+    import pyoperon.sklearn  # noqa: F401  (run_operon's; fail now rather than mid-way)
 
     rows = []
     runs_csv = work / "runs.csv"
@@ -144,11 +174,8 @@ def main():
                             assert (out / f).read_bytes() == (data_dir / f).read_bytes(), (problem, seed, f)
                     if tool not in tools:
                         continue
-                    _, _, ytr = load(out / "train.csv")
-                    _, _, yte = load(out / "test.csv")
                     emit(dict(problem=problem, seed=seed, tool=tool,
-                              r2_train=r2(ytr, evojit_predict(evojit, res["model"], out / "train.csv")),
-                              r2_test=r2(yte, evojit_predict(evojit, res["model"], out / "test.csv")),
+                              **evojit_r2(evojit, res["model"], out),
                               seconds=res["seconds"], wall_seconds=wall, evaluations=res["evaluations"],
                               size=res["effective_length"], size_kind="effective instructions",
                               tree_nodes=tree_nodes(res["expression"]),
@@ -159,23 +186,9 @@ def main():
                 _, Xte, yte = load(data_dir / "test.csv")
 
                 if "operon" in tools:
-                    # pyoperon 0.6.2: fit needs float32 (its FitLeastSquares rejects mixed dtypes), and
-                    # predict() on a C-ordered float32 array returns garbage: pass Fortran order.
-                    f32 = lambda a: np.asfortranarray(a, dtype=np.float32)  # noqa: E731
-                    m = OperonSR(population_size=POPULATION, generations=GENERATIONS,
-                                 max_evaluations=POPULATION * GENERATIONS,
-                                 allowed_symbols=",".join(OPS) + ",constant,variable",
-                                 n_threads=1, random_state=seed)
-                    t0 = time.perf_counter()
-                    m.fit(f32(Xtr), ytr.astype(np.float32))
-                    secs = time.perf_counter() - t0
-                    st = m.stats_
-                    emit(dict(problem=problem, seed=seed, tool="operon",
-                              r2_train=r2(ytr, m.predict(f32(Xtr))),
-                              r2_test=r2(yte, m.predict(f32(Xte))),
-                              seconds=secs, wall_seconds=secs, evaluations=st["evaluation_count"],
-                              size=st["model_length"], size_kind="tree nodes", tree_nodes=st["model_length"],
-                              threads=1, expression=m.get_model_string(m.model_, 4)))
+                    o = run_operon(Xtr, ytr, Xte, yte, seed, OPS)
+                    emit(dict(problem=problem, seed=seed, tool="operon", **o, wall_seconds=o["seconds"],
+                              size_kind="tree nodes", tree_nodes=o["size"], threads=1))
 
                 if "gplearn" in tools:
                     g = GplearnSR(population_size=POPULATION, generations=GPLEARN_GENERATIONS,

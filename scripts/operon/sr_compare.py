@@ -17,11 +17,9 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "scripts" / "compare"))
-from compare import evojit_predict, load, r2, run_evojit  # noqa: E402
+from compare import evojit_r2, load, run_evojit, run_operon  # noqa: E402
 
 POPULATION, GENERATIONS = 1000, 50
 OPS = ["add", "sub", "mul", "aq", "sin", "cos"]
@@ -45,7 +43,7 @@ def main():
     work.mkdir(parents=True, exist_ok=True)
     problems = args.problems.split(",") if args.problems else builtin_problems(evojit)
     seeds = [int(s) for s in args.seeds.split(",")]
-    from pyoperon.sklearn import SymbolicRegressor as OperonSR
+    import pyoperon.sklearn  # noqa: F401  (run_operon's; fail now rather than mid-way)
 
     common = ["--threads", "1", "--population", str(POPULATION), "--generations", str(GENERATIONS),
               "--ops", ",".join(OPS), "--target-r2", "1"]
@@ -68,31 +66,17 @@ def main():
                     else:  # same problem and seed: the same data
                         for f in ("train.csv", "test.csv"):
                             assert (out / f).read_bytes() == (data_dir / f).read_bytes(), (problem, f)
-                    _, _, ytr = load(out / "train.csv")
-                    _, _, yte = load(out / "test.csv")
                     rows.append(dict(
-                        problem=problem, seed=seed, tool=tool,
-                        r2_train=r2(ytr, evojit_predict(evojit, res["model"], out / "train.csv")),
-                        r2_test=r2(yte, evojit_predict(evojit, res["model"], out / "test.csv")),
+                        problem=problem, seed=seed, tool=tool, **evojit_r2(evojit, res["model"], out),
                         seconds=res["seconds"], evaluations=res["evaluations"],
                         size=res["effective_length"] if tool == "linear" else res["length"]))
                     w.writerow(rows[-1])
                 _, xtr, ytr = load(data_dir / "train.csv")
                 _, xte, yte = load(data_dir / "test.csv")
-                # pyoperon 0.6.2: float32 in, Fortran order for predict (docs/comparison.md).
-                f32 = lambda a: np.asfortranarray(a, dtype=np.float32)  # noqa: E731
-                m = OperonSR(population_size=POPULATION, generations=GENERATIONS,
-                             max_evaluations=POPULATION * GENERATIONS,
-                             allowed_symbols=",".join(OPS) + ",constant,variable",
-                             n_threads=1, random_state=seed)
-                t0 = time.perf_counter()
-                m.fit(f32(xtr), ytr.astype(np.float32))
-                secs = time.perf_counter() - t0
+                o = run_operon(xtr, ytr, xte, yte, seed, OPS, POPULATION, GENERATIONS)
                 rows.append(dict(problem=problem, seed=seed, tool="operon",
-                                 r2_train=r2(ytr, m.predict(f32(xtr))),
-                                 r2_test=r2(yte, m.predict(f32(xte))),
-                                 seconds=secs, evaluations=m.stats_["evaluation_count"],
-                                 size=m.stats_["model_length"]))
+                                 **{k: o[k] for k in ("r2_train", "r2_test", "seconds", "evaluations",
+                                                      "size")}))
                 w.writerow(rows[-1])
                 fh.flush()
                 print(f"{problem} seed {seed}: " + ", ".join(
