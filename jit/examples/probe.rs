@@ -28,18 +28,13 @@ fn main() {
     let mut ctx = Context::new();
     let mut fctx = FunctionBuilderContext::new();
     let entry = Entry::Fused(evojit_engine::fitness::Terms::Moments);
+    let build = |ctx: &mut Context, fctx: &mut FunctionBuilderContext| {
+        let (cc, frontend) = (isa.default_call_conv(), isa.frontend_config());
+        codegen::build::<f32>(&mut ctx.func, fctx, &code, &m, entry, &s, cc, frontend)
+            .expect("valid");
+    };
     if std::env::var("SHOW").is_ok() {
-        codegen::build::<f32>(
-            &mut ctx.func,
-            &mut fctx,
-            &code,
-            &m,
-            entry,
-            &s,
-            isa.default_call_conv(),
-            isa.frontend_config(),
-        )
-        .expect("valid");
+        build(&mut ctx, &mut fctx);
         println!("{}", ctx.func.display());
         ctx.set_disasm(true);
         let c = ctx.compile(&*isa, &mut ControlPlane::default()).unwrap();
@@ -52,17 +47,7 @@ fn main() {
     for _ in 0..n {
         let t = Instant::now();
         ctx.clear();
-        codegen::build::<f32>(
-            &mut ctx.func,
-            &mut fctx,
-            &code,
-            &m,
-            entry,
-            &s,
-            isa.default_call_conv(),
-            isa.frontend_config(),
-        )
-        .expect("valid");
+        build(&mut ctx, &mut fctx);
         tb += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let c = ctx.compile(&*isa, &mut ControlPlane::default()).unwrap();
