@@ -1,18 +1,13 @@
 //! Disassembly (listing, infix expression) and model files (atomic save, checked load).
 
+mod common;
+
 use evojit_engine::disasm::{self, MAX_EXPRESSION_NODES};
 use evojit_engine::isa::{self, Instr, Op, Operand};
 use evojit_engine::{MachineSpec, Model, Program};
 
 fn w(op: Op, dst: u8, src1: u8, src2: Operand) -> u32 {
     isa::encode(&Instr { op, dst, src1, src2 })
-}
-
-fn nordin() -> MachineSpec {
-    MachineSpec::nordin(
-        (0..8).map(|k| format!("s{k}")).collect(),
-        vec!["motor1".into(), "motor2".into()],
-    )
 }
 
 fn float() -> MachineSpec {
@@ -27,7 +22,7 @@ fn float() -> MachineSpec {
 
 #[test]
 fn listing_in_the_papers_form() {
-    let m = nordin();
+    let m = common::khepera_machine();
     let s = |k: u8| m.first_input() as u8 + k;
     let (a, c, d, motor1) = (0, 2, 3, m.first_output() as u8);
     let p = Program::load(
@@ -174,7 +169,7 @@ fn model_round_trip_and_predict() {
 
 #[test]
 fn model_load_errors_name_file_and_field() {
-    let m = nordin();
+    let m = common::khepera_machine();
     let p = Program::load(vec![w(Op::Add, 0, 0, Operand::Imm(1)); 20], &m).unwrap();
     let model = Model::new(m, &p, None, serde_json::Value::Null);
     let dir = tmpdir("err");

@@ -1,6 +1,8 @@
 //! Invariants of random initialisation and the variation operators, as property tests:
 //! closure (every word decodes), length bounds, conservation of material, one-word mutation.
 
+mod common;
+
 use evojit_engine::init;
 use evojit_engine::isa::{self, Op};
 use evojit_engine::machine::ConstantTable;
@@ -11,13 +13,6 @@ use evojit_engine::{MachineSpec, Program};
 use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-
-fn int_machine() -> MachineSpec {
-    MachineSpec::nordin(
-        (0..8).map(|k| format!("s{k}")).collect(),
-        vec!["motor1".into(), "motor2".into()],
-    )
-}
 
 fn float_machine() -> MachineSpec {
     let mut m = MachineSpec::float(
@@ -30,7 +25,7 @@ fn float_machine() -> MachineSpec {
 }
 
 fn machines() -> [MachineSpec; 2] {
-    [int_machine(), float_machine()]
+    [common::khepera_machine(), float_machine()]
 }
 
 fn all_decode(p: &Program, m: &MachineSpec) -> bool {
@@ -157,7 +152,7 @@ proptest! {
 
 #[test]
 fn crossover_changes_lengths() {
-    let m = int_machine();
+    let m = common::khepera_machine();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
     let a = init::random_program(&m, 20, 20, &mut rng);
     let b = init::random_program(&m, 20, 20, &mut rng);
@@ -169,7 +164,7 @@ fn crossover_changes_lengths() {
 
 #[test]
 fn crossover_without_room_returns_parents() {
-    let m = int_machine();
+    let m = common::khepera_machine();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
     let a = init::random_program(&m, 1, 1, &mut rng);
     let b = init::random_program(&m, 5, 5, &mut rng);
@@ -181,7 +176,7 @@ fn crossover_without_room_returns_parents() {
 #[test]
 fn bit_flip_repairs_the_smallest_machine() {
     // One calculation register, one output, no inputs: most flips are out of range.
-    let m = MachineSpec { inputs: vec![], calc_registers: 1, ..int_machine() };
+    let m = MachineSpec { inputs: vec![], calc_registers: 1, ..common::khepera_machine() };
     m.validate().unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
     for _ in 0..2000 {

@@ -1,4 +1,6 @@
 //! What several engine test files set up alike.
+// Each test file compiles this module on its own and uses only some of it.
+#![allow(dead_code)]
 
 use std::sync::Arc;
 
@@ -13,4 +15,13 @@ pub fn regression_i32(problem: &str) -> (MachineSpec, Regression<i32>) {
     let r = Regression::new(m.clone(), Arc::new(Interpreter::default()), cases, FitnessSpec::sae())
         .unwrap();
     (m, r)
+}
+
+/// Nordin's integer machine as the Khepera experiments use it: the 8 IR sensors `s0..s7` in,
+/// `motor1`, `motor2` out.
+pub fn khepera_machine() -> MachineSpec {
+    MachineSpec::nordin(
+        (0..8).map(|k| format!("s{k}")).collect(),
+        vec!["motor1".into(), "motor2".into()],
+    )
 }
