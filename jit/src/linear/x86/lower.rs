@@ -80,13 +80,7 @@ impl<T: JitValue> Compiler<'_, T> {
             }
             (Kind::F32, Op::Abs | Op::Sqrt) => {
                 let mask = self.splat(0x7FFF_FFFF);
-                match a {
-                    Rm::Reg(x) => self.a.v3(VANDPS, d, x, Rm::Mem(mask)),
-                    Rm::Mem(m) => {
-                        self.a.load(d, mask);
-                        self.a.v3(VANDPS, d, d, Rm::Mem(m));
-                    }
-                }
+                self.and_const(VANDPS, d, a, mask);
                 if op == Op::Sqrt {
                     self.a.v2(VSQRTPS, d, Rm::Reg(d));
                 }
@@ -112,13 +106,7 @@ impl<T: JitValue> Compiler<'_, T> {
                     self.a.vpshiftd_imm(ext, d, ra, (c.bits() & 31) as u8);
                 } else {
                     let mask = self.splat(31);
-                    match b {
-                        Rm::Reg(x) => self.a.v3(VPAND, SCRATCH, x, Rm::Mem(mask)),
-                        Rm::Mem(m) => {
-                            self.a.load(SCRATCH, mask);
-                            self.a.v3(VPAND, SCRATCH, SCRATCH, Rm::Mem(m));
-                        }
-                    }
+                    self.and_const(VPAND, SCRATCH, b, mask);
                     let ra = self.in_reg(d, a);
                     self.a.vpshiftvd(if left { VPSLLVD } else { VPSRLVD }, d, ra, Rm::Reg(SCRATCH));
                 }

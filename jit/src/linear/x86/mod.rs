@@ -314,4 +314,17 @@ impl<T: JitValue> Compiler<'_, T> {
             }
         }
     }
+
+    /// `d = a & mask` by `and` (`VANDPS` or `VPAND`), `mask` a constant in memory: with `a`
+    /// in memory too, the mask is loaded into `d` and `a` is the memory operand.
+    #[inline]
+    pub(super) fn and_const(&mut self, and: asm::VOp, d: Xmm, a: Rm, mask: Mem) {
+        match a {
+            Rm::Reg(x) => self.a.v3(and, d, x, Rm::Mem(mask)),
+            Rm::Mem(m) => {
+                self.a.load(d, mask);
+                self.a.v3(and, d, d, Rm::Mem(m));
+            }
+        }
+    }
 }

@@ -138,13 +138,7 @@ impl<T: JitValue> Compiler<'_, T> {
         use asm::*;
         // d = |a|, then 0 → 1 and subnormals → the smallest normal.
         let abs = self.splat(0x7FFF_FFFF);
-        match a {
-            Rm::Reg(x) => self.a.v3(VANDPS, d, x, Rm::Mem(abs)),
-            Rm::Mem(m) => {
-                self.a.load(d, abs);
-                self.a.v3(VANDPS, d, d, Rm::Mem(m));
-            }
-        }
+        self.and_const(VANDPS, d, a, abs);
         let zero = self.c(0.0);
         self.a.vcmpps(S1, d, zero, EQ_OQ);
         let one = self.c(1.0);
