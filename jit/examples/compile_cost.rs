@@ -9,11 +9,25 @@
 use std::time::Duration;
 
 use evojit_engine::fitness::FitnessSpec;
-use evojit_engine::machine::Kind;
+use evojit_engine::isa::Instr;
+use evojit_engine::machine::{Kind, MachineSpec};
 use evojit_jit::linear::x86;
 use evojit_jit::workload::{Xoshiro256PlusPlus, bench_machine, effective_program, time_per_call};
 use evojit_jit::{Entry, JitEvaluator, JitValue};
 use rand::SeedableRng;
+
+/// Programs per measured batch.
+const BATCH: usize = 32;
+
+/// [`BATCH`] effective programs of `len` instructions.
+fn batch(m: &MachineSpec, len: usize, rng: &mut Xoshiro256PlusPlus) -> Vec<Vec<Instr>> {
+    (0..BATCH).map(|_| effective_program(m, len, rng)).collect()
+}
+
+/// The environment variable `key` parsed, or `default` when it is unset or does not parse.
+fn env_or<T: std::str::FromStr>(key: &str, default: T) -> T {
+    std::env::var(key).ok().and_then(|s| s.parse().ok()).unwrap_or(default)
+}
 
 fn run<T: JitValue>(kind: Kind) {
     let m = bench_machine(kind);
@@ -22,7 +36,7 @@ fn run<T: JitValue>(kind: Kind) {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
     let budget = Duration::from_millis(400);
     for len in [16usize, 64, 256, 1024] {
-        let codes: Vec<_> = (0..32).map(|_| effective_program(&m, len, &mut rng)).collect();
+        let codes = batch(&m, len, &mut rng);
         let slices: Vec<&[_]> = codes.iter().map(|c| c.as_slice()).collect();
         let bytes = time_per_call(budget, || {
             for c in &slices {
@@ -30,12 +44,12 @@ fn run<T: JitValue>(kind: Kind) {
                     x86::compile::<T>(c, &m, entry, 1, true, true).expect("valid"),
                 );
             }
-        }) / 32.0;
+        }) / BATCH as f64;
         // On one thread (as `evojit bench` measures), without the hand-off to a pool thread.
         let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
         let whole = pool
             .install(|| time_per_call(budget, || drop(jit.compile::<T>(&m, &slices, entry))))
-            / 32.0;
+            / BATCH as f64;
         println!(
             "{kind:?} {len:>5} instr: x86::compile {:>7.2} us ({:>5.1} ns/instr), batch path {:>7.2} us",
             bytes * 1e6,
@@ -52,9 +66,9 @@ fn profile<T: JitValue>(kind: Kind) {
     let m = bench_machine(kind);
     let entry = Entry::Fused(FitnessSpec::scaled_mse().terms());
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
-    let len = std::env::var("LEN").ok().and_then(|s| s.parse().ok()).unwrap_or(256);
-    let groups = std::env::var("NGROUPS").ok().and_then(|s| s.parse().ok()).unwrap_or(1);
-    let codes: Vec<_> = (0..32).map(|_| effective_program(&m, len, &mut rng)).collect();
+    let len = env_or("LEN", 256);
+    let groups = env_or("NGROUPS", 1);
+    let codes = batch(&m, len, &mut rng);
     let round = || {
         for c in &codes {
             std::hint::black_box(
@@ -66,9 +80,9 @@ fn profile<T: JitValue>(kind: Kind) {
         (0..n).for_each(|_| round());
         return;
     }
-    let secs = std::env::var("SECS").ok().and_then(|s| s.parse().ok()).unwrap_or(3.0);
+    let secs = env_or("SECS", 3.0);
     let t = time_per_call(Duration::from_secs_f64(secs), round);
-    println!("{:.2} us per program", t / 32.0 * 1e6);
+    println!("{:.2} us per program", t / BATCH as f64 * 1e6);
 }
 
 fn main() {
@@ -85,17 +99,17 @@ fn main() {
         let entry = Entry::Fused(FitnessSpec::scaled_mse().terms());
         let jit = JitEvaluator::new();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
-        let len = std::env::var("LEN").ok().and_then(|s| s.parse().ok()).unwrap_or(256);
-        let codes: Vec<_> = (0..32).map(|_| effective_program(&m, len, &mut rng)).collect();
+        let len = env_or("LEN", 256);
+        let codes = batch(&m, len, &mut rng);
         let slices: Vec<&[_]> = codes.iter().map(|c| c.as_slice()).collect();
-        let secs = std::env::var("SECS").ok().and_then(|s| s.parse().ok()).unwrap_or(3.0);
+        let secs = env_or("SECS", 3.0);
         let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
         let t = pool.install(|| {
             time_per_call(Duration::from_secs_f64(secs), || {
                 drop(jit.compile::<f32>(&m, &slices, entry))
             })
         });
-        println!("{:.2} us per program", t / 32.0 * 1e6);
+        println!("{:.2} us per program", t / BATCH as f64 * 1e6);
         return;
     }
     // `-- profile-call`: `sums` of 32 compiled LEN (16) instruction f32 programs on N (10)
@@ -105,9 +119,8 @@ fn main() {
         let entry = Entry::Fused(FitnessSpec::scaled_mse().terms());
         let jit = JitEvaluator::new();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
-        let var = |k: &str, d: f64| std::env::var(k).ok().and_then(|s| s.parse().ok()).unwrap_or(d);
-        let (len, n, secs) = (var("LEN", 16.0) as usize, var("N", 10.0) as usize, var("SECS", 3.0));
-        let codes: Vec<_> = (0..32).map(|_| effective_program(&m, len, &mut rng)).collect();
+        let (len, n, secs) = (env_or("LEN", 16), env_or("N", 10), env_or("SECS", 3.0));
+        let codes = batch(&m, len, &mut rng);
         let slices: Vec<&[_]> = codes.iter().map(|c| c.as_slice()).collect();
         let cases = evojit_jit::workload::random_cases::<f32>(&m, n, &mut rng);
         let progs = jit.compile_for_cases::<f32>(&m, &slices, entry, n).expect("compiles");
@@ -116,7 +129,7 @@ fn main() {
                 std::hint::black_box(p.sums(&cases));
             }
         });
-        println!("{:.1} ns per call", t / 32.0 * 1e9);
+        println!("{:.1} ns per call", t / BATCH as f64 * 1e9);
         return;
     }
     run::<f32>(Kind::F32);
