@@ -37,6 +37,8 @@ use evojit_robots::khepera::track::Sample;
 use evojit_robots::khepera::{self, level_of};
 use evojit_sim::{RobotId, World, khepera as kh};
 
+mod reactive;
+
 /// How the rebuilt loop departs from the shipped one.
 #[derive(Clone, Copy, Debug, Default)]
 struct Variant {
@@ -253,36 +255,6 @@ fn report(cfg: &DirectConfig, runs: &[Vec<Sample>], minutes: f64) {
     );
 }
 
-type Policy = fn(&[u16; 8]) -> (i8, i8);
-
-fn front(s: &[u16; 8]) -> u32 {
-    s[1..5].iter().map(|&v| v as u32).sum()
-}
-
-/// The hand-written controllers of `khepera_reactive`.
-const POLICIES: [(&str, Policy); 6] = [
-    ("always forward", |_| (8, 8)),
-    ("forward, stop at walls", |s| if front(s) > 150 { (0, 0) } else { (8, 8) }),
-    ("forward, back at walls", |s| if front(s) > 150 { (-7, -7) } else { (8, 8) }),
-    ("forward, spin at walls", |s| if front(s) > 150 { (8, -7) } else { (8, 8) }),
-    ("forward, spin away", |s| {
-        let (l, r) =
-            (s[0] as u32 + s[1] as u32 + s[2] as u32, s[3] as u32 + s[4] as u32 + s[5] as u32);
-        if l + r < 150 {
-            (8, 8)
-        } else if l > r {
-            (8, -7)
-        } else {
-            (-7, 8)
-        }
-    }),
-    ("Braitenberg", |s| {
-        let l = (s[0] as i32 + s[1] as i32 + s[2] as i32) / 60;
-        let r = (s[3] as i32 + s[4] as i32 + s[5] as i32) / 60;
-        ((8 - r + l / 2).clamp(-7, 8) as i8, (8 - l + r / 2).clamp(-7, 8) as i8)
-    }),
-];
-
 /// (fitness, collision onset) of one period per state.
 type Periods = Vec<(f64, bool)>;
 
@@ -342,7 +314,7 @@ fn sample(cfg: &DirectConfig, minutes: f64) -> anyhow::Result<()> {
         100.0 * near as f64 / n as f64
     );
     let mut rows: Vec<Row> = Vec::new();
-    for (name, p) in POLICIES {
+    for (name, p) in reactive::POLICIES {
         let acts: Vec<_> = states.iter().map(|b| p(&b.ir)).collect();
         let mut i = 0;
         rows.push((

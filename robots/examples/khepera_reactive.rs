@@ -7,11 +7,7 @@
 use evojit_robots::khepera::{self, config::ExperimentConfig};
 use evojit_sim::khepera as kh;
 
-type Policy = fn(&[u16; 8]) -> (i8, i8);
-
-fn front(s: &[u16; 8]) -> u32 {
-    s[1..5].iter().map(|&v| v as u32).sum()
-}
+mod reactive;
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -19,30 +15,8 @@ fn main() -> anyhow::Result<()> {
     let cfg = ExperimentConfig::load(std::path::Path::new(&args[1]))
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let minutes: f64 = args.get(2).map_or(Ok(2.0), |s| s.parse())?;
-    let policies: [(&str, Policy); 6] = [
-        ("always forward", |_| (8, 8)),
-        ("forward, stop at walls", |s| if front(s) > 150 { (0, 0) } else { (8, 8) }),
-        ("forward, spin at walls", |s| if front(s) > 150 { (8, -7) } else { (8, 8) }),
-        ("forward, spin away", |s| {
-            let (l, r) =
-                (s[0] as u32 + s[1] as u32 + s[2] as u32, s[3] as u32 + s[4] as u32 + s[5] as u32);
-            if l + r < 150 {
-                (8, 8)
-            } else if l > r {
-                (8, -7)
-            } else {
-                (-7, 8)
-            }
-        }),
-        ("forward, back at walls", |s| if front(s) > 150 { (-7, -7) } else { (8, 8) }),
-        ("Braitenberg", |s| {
-            let l = (s[0] as i32 + s[1] as i32 + s[2] as i32) / 60;
-            let r = (s[3] as i32 + s[4] as i32 + s[5] as i32) / 60;
-            ((8 - r + l / 2).clamp(-7, 8) as i8, (8 - l + r / 2).clamp(-7, 8) as i8)
-        }),
-    ];
     let periods = (minutes * 60.0 / kh::CONTROL_PERIOD).round() as usize;
-    for (name, policy) in policies {
+    for (name, policy) in reactive::POLICIES {
         let (mut fit, mut coll, mut fwd) = (0.0, 0.0, 0.0);
         for seed in 1..=10u64 {
             let (mut world, id) = khepera::new_world(cfg.arena(), cfg.robot(), seed)?;
