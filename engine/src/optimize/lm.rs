@@ -4,7 +4,7 @@
 //! sum of squared residuals over the optimiser's rows. Each iteration solves
 //! `(JᵀJ + λ·diag(JᵀJ)) δ = Jᵀr` for the step (Marquardt's scaled damping), rounds the new
 //! coefficients to f32, and keeps them only if the tree's exact f32 predictions (the
-//! reference semantics: [`Value::apply`]) lower the loss; λ shrinks after a success and
+//! reference semantics: [`crate::machine::Value::apply`]) lower the loss; λ shrinks after a success and
 //! grows after a failure (then the same Jacobian is reused). `a` and `b` start at their
 //! least-squares values and are tuned with θ; only θ is written back (scoring refits the
 //! scaling exactly).
@@ -19,7 +19,7 @@ use nalgebra::{DMatrix, DVector};
 use crate::cases::Cases;
 use crate::interp::BLOCK;
 use crate::isa::Op;
-use crate::machine::Value;
+use crate::tree::expr::{binary_block, unary_block};
 use crate::tree::genome::{Node, Tree};
 use crate::tree::primitives::{FunctionKind, PrimitiveSet};
 
@@ -100,16 +100,15 @@ impl Plan {
                 Step::Var(k) => out.copy_from_slice(&cases.inputs[k][start..start + n]),
                 Step::Fixed(v) => out.fill(v),
                 Step::Coef(q) => out.fill(theta[q]),
+                // The interpreter's loops (one per operation, vectorised), on a copy of
+                // the first operand: the values of `f32::apply`, exactly.
                 Step::Unary(op, c) => {
-                    for (o, &x) in out.iter_mut().zip(lane(c)) {
-                        *o = f32::apply(op, x, 0.0);
-                    }
+                    out.copy_from_slice(lane(c));
+                    unary_block(op, out);
                 }
                 Step::Binary(op, c, d) => {
-                    let (x, y) = (lane(c), lane(d));
-                    for ((o, &u), &v) in out.iter_mut().zip(x).zip(y) {
-                        *o = f32::apply(op, u, v);
-                    }
+                    out.copy_from_slice(lane(c));
+                    binary_block(op, out, lane(d));
                 }
             }
         }
@@ -117,7 +116,7 @@ impl Plan {
 }
 
 /// `(∂/∂a, ∂/∂b)` of `op(a, b)` whose value is `v`, on the branch the reference took.
-#[inline]
+#[inline(always)]
 fn partials(op: Op, a: f32, b: f32, v: f32) -> (f64, f64) {
     let (a, b, v) = (f64::from(a), f64::from(b), f64::from(v));
     match op {
@@ -142,6 +141,67 @@ fn partials(op: Op, a: f32, b: f32, v: f32) -> (f64, f64) {
         Op::Abs if a == 0.0 => (0.0, 0.0),
         Op::Abs => (a.signum(), 0.0),
         _ => (0.0, 0.0),
+    }
+}
+
+/// Node `i`'s adjoint pushed to its only child `c` on the block's `n` rows (children sit
+/// after their parent, so `c > i`). One loop per operation, as in the forward pass.
+#[inline(always)]
+fn unary_adjoint(op: Op, i: usize, c: usize, n: usize, vals: &[f32], adj: &mut [f64]) {
+    let (head, tail) = adj.split_at_mut(c * BLOCK);
+    let g = &head[i * BLOCK..i * BLOCK + n];
+    let ac = &mut tail[..n];
+    let (x, v) = (&vals[c * BLOCK..c * BLOCK + n], &vals[i * BLOCK..i * BLOCK + n]);
+    macro_rules! each {
+        ($op:expr) => {
+            for k in 0..n {
+                ac[k] += g[k] * partials($op, x[k], 0.0, v[k]).0;
+            }
+        };
+    }
+    match op {
+        Op::Sin => each!(Op::Sin),
+        Op::Cos => each!(Op::Cos),
+        Op::Exp => each!(Op::Exp),
+        Op::Log => each!(Op::Log),
+        Op::Sqrt => each!(Op::Sqrt),
+        Op::Abs => each!(Op::Abs),
+        other => each!(other),
+    }
+}
+
+/// Node `i`'s adjoint pushed to its children `c < d` (see [`unary_adjoint`]).
+#[inline(always)]
+fn binary_adjoint(
+    op: Op,
+    i: usize,
+    (c, d): (usize, usize),
+    n: usize,
+    vals: &[f32],
+    adj: &mut [f64],
+) {
+    let (head, tail) = adj.split_at_mut(c * BLOCK);
+    let g = &head[i * BLOCK..i * BLOCK + n];
+    let (mid, rest) = tail.split_at_mut((d - c) * BLOCK);
+    let (ac, ad) = (&mut mid[..n], &mut rest[..n]);
+    let lane = |j: usize| &vals[j * BLOCK..j * BLOCK + n];
+    let (x, y, v) = (lane(c), lane(d), lane(i));
+    macro_rules! each {
+        ($op:expr) => {
+            for k in 0..n {
+                let (da, db) = partials($op, x[k], y[k], v[k]);
+                ac[k] += g[k] * da;
+                ad[k] += g[k] * db;
+            }
+        };
+    }
+    match op {
+        Op::Add => each!(Op::Add),
+        Op::Sub => each!(Op::Sub),
+        Op::Mul => each!(Op::Mul),
+        Op::Div => each!(Op::Div),
+        Op::Aq => each!(Op::Aq),
+        other => each!(other),
     }
 }
 
@@ -220,22 +280,8 @@ impl Optimizer {
             adj[..n].fill(1.0);
             for i in 0..plan.steps.len() {
                 match plan.steps[i] {
-                    Step::Unary(op, c) => {
-                        for k in 0..n {
-                            let x = vals[c * BLOCK + k];
-                            let (da, _) = partials(op, x, 0.0, vals[i * BLOCK + k]);
-                            adj[c * BLOCK + k] += adj[i * BLOCK + k] * da;
-                        }
-                    }
-                    Step::Binary(op, c, d) => {
-                        for k in 0..n {
-                            let (x, y) = (vals[c * BLOCK + k], vals[d * BLOCK + k]);
-                            let (da, db) = partials(op, x, y, vals[i * BLOCK + k]);
-                            let g = adj[i * BLOCK + k];
-                            adj[c * BLOCK + k] += g * da;
-                            adj[d * BLOCK + k] += g * db;
-                        }
-                    }
+                    Step::Unary(op, c) => unary_adjoint(op, i, c, n, vals, adj),
+                    Step::Binary(op, c, d) => binary_adjoint(op, i, (c, d), n, vals, adj),
                     _ => {}
                 }
             }

@@ -53,7 +53,7 @@ pub struct RegressResult {
     pub stop: Stop,
     pub generations: u64,
     pub evaluations: u64,
-    /// Wall time of the search (from the first generation to the stop).
+    /// Wall time of the search, from the creation of the initial population to the stop.
     pub seconds: f64,
     /// Wall time after the stop to choose, prune and fit the model (`Search::fitted`).
     pub fit_seconds: f64,
@@ -69,14 +69,27 @@ pub struct RegressResult {
     pub front: Vec<FrontPoint>,
 }
 
-/// Steps `search` until a stopping rule of `config` fires or `interrupt` is set.
+/// Steps `search` until a stopping rule of `config` fires or `interrupt` is set; its
+/// clock (`seconds`, the time limit) starts now.
 pub fn drive(
     search: &mut dyn Search,
     config: &RegressConfig,
     interrupt: Option<&AtomicBool>,
     observer: &mut Observer<'_>,
 ) -> Result<(RegressResult, Fitted), RegressError> {
-    let started = Instant::now();
+    drive_since(search, config, Instant::now(), interrupt, observer)
+}
+
+/// [`drive`] with the clock started at `started`: [`run_linear`] and [`run_tree`] start it
+/// before the initial population is created and scored, so that `seconds` and the time
+/// limit cover the whole search, generation 0 included (as another tool's clock does).
+pub fn drive_since(
+    search: &mut dyn Search,
+    config: &RegressConfig,
+    started: Instant,
+    interrupt: Option<&AtomicBool>,
+    observer: &mut Observer<'_>,
+) -> Result<(RegressResult, Fitted), RegressError> {
     let budget = config.generations.unwrap_or(u64::MAX);
     let mut generation = 0;
     let stop = loop {
@@ -140,8 +153,9 @@ pub fn run_linear<T: Value>(
     interrupt: Option<&AtomicBool>,
     observer: &mut Observer<'_>,
 ) -> Result<(RegressResult, Fitted), RegressError> {
+    let started = Instant::now();
     let mut search = LinearSearch::new(config, problem, evaluator)?;
-    drive(&mut search, config, interrupt, observer)
+    drive_since(&mut search, config, started, interrupt, observer)
 }
 
 /// Tree GP on `problem` with `evaluator` (the tree backend of `config.backend`, chosen by
@@ -153,6 +167,7 @@ pub fn run_tree(
     interrupt: Option<&AtomicBool>,
     observer: &mut Observer<'_>,
 ) -> Result<(RegressResult, Fitted), RegressError> {
+    let started = Instant::now();
     let mut search = TreeSearch::new(config, problem, evaluator)?;
-    drive(&mut search, config, interrupt, observer)
+    drive_since(&mut search, config, started, interrupt, observer)
 }

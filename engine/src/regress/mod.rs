@@ -26,7 +26,7 @@ pub use config::{
     DEFAULT_TREE_OPS, RegressConfig, RegressOptions, Representation, TARGET_R2, TREE_MAX_DEPTH,
     TREE_MAX_SIZE, TREE_POPULATION, TREE_TOURNAMENT, TreeRun,
 };
-pub use driver::{Observer, RegressResult, Stop, drive, run_linear, run_tree};
+pub use driver::{Observer, RegressResult, Stop, drive, drive_since, run_linear, run_tree};
 pub use problem::{Problem, ProblemSource};
 pub use search::{Fitted, FrontPoint, LinearSearch, Search};
 pub use tree_search::TreeSearch;

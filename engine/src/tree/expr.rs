@@ -193,8 +193,10 @@ impl Postfix {
     }
 }
 
+/// `a[k] = op(a[k])` in place, one loop per operation (also the optimiser's forward pass,
+/// `crate::optimize::lm`, so both compute the very same values).
 #[inline(always)]
-fn unary_block(op: Op, a: &mut [f32]) {
+pub(crate) fn unary_block(op: Op, a: &mut [f32]) {
     macro_rules! each {
         ($op:expr) => {
             for v in a.iter_mut() {
@@ -213,8 +215,9 @@ fn unary_block(op: Op, a: &mut [f32]) {
     }
 }
 
+/// `a[k] = op(a[k], b[k])` in place (see [`unary_block`]).
 #[inline(always)]
-fn binary_block(op: Op, a: &mut [f32], b: &[f32]) {
+pub(crate) fn binary_block(op: Op, a: &mut [f32], b: &[f32]) {
     // One loop per operation, so each is a tight vectorisable loop.
     macro_rules! each {
         ($op:expr) => {
