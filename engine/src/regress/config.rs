@@ -410,6 +410,8 @@ fn tree_run(
         optimize_probability: 0.0,
         parsimony: 0.0,
         score_chunks: TREE_SCORE_CHUNKS,
+        // A tree's error is a function of the tree: a copy of a parent need not be rescored.
+        reuse_parent_errors: true,
     };
     let iterations = options.optimize_iterations.unwrap_or(OPTIMIZE_ITERATIONS);
     let probability = options.optimize_probability.unwrap_or(OPTIMIZE_PROBABILITY);

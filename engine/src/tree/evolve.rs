@@ -86,6 +86,14 @@ pub struct TreeParams {
     /// must keep 1, the default, which calls it exactly as before.
     #[serde(skip_serializing_if = "is_one")]
     pub score_chunks: usize,
+    /// A child equal to one of its parents (no crossover and no mutation, or a crossover
+    /// that swapped equal sub-trees) and not picked for local search takes that parent's
+    /// error instead of being scored again, and is not counted in
+    /// [`TreeEvolution::evaluations`]. The same run whenever a tree's error depends on the
+    /// tree alone (regression: fixed cases, deterministic evaluation); an objective with
+    /// shared or random trials must keep `false`, the default.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub reuse_parent_errors: bool,
 }
 
 fn is_one(v: &usize) -> bool {
@@ -105,6 +113,7 @@ impl Default for TreeParams {
             optimize_probability: 0.0,
             parsimony: 0.0,
             score_chunks: 1,
+            reuse_parent_errors: false,
         }
     }
 }
@@ -255,21 +264,51 @@ impl TreeEvolution {
             &self.errors
         };
         let matings = self.selection.matings(&competitors, ranked, &mut self.rng);
-        let mut children: Vec<(usize, Tree)> = Vec::with_capacity(n);
+        let mut children: Vec<(usize, Tree, [usize; 2])> = Vec::with_capacity(n);
         for m in &matings {
             let (a, b) = (&self.population[m.parents[0]], &self.population[m.parents[1]]);
             let (ca, cb) = self.variation.vary(a, b, &self.set, &mut self.rng);
             for (slot, child) in m.replace.iter().zip([ca, cb]) {
                 if let Some(s) = slot {
-                    children.push((*s, child));
+                    children.push((*s, child, m.parents));
                 }
             }
         }
         let picks = picks(&self.params, children.len(), &mut self.rng);
-        let (slots, mut trees): (Vec<usize>, Vec<Tree>) = children.into_iter().unzip();
-        let errors = improve_and_score(&self.params, &self.set, objective, &mut trees, &picks);
+        // Errors known before scoring (all parents are still in place).
+        let known: Vec<Option<f64>> = children
+            .iter()
+            .zip(&picks)
+            .map(|((_, child, parents), &picked)| {
+                if !self.params.reuse_parent_errors || picked {
+                    return None;
+                }
+                parents.iter().find(|&&p| self.population[p] == *child).map(|&p| self.errors[p])
+            })
+            .collect();
+        // Children to score, in order; a known child keeps its tree and error aside.
+        let mut placed: Vec<(usize, Option<(Tree, f64)>)> = Vec::with_capacity(children.len());
+        let mut trees = Vec::with_capacity(children.len());
+        let mut fresh_picks = Vec::with_capacity(children.len());
+        for ((slot, tree, _), (k, &p)) in children.into_iter().zip(known.into_iter().zip(&picks)) {
+            match k {
+                Some(e) => placed.push((slot, Some((tree, e)))),
+                None => {
+                    placed.push((slot, None));
+                    trees.push(tree);
+                    fresh_picks.push(p);
+                }
+            }
+        }
+        let errors =
+            improve_and_score(&self.params, &self.set, objective, &mut trees, &fresh_picks);
         self.evaluations += trees.len() as u64;
-        for ((slot, tree), e) in slots.into_iter().zip(trees).zip(errors) {
+        let mut scored = trees.into_iter().zip(errors);
+        for (slot, known) in placed {
+            let (tree, e) = match known {
+                Some(te) => te,
+                None => scored.next().expect("the objective scores every tree it is given"),
+            };
             self.population[slot] = tree;
             self.errors[slot] = e;
         }
@@ -464,5 +503,31 @@ mod state_tests {
         assert_eq!(one, run(7, 1));
         let bad = TreeParams { score_chunks: 0, ..TreeParams::default() };
         assert!(bad.validate(&set).unwrap_err().to_string().contains("score_chunks"));
+    }
+
+    /// Children equal to a parent take its error: the very same populations and errors
+    /// generation by generation, with fewer trees scored.
+    #[test]
+    fn reusing_parent_errors_is_the_same_run() {
+        let set = PrimitiveSet::expression(&[Op::Add, Op::Mul], vec!["x".into()], vec![1.0, 2.0]);
+        let xs: Vec<f32> = (0..30).map(|i| i as f32 / 4.0).collect();
+        let ys: Vec<f32> = xs.iter().map(|x| x * x * x + 2.0).collect();
+        let cases = Cases::new(vec![xs], ys).unwrap();
+        let interp = TreeInterpreter::default();
+        let obj = ExprObjective::new(&interp, &cases, FitnessSpec::sae());
+        let mut params = TreeParams { population: 90, ..TreeParams::default() };
+        params.operators.crossover_rate = 0.5;
+        let mut plain = TreeEvolution::new(params.clone(), set.clone(), 3, &obj).unwrap();
+        params.reuse_parent_errors = true;
+        let mut reusing = TreeEvolution::new(params, set.clone(), 3, &obj).unwrap();
+        let bits = |e: &TreeEvolution| e.errors.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        for _ in 0..4 {
+            plain.step(&obj);
+            reusing.step(&obj);
+            assert_eq!(plain.population, reusing.population);
+            assert_eq!(bits(&plain), bits(&reusing));
+        }
+        assert!(reusing.evaluations < plain.evaluations, "{}", reusing.evaluations);
+        assert_eq!(plain.evaluations, 90 * 5 - 4);
     }
 }
