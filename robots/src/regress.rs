@@ -91,20 +91,12 @@ pub fn run(
             interrupt,
             &mut observe,
         )?,
-        (Representation::Linear, Kind::I32) => run_linear::<i32>(
-            &config,
-            &problem,
-            backend::evaluator(config.backend),
-            interrupt,
-            &mut observe,
-        )?,
-        (Representation::Linear, Kind::F32) => run_linear::<f32>(
-            &config,
-            &problem,
-            backend::evaluator(config.backend),
-            interrupt,
-            &mut observe,
-        )?,
+        (Representation::Linear, Kind::I32) => {
+            linear::<i32>(&config, &problem, interrupt, &mut observe)?
+        }
+        (Representation::Linear, Kind::F32) => {
+            linear::<f32>(&config, &problem, interrupt, &mut observe)?
+        }
     };
     if let Some(p) = progress {
         p.finish();
@@ -117,6 +109,16 @@ pub fn run(
     draw_fit(&picture, &problem, &fitted, &result)?;
     let simplified = fitted.model.get("simplified").and_then(|v| v.as_str()).map(String::from);
     Ok(RegressRun { result, simplified, model, picture, results: dir })
+}
+
+/// A linear run on the machine value `T` with the backend of `config`.
+fn linear<T: MachineValue>(
+    config: &RegressConfig,
+    problem: &Problem,
+    interrupt: Option<&AtomicBool>,
+    observe: &mut evojit_engine::regress::Observer<'_>,
+) -> Result<(RegressResult, Fitted), evojit_engine::regress::RegressError> {
+    run_linear::<T>(config, problem, backend::evaluator(config.backend), interrupt, observe)
 }
 
 /// The model against the data: over the input for one-input problems, else over the
