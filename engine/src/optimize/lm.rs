@@ -19,7 +19,7 @@ use nalgebra::{DMatrix, DVector};
 use crate::cases::Cases;
 use crate::interp::BLOCK;
 use crate::isa::Op;
-use crate::tree::expr::{binary_block, unary_block};
+use crate::tree::expr::{binary_block, per_binary_op, per_unary_op, unary_block};
 use crate::tree::genome::{Node, Tree};
 use crate::tree::primitives::{FunctionKind, PrimitiveSet};
 
@@ -159,15 +159,7 @@ fn unary_adjoint(op: Op, i: usize, c: usize, n: usize, vals: &[f32], adj: &mut [
             }
         };
     }
-    match op {
-        Op::Sin => each!(Op::Sin),
-        Op::Cos => each!(Op::Cos),
-        Op::Exp => each!(Op::Exp),
-        Op::Log => each!(Op::Log),
-        Op::Sqrt => each!(Op::Sqrt),
-        Op::Abs => each!(Op::Abs),
-        other => each!(other),
-    }
+    per_unary_op!(op, each)
 }
 
 /// Node `i`'s adjoint pushed to its children `c < d` (see [`unary_adjoint`]).
@@ -195,14 +187,7 @@ fn binary_adjoint(
             }
         };
     }
-    match op {
-        Op::Add => each!(Op::Add),
-        Op::Sub => each!(Op::Sub),
-        Op::Mul => each!(Op::Mul),
-        Op::Div => each!(Op::Div),
-        Op::Aq => each!(Op::Aq),
-        other => each!(other),
-    }
+    per_binary_op!(op, each)
 }
 
 /// Least-squares `(a, b)` of `y ≈ a + b·f`, `(mean y, 0)` for constant `f`.

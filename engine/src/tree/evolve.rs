@@ -477,14 +477,19 @@ mod state_tests {
         assert!(TreeEvolution::from_state(params, set, short).is_err());
     }
 
+    /// `x³ + 2` on 30 points, with `+`, `×` and the constants 1, 2.
+    fn cubic() -> (PrimitiveSet, Cases<f32>) {
+        let set = PrimitiveSet::expression(&[Op::Add, Op::Mul], vec!["x".into()], vec![1.0, 2.0]);
+        let xs: Vec<f32> = (0..30).map(|i| i as f32 / 4.0).collect();
+        let ys: Vec<f32> = xs.iter().map(|x| x * x * x + 2.0).collect();
+        (set, Cases::new(vec![xs], ys).unwrap())
+    }
+
     /// Scoring in parallel chunks gives the very run of one call, on any thread count (the
     /// errors are per tree; the draws come before the chunks).
     #[test]
     fn chunked_scoring_is_the_same_run() {
-        let set = PrimitiveSet::expression(&[Op::Add, Op::Mul], vec!["x".into()], vec![1.0, 2.0]);
-        let xs: Vec<f32> = (0..30).map(|i| i as f32 / 4.0).collect();
-        let ys: Vec<f32> = xs.iter().map(|x| x * x * x + 2.0).collect();
-        let cases = Cases::new(vec![xs], ys).unwrap();
+        let (set, cases) = cubic();
         let interp = TreeInterpreter::default();
         let obj = ExprObjective::new(&interp, &cases, FitnessSpec::sae());
         let run = |chunks: usize, threads: usize| {
@@ -509,10 +514,7 @@ mod state_tests {
     /// generation by generation, with fewer trees scored.
     #[test]
     fn reusing_parent_errors_is_the_same_run() {
-        let set = PrimitiveSet::expression(&[Op::Add, Op::Mul], vec!["x".into()], vec![1.0, 2.0]);
-        let xs: Vec<f32> = (0..30).map(|i| i as f32 / 4.0).collect();
-        let ys: Vec<f32> = xs.iter().map(|x| x * x * x + 2.0).collect();
-        let cases = Cases::new(vec![xs], ys).unwrap();
+        let (set, cases) = cubic();
         let interp = TreeInterpreter::default();
         let obj = ExprObjective::new(&interp, &cases, FitnessSpec::sae());
         let mut params = TreeParams { population: 90, ..TreeParams::default() };

@@ -193,6 +193,39 @@ impl Postfix {
     }
 }
 
+/// `match op` with one arm per unary operation, each expanding `$each!(Op::X)` with a
+/// constant operation, so that the loop `$each` writes is specialised (and vectorised) per
+/// operation; shared by the interpreter's blocks and the optimiser's passes
+/// (`crate::optimize::lm`).
+macro_rules! per_unary_op {
+    ($op:expr, $each:ident) => {
+        match $op {
+            Op::Sin => $each!(Op::Sin),
+            Op::Cos => $each!(Op::Cos),
+            Op::Exp => $each!(Op::Exp),
+            Op::Log => $each!(Op::Log),
+            Op::Sqrt => $each!(Op::Sqrt),
+            Op::Abs => $each!(Op::Abs),
+            other => $each!(other),
+        }
+    };
+}
+
+/// [`per_unary_op`] for the binary operations.
+macro_rules! per_binary_op {
+    ($op:expr, $each:ident) => {
+        match $op {
+            Op::Add => $each!(Op::Add),
+            Op::Sub => $each!(Op::Sub),
+            Op::Mul => $each!(Op::Mul),
+            Op::Div => $each!(Op::Div),
+            Op::Aq => $each!(Op::Aq),
+            other => $each!(other),
+        }
+    };
+}
+pub(crate) use {per_binary_op, per_unary_op};
+
 /// `a[k] = op(a[k])` in place, one loop per operation (also the optimiser's forward pass,
 /// `crate::optimize::lm`, so both compute the very same values).
 #[inline(always)]
@@ -204,15 +237,7 @@ pub(crate) fn unary_block(op: Op, a: &mut [f32]) {
             }
         };
     }
-    match op {
-        Op::Sin => each!(Op::Sin),
-        Op::Cos => each!(Op::Cos),
-        Op::Exp => each!(Op::Exp),
-        Op::Log => each!(Op::Log),
-        Op::Sqrt => each!(Op::Sqrt),
-        Op::Abs => each!(Op::Abs),
-        other => each!(other),
-    }
+    per_unary_op!(op, each)
 }
 
 /// `a[k] = op(a[k], b[k])` in place (see [`unary_block`]).
@@ -226,14 +251,7 @@ pub(crate) fn binary_block(op: Op, a: &mut [f32], b: &[f32]) {
             }
         };
     }
-    match op {
-        Op::Add => each!(Op::Add),
-        Op::Sub => each!(Op::Sub),
-        Op::Mul => each!(Op::Mul),
-        Op::Div => each!(Op::Div),
-        Op::Aq => each!(Op::Aq),
-        other => each!(other),
-    }
+    per_binary_op!(op, each)
 }
 
 /// Evaluates expression trees of one primitive set over cases: the seam between the
