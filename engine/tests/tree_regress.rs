@@ -52,8 +52,10 @@ fn koza1_run(threads: usize, optimize: bool) -> (f64, String, u64, serde_json::V
 fn tree_search_is_the_same_on_one_thread_or_two() {
     let one = koza1_run(1, false);
     assert_eq!(one, koza1_run(2, false));
-    // Five generations of 1000 less the elite, after the initial 1000.
-    assert_eq!(one.2, 1000 + 5 * 999);
+    // Five generations of 1000 less the elite, after the initial 1000, less the children
+    // equal to a parent, which take its error unscored (`reuse_parent_errors`; the
+    // interpreter's count above matches `evaluations` exactly).
+    assert!(one.2 < 1000 + 5 * 999 && one.2 > 1000 + 5 * 999 / 2, "{}", one.2);
     let text = serde_json::to_string(&one.3).unwrap();
     let (model, tree) = TreeModel::from_json(&text, "model.json").unwrap();
     assert!(model.expression.is_some() && model.scale.is_some());
