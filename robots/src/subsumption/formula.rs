@@ -35,14 +35,21 @@ pub struct Formula {
     code: Vec<Code>,
     /// The interpreter's program, for a stack deeper than [`SLOTS`].
     deep: Option<Postfix>,
+    /// Bit `k`: the formula reads input `k` (all bits if an input number is 64 or more).
+    reads: u64,
 }
 
 impl Formula {
     /// Translates `tree` (checked against `set`) and folds its constant subtrees.
     pub fn new(tree: &Tree, set: &PrimitiveSet) -> anyhow::Result<Formula> {
         let postfix = Postfix::new(tree, set)?;
+        let reads = postfix.steps.iter().fold(0u64, |bits, step| match *step {
+            Step::Var(k) if k < 64 => bits | 1 << k,
+            Step::Var(_) => u64::MAX,
+            _ => bits,
+        });
         if postfix.stack > SLOTS {
-            return Ok(Formula { code: Vec::new(), deep: Some(postfix) });
+            return Ok(Formula { code: Vec::new(), deep: Some(postfix), reads });
         }
         let mut code: Vec<Code> = Vec::with_capacity(postfix.steps.len());
         for step in &postfix.steps {
@@ -75,7 +82,14 @@ impl Formula {
                 }
             }
         }
-        Ok(Formula { code, deep: None })
+        Ok(Formula { code, deep: None, reads })
+    }
+
+    /// Which inputs the value depends on: bit `k` set if the tree reads input `k` (a folded
+    /// constant subtree reads nothing). Two cases that agree on these inputs have the same
+    /// value, which is what lets a caller remember the last one.
+    pub fn reads(&self) -> u64 {
+        self.reads
     }
 
     /// The value on one case (`inputs` in the set's variable order).
@@ -139,6 +153,8 @@ mod tests {
         // (div (add 1000 (mul 5 10)) W_hand) -> 1050 W_hand div.
         assert_eq!(f.code, vec![Code::Const(1050.0), Code::Var(0), Code::Div]);
         assert_eq!(f.eval(&[21.0, 0.0, 0.0, 0.0, 1.0, 0.0]), 50.0);
+        assert_eq!(f.reads(), 0b1, "W_hand only");
+        assert_eq!(Formula::new(&m.obj, &set).unwrap().reads(), 0b100, "W_obj only");
         assert_eq!(Formula::new(&m.obj, &set).unwrap().len(), 3);
     }
 

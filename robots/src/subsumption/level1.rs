@@ -73,15 +73,47 @@ impl Assessor {
     /// Equation (1) on one percept. A distance of something not in view is not valid
     /// whatever the tree says, so its tree is not run (the distance is reported as 0).
     pub fn assess(&self, p: &Percept) -> Assessed {
+        self.assess_recalling(p, &mut Recall::default())
+    }
+
+    /// [`Assessor::assess`], taking a formula's value from `recall` when the inputs it reads
+    /// are those of its last evaluation there (a trial's successive pictures often differ
+    /// only in what one of the two trees does not read, e.g. the hand moved and the eye
+    /// did not: the object's width and offset are the same).
+    pub fn assess_recalling(&self, p: &Percept, recall: &mut Recall) -> Assessed {
         let x = p.inputs();
         let ok = |d: f32| d > 0.0 && d <= MAX_VALID_CM;
-        let dis_hand = if p.b_hand { self.hand.eval(&x) } else { 0.0 };
-        let dis_obj = if p.b_obj { self.obj.eval(&x) } else { 0.0 };
+        let dis_hand = if p.b_hand { recall.eval(0, &self.hand, &x) } else { 0.0 };
+        let dis_obj = if p.b_obj { recall.eval(1, &self.obj, &x) } else { 0.0 };
         Assessed {
             dis_hand,
             v_hand: p.b_hand && ok(dis_hand),
             dis_obj,
             v_obj: p.b_obj && ok(dis_obj),
+        }
+    }
+}
+
+/// The last value of each of an [`Assessor`]'s two formulas and the inputs (as bits) it
+/// read, for [`Assessor::assess_recalling`]; one per trial.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Recall {
+    last: [Option<([u32; 6], f32)>; 2],
+}
+
+impl Recall {
+    /// Formula `slot`'s value on `x`, remembered or computed.
+    fn eval(&mut self, slot: usize, f: &Formula, x: &[f32; 6]) -> f32 {
+        let reads = f.reads();
+        let key: [u32; 6] =
+            std::array::from_fn(|k| if reads >> k & 1 == 1 { x[k].to_bits() } else { 0 });
+        match self.last[slot] {
+            Some((seen, v)) if seen == key => v,
+            _ => {
+                let v = f.eval(x);
+                self.last[slot] = Some((key, v));
+                v
+            }
         }
     }
 }
@@ -227,6 +259,42 @@ pub fn handwritten_model() -> Level1Model {
 mod tests {
     use super::*;
     use evojit_engine::tree::TreeInterpreter;
+
+    #[test]
+    fn recalled_assessments_equal_fresh_ones() {
+        use evojit_engine::tree::create::{Method, generate};
+        use rand::RngExt;
+        let set = primitive_set();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(8);
+        let (mut hits, mut calls) = (0, 0);
+        for k in 0..300 {
+            let mut tree =
+                || Tree::new(generate(&set, Method::Grow, 1 + k % 6, 40, true, &mut rng).unwrap());
+            let model = Level1Model { hand: tree(), obj: tree() };
+            let a = Assessor::new(&model).unwrap();
+            let mut recall = Recall::default();
+            let mut p = Percept { b_hand: true, b_obj: true, ..Percept::default() };
+            for _ in 0..40 {
+                // One input changes at a time, to a few values (pixel counts repeat).
+                let v = f32::from(rng.random_range(0u8..4)) * 7.5;
+                match rng.random_range(0..6) {
+                    0 => p.w_hand = v,
+                    1 => p.d_hand = v - 10.0,
+                    2 => p.w_obj = v,
+                    3 => p.d_obj = v - 10.0,
+                    4 => p.b_hand = !p.b_hand,
+                    _ => p.b_obj = !p.b_obj,
+                }
+                let before = recall;
+                let got = a.assess_recalling(&p, &mut recall);
+                let want = a.assess(&p);
+                assert_eq!(format!("{got:?}"), format!("{want:?}"), "{model:?} at {p:?}");
+                calls += 1;
+                hits += usize::from(before.last == recall.last);
+            }
+        }
+        assert!(hits > 1000 && hits < calls, "{hits} of {calls} recalled");
+    }
 
     #[test]
     fn regression_learns_distances_from_apparent_widths() {

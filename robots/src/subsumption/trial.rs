@@ -24,7 +24,7 @@ use evojit_sim::geometry::wrap_angle;
 use evojit_sim::{DVec2, Pose};
 
 use super::level0::Percept;
-use super::level1::{Assessed, Assessor};
+use super::level1::{Assessed, Assessor, Recall};
 use super::level3::{Phase, Scheduler, full_scan};
 
 /// A value standing for "unknown": farther than anything in the arena (cm).
@@ -90,6 +90,7 @@ pub struct Trial<'a> {
     /// picture of an unchanged scene gives the same percept, so [`Trial::observe`] skips it.
     seen: Option<Seen>,
     lens: Lens,
+    recall: Recall,
     pub track: Option<Vec<Frame>>,
 }
 
@@ -104,6 +105,7 @@ impl<'a> Trial<'a> {
         let schedule = Scheduler::new(&world, rules.eye_factor, rules.limit, stop_at_grip);
         let mut t = Trial {
             lens: world.camera.lens(),
+            recall: Recall::default(),
             world,
             levels,
             rules,
@@ -130,10 +132,10 @@ impl<'a> Trial<'a> {
             return;
         }
         self.seen = Some(scene);
-        let blobs = self.world.blobs_with(&self.lens);
+        let blobs = self.world.blobs_with(&mut self.lens);
         self.percept = Percept::of_blobs(&blobs, self.schedule.object(), self.world.camera.pixels);
         if let Levels::Subsumption(a) = self.levels {
-            self.assessed = a.assess(&self.percept);
+            self.assessed = a.assess_recalling(&self.percept, &mut self.recall);
             let s = &self.assessed;
             let angle = self.world.camera.pixel_angle() as f32;
             self.d_ho = if s.v_hand && s.v_obj {

@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::geometry::{DVec2, Pose};
+use crate::geometry::{DVec2, Pose, cross, perp};
 
 /// What a pixel shows. The paper uses "particular colors" so that recognising the hand and
 /// the objects is trivial; the classes stand for those colours.
@@ -98,10 +98,46 @@ impl Camera {
     }
 }
 
-/// The rotation by one pixel's angle (sine, cosine) of a [`Camera`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// What [`Camera::blobs_with`] keeps from one picture to the next: the rotation by one
+/// pixel's angle (sine, cosine), and for each of the first [`REMEMBERED`] discs where it
+/// lies seen from the eye's position. A trial takes millions of pictures, and between two
+/// of them usually only one body moved or the eye only turned on the spot: the direction
+/// (`atan2`) and half-width (`asin`) of a disc depend on the eye's position and the disc's
+/// centre alone, so they are computed again only when one of those changed (the same
+/// values, so the same pixels).
+#[derive(Clone, Debug, PartialEq)]
 pub struct Lens {
     rotation: (f64, f64),
+    sight: [Option<Sight>; REMEMBERED],
+}
+
+/// Discs whose [`Sight`] a [`Lens`] remembers (the eye-hand world has three).
+pub const REMEMBERED: usize = 4;
+
+/// Where one disc lies seen from one eye position.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Sight {
+    eye: DVec2,
+    centre: DVec2,
+    radius: f64,
+    dist: f64,
+    /// Direction of the centre from the eye (`atan2`, world frame).
+    direction: f64,
+    /// `asin(radius / dist)`.
+    half: f64,
+}
+
+impl Sight {
+    fn of(eye: DVec2, disc: &Disc) -> Sight {
+        let v = disc.centre - eye;
+        let dist = v.length();
+        let (direction, half) = if dist <= disc.radius {
+            (0.0, 0.0)
+        } else {
+            (v.y.atan2(v.x), (disc.radius / dist).asin())
+        };
+        Sight { eye, centre: disc.centre, radius: disc.radius, dist, direction, half }
+    }
 }
 
 /// What the scan line shows of one disc: its pixels (how many, the sum of their indices)
@@ -139,31 +175,61 @@ impl Blob {
 
     /// Pixel `k`, one of the disc's, shows its front half.
     fn add_front(&mut self, k: usize) {
-        self.front_pixels += 1;
-        self.front_sum += k;
+        self.add_front_range(k, k);
     }
+
+    /// Pixels `a..=b` (none if `a > b`) show the disc's front half.
+    fn add_front_range(&mut self, a: usize, b: usize) {
+        if a <= b {
+            self.front_pixels += b - a + 1;
+            self.front_sum += (a + b) * (b - a + 1) / 2;
+        }
+    }
+}
+
+/// `x.ceil() as i64` for the pixel coordinates of a scan line (|x| far below 2^52), without
+/// the library call (the build targets baseline x86-64, which has no rounding instruction).
+fn ceil_i64(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) < x { t + 1 } else { t }
+}
+
+/// `x.floor() as i64`, likewise.
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x { t - 1 } else { t }
 }
 
 impl Camera {
     /// The pixels of each disc in the scan line, as [`Camera::render`] would draw them, in
-    /// time proportional to the pixels the discs cover rather than to the line: each disc
-    /// covers the pixels whose bearing is within `asin(r / d)` of its centre's (a range
-    /// found by arithmetic), and only pixels that two discs cover need a ray to decide which
-    /// is nearer. Needs a field of view of at most 180°.
+    /// time independent of the pixels the discs cover: each disc covers the pixels whose
+    /// bearing is within `asin(r / d)` of its centre's (a range found by arithmetic), the
+    /// front half of a disc is the pixels on one side of the ray through the visible end of
+    /// its front-back diameter, and where two discs that do not intersect cover the same
+    /// pixels, the nearer covers all of them (one ray decides which). Only where
+    /// intersecting discs overlap (the held cylinder in the gripper) a ray per pixel
+    /// decides. Equal to the drawn line up to rays within rounding of an edge (test
+    /// `blobs_count_the_pixels_render_draws`). Needs a field of view of at most 180°.
     pub fn blobs<const N: usize>(&self, eye: &Pose, discs: &[Disc; N]) -> [Blob; N] {
-        self.blobs_with(&self.lens(), eye, discs)
+        self.blobs_with(&mut self.lens(), eye, discs)
     }
 
-    /// What [`Camera::blobs`] needs of the camera beyond its fields, computed once: a trial
-    /// takes millions of pictures with one camera.
+    /// What [`Camera::blobs`] needs of the camera beyond its fields, to be kept for many
+    /// pictures: a trial takes millions of pictures with one camera.
     pub fn lens(&self) -> Lens {
-        Lens { rotation: (-self.pixel_angle()).sin_cos() }
+        Lens { rotation: (-self.pixel_angle()).sin_cos(), sight: [None; REMEMBERED] }
     }
 
-    /// [`Camera::blobs`] with this camera's [`Camera::lens`], computed beforehand.
+    /// Pixel coordinate of bearing `beta` (relative to the heading): pixel `k` lies left of
+    /// it (a larger bearing) exactly when `k` is below it.
+    fn coordinate(&self, beta: f64) -> f64 {
+        (self.fov / 2.0 - beta) / self.pixel_angle() - 0.5
+    }
+
+    /// [`Camera::blobs`] with a [`Camera::lens`] kept from earlier pictures.
     pub fn blobs_with<const N: usize>(
         &self,
-        lens: &Lens,
+        lens: &mut Lens,
         eye: &Pose,
         discs: &[Disc; N],
     ) -> [Blob; N] {
@@ -172,16 +238,21 @@ impl Camera {
         let n = self.pixels as i64;
         // Pixel index range of each disc (empty: lo > hi).
         let ranges: [(i64, i64); N] = std::array::from_fn(|i| {
-            let v = discs[i].centre - o;
-            let dist = v.length();
-            if dist <= discs[i].radius {
+            let fresh = |s: &Sight| {
+                s.eye == o && s.centre == discs[i].centre && s.radius == discs[i].radius
+            };
+            let sight = match lens.sight.get_mut(i) {
+                Some(Some(s)) if fresh(s) => *s,
+                Some(slot) => *slot.insert(Sight::of(o, &discs[i])),
+                None => Sight::of(o, &discs[i]),
+            };
+            if sight.dist <= discs[i].radius {
                 return (0, n - 1);
             }
-            let beta = crate::geometry::wrap_angle(v.y.atan2(v.x) - eye.theta);
-            let alpha = (discs[i].radius / dist).asin();
+            let beta = super::wrap(sight.direction - eye.theta);
             // Pixel k's bearing is fov/2 − (k + 0.5)·pa.
-            let lo = ((self.fov / 2.0 - beta - alpha) / pa - 0.5).ceil() as i64;
-            let hi = ((self.fov / 2.0 - beta + alpha) / pa - 0.5).floor() as i64;
+            let lo = ceil_i64((self.fov / 2.0 - beta - sight.half) / pa - 0.5);
+            let hi = floor_i64((self.fov / 2.0 - beta + sight.half) / pa - 0.5);
             (lo.max(0), hi.min(n - 1))
         });
         let mut out = [Blob::default(); N];
@@ -193,7 +264,8 @@ impl Camera {
             return out;
         }
         // Segments between range ends are covered by a fixed set of discs: one disc takes
-        // its segment whole; where several overlap, a ray per pixel decides.
+        // its segment whole; where several overlap, the nearer one does (discs apart) or a
+        // ray per pixel decides (discs that intersect).
         // On the stack for a few discs (a trial takes millions of pictures).
         let (mut stack, mut heap) = ([0i64; 16], Vec::new());
         let cuts: &mut [i64] = if 2 * N <= stack.len() {
@@ -217,101 +289,153 @@ impl Camera {
             }
         }
         let cuts = &cuts[..kept];
-        let (s, c) = lens.rotation;
         for w in cuts.windows(2) {
             let (a, b) = (w[0], w[1] - 1);
             let covers = |r: &(i64, i64)| r.0 <= a && b <= r.1;
-            match ranges.iter().filter(|r| covers(r)).count() {
-                0 => {}
-                1 => {
-                    let i = ranges.iter().position(covers).expect("one covers");
-                    out[i].add_range(a as usize, b as usize);
+            let mut covering = (0..N).filter(|&i| covers(&ranges[i]));
+            let (first, second) = (covering.next(), covering.next());
+            let owner = match (first, second, covering.next()) {
+                (None, ..) => continue,
+                (Some(i), None, _) => Some(i),
+                (Some(i), Some(j), None) if apart(o, &discs[i], &discs[j]) => {
+                    self.nearer(eye, &discs[i], &discs[j], (a + b) / 2).map(|near| [i, j][near])
+                }
+                _ => None,
+            };
+            let (ua, ub) = (a as usize, b as usize);
+            match owner {
+                Some(i) => {
+                    out[i].add_range(ua, ub);
                     if discs[i].front.is_some() {
-                        let a0 = eye.theta + self.bearing(a as usize);
-                        let d = DVec2::new(a0.cos(), a0.sin());
-                        front_pixels(o, d, (s, c), &discs[i], a as usize, b as usize, &mut out[i]);
+                        self.front_pixels(lens, eye, &discs[i], ua, ub, &mut out[i]);
                     }
                 }
-                _ => {
-                    let a0 = eye.theta + self.bearing(a as usize);
-                    let mut d = DVec2::new(a0.cos(), a0.sin());
-                    for k in a..=b {
-                        let mut owner = None;
-                        let mut best = f64::INFINITY;
-                        for (i, r) in ranges.iter().enumerate() {
-                            if covers(r)
-                                && let Some(t) = ray_disc(o, d, discs[i].centre, discs[i].radius)
-                                && t < best
-                            {
-                                best = t;
-                                owner = Some(i);
-                            }
-                        }
-                        if let Some(i) = owner {
-                            out[i].add(k as usize);
-                            if discs[i].colour_at(o + d * best) == Colour::Gripper {
-                                out[i].add_front(k as usize);
-                            }
-                        }
-                        d = DVec2::new(c * d.x - s * d.y, s * d.x + c * d.y);
-                    }
-                }
+                None => self.ray_per_pixel(lens, eye, discs, &ranges, ua, ub, &mut out),
             }
         }
         out
     }
+
+    /// Of two discs that do not intersect and whose ranges both cover pixel `k`, which one
+    /// (0 or 1) its ray meets first: for all the pixels they both cover the same one (a
+    /// line separates them, and a ray from the eye crosses it once). `None` when the ray
+    /// misses one of them (an edge within rounding).
+    fn nearer(&self, eye: &Pose, a: &Disc, b: &Disc, k: i64) -> Option<usize> {
+        let a0 = eye.theta + self.bearing(k as usize);
+        let d = DVec2::new(a0.cos(), a0.sin());
+        let o = eye.position();
+        let ta = ray_disc(o, d, a.centre, a.radius)?;
+        let tb = ray_disc(o, d, b.centre, b.radius)?;
+        Some(usize::from(tb < ta))
+    }
+
+    /// Pixels `a..=b`, covered by several discs of which some intersect: the nearest hit of
+    /// each pixel's ray.
+    #[allow(clippy::too_many_arguments)]
+    fn ray_per_pixel<const N: usize>(
+        &self,
+        lens: &Lens,
+        eye: &Pose,
+        discs: &[Disc; N],
+        ranges: &[(i64, i64); N],
+        a: usize,
+        b: usize,
+        out: &mut [Blob; N],
+    ) {
+        let o = eye.position();
+        let (s, c) = lens.rotation;
+        let a0 = eye.theta + self.bearing(a);
+        let mut d = DVec2::new(a0.cos(), a0.sin());
+        for k in a..=b {
+            let mut owner = None;
+            let mut best = f64::INFINITY;
+            for (i, r) in ranges.iter().enumerate() {
+                if r.0 <= a as i64
+                    && b as i64 <= r.1
+                    && let Some(t) = ray_disc(o, d, discs[i].centre, discs[i].radius)
+                    && t < best
+                {
+                    best = t;
+                    owner = Some(i);
+                }
+            }
+            if let Some(i) = owner {
+                out[i].add(k);
+                if discs[i].colour_at(o + d * best) == Colour::Gripper {
+                    out[i].add_front(k);
+                }
+            }
+            d = DVec2::new(c * d.x - s * d.y, s * d.x + c * d.y);
+        }
+    }
+
+    /// Adds to `blob` those of pixels `a..=b` (all the disc's) whose ray meets the disc's
+    /// front half. The visible arc of a disc (seen from outside) holds at most one end of
+    /// its front-back diameter, the points `centre ± radius·front⊥`; where it holds one,
+    /// the front pixels are those on its side of that end's ray (the side the front
+    /// direction, tangent there, points to), else all or none (as the point nearest the
+    /// eye). An eye inside the disc tests every pixel's ray.
+    fn front_pixels(
+        &self,
+        lens: &Lens,
+        eye: &Pose,
+        disc: &Disc,
+        a: usize,
+        b: usize,
+        blob: &mut Blob,
+    ) {
+        let Some(h) = disc.front else { return };
+        let o = eye.position();
+        let w = o - disc.centre;
+        if w.length_squared() <= disc.radius * disc.radius {
+            let (s, c) = lens.rotation;
+            let a0 = eye.theta + self.bearing(a);
+            let mut d = DVec2::new(a0.cos(), a0.sin());
+            for k in a..=b {
+                if shows_front(o, d, disc) {
+                    blob.add_front(k);
+                }
+                d = DVec2::new(c * d.x - s * d.y, s * d.x + c * d.y);
+            }
+            return;
+        }
+        let across = perp(h);
+        let side = across.dot(w);
+        if side.abs() <= disc.radius {
+            // No end of the diameter in view: the arc is all front or all back.
+            if h.dot(w) > 0.0 {
+                blob.add_front_range(a, b);
+            }
+            return;
+        }
+        let u = disc.centre + across * disc.radius.copysign(side) - o;
+        let x = self.coordinate(super::wrap(u.y.atan2(u.x) - eye.theta));
+        if cross(u, h) > 0.0 {
+            // The front lies left of the end's ray: pixels below x.
+            let last = (ceil_i64(x) - 1).min(b as i64);
+            if last >= a as i64 {
+                blob.add_front_range(a, last as usize);
+            }
+        } else {
+            let first = (floor_i64(x) + 1).max(a as i64);
+            if first <= b as i64 {
+                blob.add_front_range(first as usize, b);
+            }
+        }
+    }
+}
+
+/// Two discs that do not intersect (or touch), both seen from outside: from inside a disc
+/// (the eye can stand on the goal post) a ray meets it only ahead of its centre.
+fn apart(o: DVec2, a: &Disc, b: &Disc) -> bool {
+    let outside = |d: &Disc| d.centre.distance(o) > d.radius;
+    a.centre.distance(b.centre) > a.radius + b.radius && outside(a) && outside(b)
 }
 
 /// Does pixel ray `d` from `o` meet `disc` on its front half?
 fn shows_front(o: DVec2, d: DVec2, disc: &Disc) -> bool {
     ray_disc(o, d, disc.centre, disc.radius)
         .is_some_and(|t| disc.colour_at(o + d * t) == Colour::Gripper)
-}
-
-/// Adds to `blob` the pixels `a..=b` (all the disc's; the first ray `d`, each next one
-/// rotated by `rotation`) whose ray meets the disc's front half.
-///
-/// The rays of a segment meet the visible arc of the disc in order, and the front and
-/// back halves split that arc (less than half the circle) at one point at most, so the
-/// front pixels are one run at an end of the segment. Hence only every 4th pixel, and the
-/// segment's first and last two (where a ray grazing the disc's edge may miss it), is
-/// tested; a pixel between two tested ones of the same kind is of that kind (the split
-/// lies between them otherwise), and between tested ones of different kinds every pixel
-/// is tested. Each tested pixel is the same ray with the same test as in an exhaustive
-/// loop, so the result is that loop's (test `sampled_front_equals_every_pixel_tested`).
-fn front_pixels(
-    o: DVec2,
-    mut d: DVec2,
-    (s, c): (f64, f64),
-    disc: &Disc,
-    a: usize,
-    b: usize,
-    blob: &mut Blob,
-) {
-    const STRIDE: usize = 4;
-    let mut pending = [(0usize, DVec2::ZERO); STRIDE];
-    let (mut waiting, mut last) = (0usize, None::<bool>);
-    for k in a..=b {
-        let tested = k < a + 2 || k + 2 > b || (k - a).is_multiple_of(STRIDE);
-        if tested {
-            let front = shows_front(o, d, disc);
-            for &(j, dj) in &pending[..waiting] {
-                let between = if last == Some(front) { front } else { shows_front(o, dj, disc) };
-                if between {
-                    blob.add_front(j);
-                }
-            }
-            waiting = 0;
-            last = Some(front);
-            if front {
-                blob.add_front(k);
-            }
-        } else {
-            pending[waiting] = (k, d);
-            waiting += 1;
-        }
-        d = DVec2::new(c * d.x - s * d.y, s * d.x + c * d.y);
-    }
 }
 
 /// First hit of the unit ray `o + t·d` (t > 0) on the circle around `c`.
@@ -362,19 +486,25 @@ mod tests {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(12);
         let colours = [Colour::Hand, Colour::Cylinder, Colour::Goal];
         let mut line = Vec::new();
-        let (mut seen, mut fronts) = (0, 0);
-        for _ in 0..3000 {
+        // Discs in view, hands with front and back, pixels two discs both cover (apart,
+        // intersecting).
+        let (mut seen, mut fronts, mut shared) = (0, 0, [0, 0]);
+        for k in 0..6000 {
             let mut p = || DVec2::new(rng.random_range(0.05..0.95), rng.random_range(0.05..0.95));
-            let (a, b, c) = (p(), p(), p());
+            let (a, mut b, c) = (p(), p(), p());
             let eye = Pose::new(
                 rng.random_range(0.05..0.95),
                 rng.random_range(0.05..0.95),
                 rng.random_range(-3.2..3.2),
             );
             let facing = rng.random_range(-3.2..3.2f64);
-            let front = Some(DVec2::new(facing.cos(), facing.sin()));
+            let h = DVec2::new(facing.cos(), facing.sin());
+            if k % 2 == 1 {
+                // The cylinder held in the gripper: it intersects the hand.
+                b = a + h * 0.0375;
+            }
             let discs = [
-                Disc { centre: a, radius: 0.0275, colour: colours[0], front },
+                Disc { centre: a, radius: 0.0275, colour: colours[0], front: Some(h) },
                 Disc { centre: b, radius: 0.015, colour: colours[1], front: None },
                 Disc { centre: c, radius: 0.015, colour: colours[2], front: None },
             ];
@@ -400,16 +530,28 @@ mod tests {
                     seen += 1;
                 }
             }
+            let in_range = |d: &Disc, k: usize| {
+                let v = d.centre - eye.position();
+                let off = crate::geometry::wrap_angle(v.y.atan2(v.x) - eye.theta - cam.bearing(k));
+                off.abs() < (d.radius / v.length()).asin()
+            };
+            for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+                if (0..cam.pixels).any(|k| in_range(&discs[i], k) && in_range(&discs[j], k)) {
+                    shared[usize::from(!apart(eye.position(), &discs[i], &discs[j]))] += 1;
+                }
+            }
         }
-        assert!(seen > 1000, "{seen} discs in view");
-        assert!(fronts > 100, "{fronts} hands seen with front and back");
+        assert!(seen > 2000, "{seen} discs in view");
+        assert!(fronts > 200, "{fronts} hands seen with front and back");
+        assert!(shared[0] > 100 && shared[1] > 500, "{shared:?} pairs sharing pixels");
     }
 
     #[test]
-    fn sampled_front_equals_every_pixel_tested() {
+    fn analytic_front_equals_every_pixel_tested() {
         use rand::{RngExt, SeedableRng};
         let cam = Camera::default();
-        let (s, c) = cam.lens().rotation;
+        let lens = cam.lens();
+        let (s, c) = lens.rotation;
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(19);
         let (mut split, mut checked) = (0, 0);
         for _ in 0..20_000 {
@@ -429,24 +571,53 @@ mod tests {
             let a = rng.random_range(lo..=hi);
             let b = rng.random_range(a..=hi);
             for (a, b) in [(lo, hi), (a, b)] {
-                let a0 = eye.theta + cam.bearing(a);
-                let d0 = DVec2::new(a0.cos(), a0.sin());
-                let mut sampled = Blob::default();
-                front_pixels(eye.position(), d0, (s, c), &disc, a, b, &mut sampled);
+                let mut analytic = Blob::default();
+                cam.front_pixels(&lens, &eye, &disc, a, b, &mut analytic);
                 let mut every = Blob::default();
-                let mut d = d0;
+                let a0 = eye.theta + cam.bearing(a);
+                let mut d = DVec2::new(a0.cos(), a0.sin());
                 for k in a..=b {
                     if shows_front(eye.position(), d, &disc) {
                         every.add_front(k);
                     }
                     d = DVec2::new(c * d.x - s * d.y, s * d.x + c * d.y);
                 }
-                assert_eq!(sampled, every, "eye {eye:?} disc {disc:?} pixels {a}..={b}");
+                assert_eq!(analytic, every, "eye {eye:?} disc {disc:?} pixels {a}..={b}");
                 checked += 1;
                 split += usize::from(every.front_pixels > 0 && every.front_pixels <= b - a);
             }
         }
         assert!(checked > 10_000 && split > 2000, "{checked} segments, {split} split");
+    }
+
+    #[test]
+    fn a_kept_lens_gives_the_pictures_of_a_fresh_one() {
+        use rand::{RngExt, SeedableRng};
+        // A sequence of pictures in which one thing changes at a time (the eye turns or
+        // moves, the hand moves, the cylinder moves): what a trial does.
+        let cam = Camera::default();
+        let mut lens = cam.lens();
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(23);
+        let mut p = || DVec2::new(rng.random_range(0.05..0.95), rng.random_range(0.05..0.95));
+        let mut eye = Pose::new(0.5, 0.5, 0.3);
+        let mut discs = [
+            Disc { centre: p(), radius: 0.0275, colour: Colour::Hand, front: Some(DVec2::X) },
+            Disc { centre: p(), radius: 0.015, colour: Colour::Cylinder, front: None },
+            Disc { centre: p(), radius: 0.015, colour: Colour::Goal, front: None },
+        ];
+        let mut seen = 0;
+        for k in 0..3000 {
+            match k % 4 {
+                0 => eye.theta = crate::geometry::wrap_angle(eye.theta + 0.52),
+                1 => (eye.x, eye.y) = (0.2 + 0.6 * (k as f64 * 0.37).sin().abs(), 0.4),
+                2 => discs[0].centre = p(),
+                _ => discs[1].centre = p(),
+            }
+            let kept = cam.blobs_with(&mut lens, &eye, &discs);
+            assert_eq!(kept, cam.blobs(&eye, &discs), "picture {k}");
+            seen += kept.iter().filter(|b| b.pixels > 0).count();
+        }
+        assert!(seen > 1000, "{seen} discs in view");
     }
 
     #[test]

@@ -28,6 +28,19 @@ pub mod map;
 pub mod world;
 
 pub use camera::{Blob, Camera, Colour, Lens};
+
+/// [`crate::geometry::wrap_angle`], bit for bit, without its `fmod` for the angles a trial
+/// produces (within a turn of the range): `a % TAU` is `a` itself when `|a| < TAU`.
+pub fn wrap(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let mut r = if a.abs() < TAU { a } else { a % TAU };
+    if r <= -PI {
+        r += TAU;
+    } else if r > PI {
+        r -= TAU;
+    }
+    r
+}
 pub use map::Map;
 pub use world::{Action, EyeHand, Robot};
 
@@ -52,3 +65,19 @@ pub const TURN: f64 = std::f64::consts::PI / 6.0;
 pub const GRIP_RANGE: f64 = 0.04;
 /// Distance of the gripper point in front of the hand's centre.
 pub const GRIP_OFFSET: f64 = ROBOT_RADIUS + 0.01;
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn wrap_is_wrap_angle_bit_for_bit() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let tau = std::f64::consts::TAU;
+        let edges = [0.0, -0.0, tau, -tau, 0.5 * tau, -0.5 * tau, 1.5 * tau, 2.0 * tau, 1e9];
+        let random = (0..100_000).map(|_| rng.random_range(-3.0 * tau..3.0 * tau));
+        for a in edges.into_iter().chain(random) {
+            let want = crate::geometry::wrap_angle(a);
+            assert_eq!(super::wrap(a).to_bits(), want.to_bits(), "{a}");
+        }
+    }
+}

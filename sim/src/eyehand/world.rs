@@ -10,7 +10,7 @@ use super::{
     ARENA, CYLINDER_RADIUS, GOAL_AREA, GOAL_RADIUS, GRIP_OFFSET, GRIP_RANGE, ROBOT_RADIUS, STEP,
     TURN,
 };
-use crate::geometry::{DVec2, Pose, wrap_angle};
+use crate::geometry::{DVec2, Pose};
 
 /// One of the two robots.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -129,8 +129,10 @@ impl EyeHand {
             Action::Right => (-TURN, STEP),
         };
         self.turn(robot, turn);
-        // The heading is the same in every sub-step.
+        // The heading is the same in every sub-step: one sine and cosine per move (the
+        // values `Pose::heading` gives, so the gripper's point is the same too).
         let (sin, cos) = self.pose(robot).theta.sin_cos();
+        let heading = DVec2::new(cos, sin);
         for _ in 0..SUBSTEPS {
             let p = self.pose(robot);
             let next = Pose::new(
@@ -138,12 +140,17 @@ impl EyeHand {
                 p.y + sin * dist / SUBSTEPS as f64,
                 p.theta,
             );
-            if self.blocked(robot, next.position()) {
+            if self.blocked(robot, next.position(), heading) {
                 break;
             }
             self.set_pose(robot, next);
-            if robot == Robot::Hand && (self.can_grip() || self.over_goal()) {
-                break;
+            if robot == Robot::Hand {
+                let grip = next.position() + heading * GRIP_OFFSET;
+                let can_grip = !self.holding && grip.distance(self.cylinder) <= GRIP_RANGE;
+                let over_goal = self.holding && grip.distance(self.goal) <= GOAL_AREA;
+                if can_grip || over_goal {
+                    break;
+                }
             }
         }
     }
@@ -151,7 +158,7 @@ impl EyeHand {
     /// Turns `robot` on the spot by `angle` (counter-clockwise): the camera's scan.
     pub fn turn(&mut self, robot: Robot, angle: f64) {
         let mut p = self.pose(robot);
-        p.theta = wrap_angle(p.theta + angle);
+        p.theta = super::wrap(p.theta + angle);
         self.set_pose(robot, p);
     }
 
@@ -164,7 +171,8 @@ impl EyeHand {
 
     /// Would `robot` at `at` overlap a wall, the other robot or the standing cylinder? A
     /// held cylinder must also stay inside the walls.
-    fn blocked(&self, robot: Robot, at: DVec2) -> bool {
+    /// `heading`: the robot's ([`Pose::heading`]).
+    fn blocked(&self, robot: Robot, at: DVec2, heading: DVec2) -> bool {
         let inside =
             |p: DVec2, r: f64| p.x >= r && p.y >= r && p.x <= ARENA - r && p.y <= ARENA - r;
         if !inside(at, ROBOT_RADIUS) {
@@ -178,7 +186,7 @@ impl EyeHand {
             return true;
         }
         if self.holding && robot == Robot::Hand {
-            let grip = at + self.hand.heading() * GRIP_OFFSET;
+            let grip = at + heading * GRIP_OFFSET;
             return !inside(grip, CYLINDER_RADIUS)
                 || grip.distance(self.eye.position()) < ROBOT_RADIUS + CYLINDER_RADIUS;
         }
@@ -204,8 +212,8 @@ impl EyeHand {
         self.camera.blobs(&self.eye, &self.discs())
     }
 
-    /// [`EyeHand::blobs`] with the camera's [`Camera::lens`] computed beforehand.
-    pub fn blobs_with(&self, lens: &Lens) -> [Blob; 3] {
+    /// [`EyeHand::blobs`] with a [`Camera::lens`] kept from earlier pictures.
+    pub fn blobs_with(&self, lens: &mut Lens) -> [Blob; 3] {
         self.camera.blobs_with(lens, &self.eye, &self.discs())
     }
 
