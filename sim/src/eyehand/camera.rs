@@ -109,6 +109,24 @@ impl Camera {
 pub struct Lens {
     rotation: (f64, f64),
     sight: [Option<Sight>; REMEMBERED],
+    /// The last angle [`Lens::direction`] was asked for and its unit vector.
+    direction: Option<(f64, DVec2)>,
+}
+
+impl Lens {
+    /// The unit vector `(cos a, sin a)` of angle `a` ([`Pose::heading`]'s values),
+    /// remembered for the last angle asked: a trial's pictures mostly show a hand that did
+    /// not turn since the last one.
+    pub fn direction(&mut self, a: f64) -> DVec2 {
+        match self.direction {
+            Some((seen, d)) if seen.to_bits() == a.to_bits() => d,
+            _ => {
+                let d = DVec2::new(a.cos(), a.sin());
+                self.direction = Some((a, d));
+                d
+            }
+        }
+    }
 }
 
 /// Discs whose [`Sight`] a [`Lens`] remembers (the eye-hand world has three).
@@ -217,7 +235,11 @@ impl Camera {
     /// What [`Camera::blobs`] needs of the camera beyond its fields, to be kept for many
     /// pictures: a trial takes millions of pictures with one camera.
     pub fn lens(&self) -> Lens {
-        Lens { rotation: (-self.pixel_angle()).sin_cos(), sight: [None; REMEMBERED] }
+        Lens {
+            rotation: (-self.pixel_angle()).sin_cos(),
+            sight: [None; REMEMBERED],
+            direction: None,
+        }
     }
 
     /// Pixel coordinate of bearing `beta` (relative to the heading): pixel `k` lies left of

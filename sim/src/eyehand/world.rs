@@ -133,6 +133,13 @@ impl EyeHand {
         // values `Pose::heading` gives, so the gripper's point is the same too).
         let (sin, cos) = self.pose(robot).theta.sin_cos();
         let heading = DVec2::new(cos, sin);
+        // The other bodies stand still while this one moves (the held cylinder moves with
+        // the hand, which tests its own gripper point).
+        let cylinder = if robot == Robot::Hand && self.holding {
+            self.cylinder
+        } else {
+            self.cylinder_position()
+        };
         for _ in 0..SUBSTEPS {
             let p = self.pose(robot);
             let next = Pose::new(
@@ -140,7 +147,7 @@ impl EyeHand {
                 p.y + sin * dist / SUBSTEPS as f64,
                 p.theta,
             );
-            if self.blocked(robot, next.position(), heading) {
+            if self.blocked(robot, next.position(), heading, cylinder) {
                 break;
             }
             self.set_pose(robot, next);
@@ -171,8 +178,8 @@ impl EyeHand {
 
     /// Would `robot` at `at` overlap a wall, the other robot or the standing cylinder? A
     /// held cylinder must also stay inside the walls.
-    /// `heading`: the robot's ([`Pose::heading`]).
-    fn blocked(&self, robot: Robot, at: DVec2, heading: DVec2) -> bool {
+    /// `heading`: the robot's ([`Pose::heading`]); `cylinder`: [`EyeHand::cylinder_position`].
+    fn blocked(&self, robot: Robot, at: DVec2, heading: DVec2, cylinder: DVec2) -> bool {
         let inside =
             |p: DVec2, r: f64| p.x >= r && p.y >= r && p.x <= ARENA - r && p.y <= ARENA - r;
         if !inside(at, ROBOT_RADIUS) {
@@ -190,8 +197,7 @@ impl EyeHand {
             return !inside(grip, CYLINDER_RADIUS)
                 || grip.distance(self.eye.position()) < ROBOT_RADIUS + CYLINDER_RADIUS;
         }
-        let cyl = self.cylinder_position();
-        at.distance(cyl) < ROBOT_RADIUS + CYLINDER_RADIUS
+        at.distance(cylinder) < ROBOT_RADIUS + CYLINDER_RADIUS
     }
 
     /// The eye's picture: the scan line over the hand, the cylinder and the goal post.
@@ -203,30 +209,34 @@ impl EyeHand {
 
     /// [`EyeHand::scan`] into a reused buffer.
     pub fn scan_into(&self, out: &mut Vec<Colour>) {
-        self.camera.render(&self.eye, &self.discs(), out);
+        self.camera.render(&self.eye, &self.discs(self.hand.heading()), out);
     }
 
     /// The hand's, the cylinder's and the goal post's pixels in the scan line (the same
     /// pixels [`EyeHand::scan`] draws, found without drawing the line).
     pub fn blobs(&self) -> [Blob; 3] {
-        self.camera.blobs(&self.eye, &self.discs())
+        self.camera.blobs(&self.eye, &self.discs(self.hand.heading()))
     }
 
     /// [`EyeHand::blobs`] with a [`Camera::lens`] kept from earlier pictures.
     pub fn blobs_with(&self, lens: &mut Lens) -> [Blob; 3] {
-        self.camera.blobs_with(lens, &self.eye, &self.discs())
+        let heading = lens.direction(self.hand.theta);
+        self.camera.blobs_with(lens, &self.eye, &self.discs(heading))
     }
 
-    fn discs(&self) -> [Disc; 3] {
+    /// The bodies the camera sees; `heading`: the hand's ([`Pose::heading`]).
+    fn discs(&self, heading: DVec2) -> [Disc; 3] {
+        let cylinder =
+            if self.holding { self.hand.position() + heading * GRIP_OFFSET } else { self.cylinder };
         [
             Disc {
                 centre: self.hand.position(),
                 radius: ROBOT_RADIUS,
                 colour: Colour::Hand,
-                front: Some(self.hand.heading()),
+                front: Some(heading),
             },
             Disc {
-                centre: self.cylinder_position(),
+                centre: cylinder,
                 radius: CYLINDER_RADIUS,
                 colour: Colour::Cylinder,
                 front: None,
@@ -300,6 +310,28 @@ mod tests {
         assert!(w.over_goal());
         assert!(w.put_down());
         assert!(!w.holding);
+    }
+
+    #[test]
+    fn a_kept_lens_sees_what_a_fresh_one_does_through_a_trial() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(31);
+        let actions = [Action::Forward, Action::Backward, Action::Left, Action::Right];
+        let mut held = 0;
+        for _ in 0..50 {
+            let mut w = EyeHand::new(Map::random(&mut rng));
+            let mut lens = w.camera.lens();
+            for _ in 0..200 {
+                let robot = if rng.random_range(0..2) == 0 { Robot::Eye } else { Robot::Hand };
+                w.act(robot, actions[rng.random_range(0..4)]);
+                if w.can_grip() {
+                    w.pick_up();
+                }
+                held += usize::from(w.holding);
+                assert_eq!(w.blobs_with(&mut lens), w.blobs(), "{w:?}");
+            }
+        }
+        assert!(held > 0, "no picture of the held cylinder");
     }
 
     #[test]
