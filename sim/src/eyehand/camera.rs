@@ -224,9 +224,10 @@ impl Camera {
     /// bearing is within `asin(r / d)` of its centre's (a range found by arithmetic), the
     /// front half of a disc is the pixels on one side of the ray through the visible end of
     /// its front-back diameter, and where two discs that do not intersect cover the same
-    /// pixels, the nearer covers all of them (one ray decides which). Only where
-    /// intersecting discs overlap (the held cylinder in the gripper) a ray per pixel
-    /// decides. Equal to the drawn line up to rays within rounding of an edge (test
+    /// pixels, the nearer covers all of them (one ray decides which); where two intersect
+    /// (the held cylinder in the gripper), the rays through their common points cut the
+    /// shared pixels into pieces that one disc covers. Only where the eye stands inside a
+    /// disc, or more than two discs share pixels, a ray per pixel decides. Equal to the drawn line up to rays within rounding of an edge (test
     /// `blobs_count_the_pixels_render_draws`). Needs a field of view of at most 180°.
     pub fn blobs<const N: usize>(&self, eye: &Pose, discs: &[Disc; N]) -> [Blob; N] {
         self.blobs_with(&mut self.lens(), eye, discs)
@@ -316,26 +317,78 @@ impl Camera {
             let covers = |r: &(i64, i64)| r.0 <= a && b <= r.1;
             let mut covering = (0..N).filter(|&i| covers(&ranges[i]));
             let (first, second) = (covering.next(), covering.next());
-            let owner = match (first, second, covering.next()) {
+            // Pieces of the segment and the disc that covers each (none: a ray per pixel).
+            let (mut pieces, mut count) = ([(0i64, 0i64, 0usize); 3], 0);
+            match (first, second, covering.next()) {
                 (None, ..) => continue,
-                (Some(i), None, _) => Some(i),
-                (Some(i), Some(j), None) if apart(o, &discs[i], &discs[j]) => {
-                    self.nearer(eye, &discs[i], &discs[j], (a + b) / 2).map(|near| [i, j][near])
-                }
-                _ => None,
-            };
-            let (ua, ub) = (a as usize, b as usize);
-            match owner {
-                Some(i) => {
-                    out[i].add_range(ua, ub);
-                    if discs[i].front.is_some() {
-                        self.front_pixels(lens, eye, &discs[i], ua, ub, &mut out[i]);
+                (Some(i), None, _) => (pieces[0], count) = ((a, b, i), 1),
+                (Some(i), Some(j), None) => {
+                    if let Some((ps, n)) = self.pair(eye, &discs[i], &discs[j], a, b) {
+                        for (k, &(pa, pb, near)) in ps[..n].iter().enumerate() {
+                            pieces[k] = (pa, pb, [i, j][near]);
+                        }
+                        count = n;
                     }
                 }
-                None => self.ray_per_pixel(lens, eye, discs, &ranges, ua, ub, &mut out),
+                _ => {}
+            }
+            if count == 0 {
+                self.ray_per_pixel(lens, eye, discs, &ranges, a as usize, b as usize, &mut out);
+            }
+            for &(pa, pb, i) in &pieces[..count] {
+                let (ua, ub) = (pa as usize, pb as usize);
+                out[i].add_range(ua, ub);
+                if discs[i].front.is_some() {
+                    self.front_pixels(lens, eye, &discs[i], ua, ub, &mut out[i]);
+                }
             }
         }
         out
+    }
+
+    /// Pixels `a..=b`, which discs `p` and `q` both cover, as pieces each covered by the
+    /// nearer of the two (0: `p`, 1: `q`), with one ray per piece; `None` when that cannot
+    /// be told so (the eye inside a disc, one disc inside the other, a ray within rounding
+    /// of an edge). Apart, one is nearer for all the pixels ([`Camera::nearer`]); where
+    /// they intersect, which is nearer changes only at the rays through the two circles'
+    /// common points (where the first hits on both coincide), so those rays cut the
+    /// segment into at most three pieces.
+    fn pair(&self, eye: &Pose, p: &Disc, q: &Disc, a: i64, b: i64) -> Option<(Pieces, usize)> {
+        let o = eye.position();
+        let outside = |d: &Disc| d.centre.distance(o) > d.radius;
+        if !outside(p) || !outside(q) {
+            return None;
+        }
+        let mut pieces = [(a, b, 0usize); 3];
+        if apart(o, p, q) {
+            pieces[0].2 = self.nearer(eye, p, q, (a + b) / 2)?;
+            return Some((pieces, 1));
+        }
+        let v = q.centre - p.centre;
+        let d = v.length();
+        if d <= (p.radius - q.radius).abs() {
+            return None;
+        }
+        // The common points: at `l` along the line of centres from p's, `h` off it.
+        let l = (p.radius * p.radius - q.radius * q.radius + d * d) / (2.0 * d);
+        let h = (p.radius * p.radius - l * l).max(0.0).sqrt();
+        let (base, off) = (p.centre + v * (l / d), perp(v) * (h / d));
+        let mut cuts = [base + off, base - off].map(|x| {
+            let u = x - o;
+            // The first pixel right of the ray through the point.
+            ceil_i64(self.coordinate(super::wrap(u.y.atan2(u.x) - eye.theta)))
+        });
+        cuts.sort_unstable();
+        let mut n = 0;
+        let mut start = a;
+        for cut in cuts.into_iter().chain([b + 1]) {
+            if cut > start && cut <= b + 1 {
+                pieces[n] = (start, cut - 1, self.nearer(eye, p, q, (start + cut - 1) / 2)?);
+                n += 1;
+                start = cut;
+            }
+        }
+        Some((pieces, n))
     }
 
     /// Of two discs that do not intersect and whose ranges both cover pixel `k`, which one
@@ -446,6 +499,9 @@ impl Camera {
         }
     }
 }
+
+/// Pieces of a segment (first pixel, last pixel, which disc covers it), at most three.
+type Pieces = [(i64, i64, usize); 3];
 
 /// Two discs that do not intersect (or touch), both seen from outside: from inside a disc
 /// (the eye can stand on the goal post) a ray meets it only ahead of its centre.
