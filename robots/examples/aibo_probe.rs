@@ -11,7 +11,6 @@ use evojit_engine::tree::{Node, PrimitiveSet, TreeModel};
 use evojit_robots::boxpush::gp::{IdealWorld, stream};
 use evojit_robots::boxpush::learn;
 use evojit_robots::boxpush::real_config::RealConfig;
-use evojit_sim::boxpush::view::coarse;
 use evojit_sim::boxpush::{Dir, IdealSim, RealRobot, Scene, Seen};
 
 struct Probe<'a> {
@@ -32,11 +31,7 @@ struct Probe<'a> {
 
 impl World for Probe<'_> {
     fn sense(&self, sensor: usize) -> usize {
-        match sensor {
-            0 => usize::from(self.robot.box_seen() != Seen::In { band: 0, dir: Dir::Center }),
-            1 => coarse(self.robot.box_seen()),
-            _ => coarse(self.robot.goal_seen()),
-        }
+        learn::program_sense(&self.robot, sensor)
     }
     fn act(&mut self, action: usize, _node: usize) {
         let p = &self.cfg.robot.params;

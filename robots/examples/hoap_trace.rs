@@ -15,8 +15,7 @@ use evojit_engine::tree::{Node, PrimitiveSet, Tree, TreeModel};
 use evojit_robots::boxpush::gp::{IdealWorld, stream};
 use evojit_robots::boxpush::learn::{self, DQ_BINS, Driver};
 use evojit_robots::boxpush::real_config::RealConfig;
-use evojit_sim::boxpush::view::coarse;
-use evojit_sim::boxpush::{Dir, IdealSim, LegPush, RealRobot, Scene, Seen};
+use evojit_sim::boxpush::{IdealSim, LegPush, RealRobot, Scene, Seen};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde_json::Value as Json;
 
@@ -99,11 +98,7 @@ fn name(c: &RealConfig, s: Seen, goal: bool) -> String {
 
 impl World for Trace<'_> {
     fn sense(&self, sensor: usize) -> usize {
-        match sensor {
-            0 => usize::from(self.r.box_seen() != Seen::In { band: 0, dir: Dir::Center }),
-            1 => coarse(self.r.box_seen()),
-            _ => coarse(self.r.goal_seen()),
-        }
+        learn::program_sense(&self.r, sensor)
     }
     fn act(&mut self, term: usize, node: usize) {
         let s = learn::real_state(self.c, &self.r);

@@ -86,6 +86,17 @@ impl<'a> Driver<'a> {
     }
 }
 
+/// What the GP program's sensors read on the real robot (seed 004 §3.3's translation):
+/// sensor 0 is `if_box_ahead` (0 when the box is in the first band's centre sector), 1 and 2
+/// the box's and the goal's coarse classes, straight left/right read as centre, bands dropped.
+pub fn program_sense(robot: &RealRobot, sensor: usize) -> usize {
+    match sensor {
+        0 => usize::from(robot.box_seen() != Seen::In { band: 0, dir: Dir::Center }),
+        1 => coarse(robot.box_seen()),
+        _ => coarse(robot.goal_seen()),
+    }
+}
+
 /// Number of the real state of a robot.
 pub fn real_state(cfg: &RealConfig, r: &RealRobot) -> usize {
     let p = &cfg.robot.params;
@@ -129,11 +140,7 @@ impl RealWorld<'_, '_> {
 
 impl World for RealWorld<'_, '_> {
     fn sense(&self, sensor: usize) -> usize {
-        match sensor {
-            0 => usize::from(self.robot.box_seen() != Seen::In { band: 0, dir: Dir::Center }),
-            1 => coarse(self.robot.box_seen()),
-            _ => coarse(self.robot.goal_seen()),
-        }
+        program_sense(&self.robot, sensor)
     }
 
     fn act(&mut self, _action: usize, node: usize) {
