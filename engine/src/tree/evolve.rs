@@ -275,28 +275,23 @@ impl TreeEvolution {
             }
         }
         let picks = picks(&self.params, children.len(), &mut self.rng);
-        // Errors known before scoring (all parents are still in place).
-        let known: Vec<Option<f64>> = children
-            .iter()
-            .zip(&picks)
-            .map(|((_, child, parents), &picked)| {
-                if !self.params.reuse_parent_errors || picked {
-                    return None;
-                }
-                parents.iter().find(|&&p| self.population[p] == *child).map(|&p| self.errors[p])
-            })
-            .collect();
-        // Children to score, in order; a known child keeps its tree and error aside.
+        // A child known by a parent's error keeps its tree and error aside; the others are
+        // scored, in order (the parents are still in place until the loop below).
+        let reuse = self.params.reuse_parent_errors;
         let mut placed: Vec<(usize, Option<(Tree, f64)>)> = Vec::with_capacity(children.len());
         let mut trees = Vec::with_capacity(children.len());
         let mut fresh_picks = Vec::with_capacity(children.len());
-        for ((slot, tree, _), (k, &p)) in children.into_iter().zip(known.into_iter().zip(&picks)) {
-            match k {
+        for ((slot, tree, parents), &picked) in children.into_iter().zip(&picks) {
+            let known = parents
+                .iter()
+                .find(|&&p| reuse && !picked && self.population[p] == tree)
+                .map(|&p| self.errors[p]);
+            match known {
                 Some(e) => placed.push((slot, Some((tree, e)))),
                 None => {
                     placed.push((slot, None));
                     trees.push(tree);
-                    fresh_picks.push(p);
+                    fresh_picks.push(picked);
                 }
             }
         }
