@@ -5,7 +5,12 @@
 //! traces (classes, node, chosen real action, box held, distances), and measures how much
 //! each of the model's departures from the ideal simulator costs by switching it off.
 //!
-//! `cargo run --release -p evojit-robots --example hoap_trace -- FILE.toml RUNDIR... [--trace K]`
+//! With `--retest REPS` it measures the noise of `after_better` instead: each run's learnt
+//! tables (`tables.json`) tested again on other noise streams and with `REPS` runs per
+//! situation; `--losses` adds how the greedy runs before and after learning end.
+//!
+//! `cargo run --release -p evojit-robots --example hoap_trace -- FILE.toml RUNDIR... [--trace K]
+//! [--variant V] [--retest REPS] [--losses]`
 
 use std::path::Path;
 
@@ -17,6 +22,7 @@ use evojit_robots::boxpush::learn::{self, DQ_BINS, Driver};
 use evojit_robots::boxpush::real_config::RealConfig;
 use evojit_sim::boxpush::{IdealSim, LegPush, RealRobot, Scene, Seen};
 use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
 use serde_json::Value as Json;
 
 fn load(dir: &Path) -> anyhow::Result<(Tree, Vec<Scene>)> {
@@ -73,16 +79,29 @@ fn hoap(
     (steps / n, ok / n, tr / n)
 }
 
-/// A greedy initial-table run that prints every step.
+/// A greedy run of tables `l` (the same choices and noise as `learn::episode`'s greedy
+/// tests) that prints every step if `print`, and counts the decisions taken in states whose
+/// row of `l` still holds `init`'s values (never updated while learning).
 struct Trace<'a> {
     c: &'a RealConfig,
     d: &'a Driver<'a>,
     l: &'a QLearner,
+    init: &'a QLearner,
     r: RealRobot,
     rng: Xoshiro256PlusPlus,
     pending: Option<(usize, usize, usize)>,
     steps: usize,
     done: bool,
+    out: bool,
+    print: bool,
+    decisions: usize,
+    untouched: usize,
+    /// Decisions whose greedy column differs from `init`'s; of them, with the row's best value
+    /// at most the preferred initial value (no reward has reached the row: the bias moved).
+    changed: usize,
+    changed_uninformed: usize,
+    lost_box: usize,
+    lost_goal: usize,
     names: Vec<&'static str>,
 }
 
@@ -108,62 +127,114 @@ impl World for Trace<'_> {
             _ => self.l.best(t, s).0,
         };
         let fresh = !matches!(self.pending, Some((n, st, _)) if n == node && st == s);
+        if fresh {
+            self.decisions += 1;
+            let k = self.l.tables[t].actions;
+            let row = s * k..(s + 1) * k;
+            self.untouched +=
+                usize::from(self.l.tables[t].q[row.clone()] == self.init.tables[t].q[row]);
+            if col != self.init.best(t, s).0 {
+                self.changed += 1;
+                let best = self.l.best(t, s).1;
+                self.changed_uninformed += usize::from(best <= self.c.nodes.preferred_value);
+            }
+        }
         self.pending = Some((node, s, col));
         let a = self.d.columns[t][col];
         let sc = self.r.scene;
         let (ba, bl) = sc.local(sc.box_at);
         let (ga, gl) = sc.local(sc.goal);
-        println!(
-            "  {:2} {:26} {:18} node {:3} {:12} -> {:26} {} box ({:+.2},{:+.2}) goal ({:+.2},{:+.2}) d(box,goal) {:.2}{}",
-            self.steps,
-            name(self.c, self.r.box_seen(), false),
-            name(self.c, self.r.goal_seen(), true),
-            node,
-            self.names[term],
-            self.c.robot.params.actions[a].name,
-            if fresh { "new" } else { "rep" },
-            ba,
-            bl,
-            ga,
-            gl,
-            self.r.box_goal_distance(),
-            if self.r.held() { " held" } else { "" }
-        );
+        let lost = |x: Seen| matches!(x, Seen::Lost { .. });
+        let (box_was, goal_was) = (lost(self.r.box_seen()), lost(self.r.goal_seen()));
+        if self.print {
+            println!(
+                "  {:2} {:26} {:18} node {:3} {:12} -> {:26} {} box ({:+.2},{:+.2}) goal ({:+.2},{:+.2}) d(box,goal) {:.2}{}",
+                self.steps,
+                name(self.c, self.r.box_seen(), false),
+                name(self.c, self.r.goal_seen(), true),
+                node,
+                self.names[term],
+                self.c.robot.params.actions[a].name,
+                if fresh { "new" } else { "rep" },
+                ba,
+                bl,
+                ga,
+                gl,
+                self.r.box_goal_distance(),
+                if self.r.held() { " held" } else { "" }
+            );
+        }
         self.r.act(a, &mut self.rng);
         self.steps += 1;
-        if let Some((boxes, goals)) = self.c.success_classes() {
-            let p = &self.c.robot.params;
-            self.done = boxes[p.box_view.index(self.r.box_seen())]
-                && goals[p.goal_view.index(self.r.goal_seen())];
-        }
+        self.lost_box += usize::from(!box_was && lost(self.r.box_seen()));
+        self.lost_goal += usize::from(!goal_was && lost(self.r.goal_seen()));
+        self.done = match self.c.success_classes() {
+            Some((boxes, goals)) => {
+                let p = &self.c.robot.params;
+                boxes[p.box_view.index(self.r.box_seen())]
+                    && goals[p.goal_view.index(self.r.goal_seen())]
+            }
+            None => self.r.reached(),
+        };
+        let r2 = self.c.robot.field_radius * self.c.robot.field_radius;
+        let sc = &self.r.scene;
+        self.out = sc.robot.minus(sc.goal).norm2() > r2 || sc.box_at.minus(sc.goal).norm2() > r2;
     }
     fn done(&self) -> bool {
-        self.done
+        self.done || self.out
     }
+}
+
+/// One greedy run of `l` from `scene` on noise stream `tag`; prints it if `print`.
+#[allow(clippy::too_many_arguments)]
+fn run<'a>(
+    c: &'a RealConfig,
+    d: &'a Driver<'a>,
+    l: &'a QLearner,
+    init: &'a QLearner,
+    tree: &Tree,
+    set: &PrimitiveSet,
+    scene: Scene,
+    tag: u64,
+    print: bool,
+) -> Trace<'a> {
+    let mut w = Trace {
+        c,
+        d,
+        l,
+        init,
+        r: RealRobot::new(&c.robot.params, scene),
+        rng: stream(c.run.seed, tag),
+        pending: None,
+        steps: 0,
+        done: false,
+        out: false,
+        print,
+        decisions: 0,
+        untouched: 0,
+        changed: 0,
+        changed_uninformed: 0,
+        lost_box: 0,
+        lost_goal: 0,
+        names: vec!["move_forward", "turn_left", "turn_right"],
+    };
+    let n = control::run_trial(tree, set, &mut w, c.robot.max_steps).unwrap();
+    if print {
+        println!(
+            "  end after {n}: {} / {} done {}",
+            name(c, w.r.box_seen(), false),
+            name(c, w.r.goal_seen(), true),
+            w.done
+        );
+    }
+    w
 }
 
 fn trace(c: &RealConfig, tree: &Tree, set: &PrimitiveSet, scene: Scene, tag: u64) {
     let by = by_terminal(c);
     let d = Driver::gprl(tree, set, &by);
     let l = QLearner::new(c.rl.params, learn::initial_tables(c, &d));
-    let mut w = Trace {
-        c,
-        d: &d,
-        l: &l,
-        r: RealRobot::new(&c.robot.params, scene),
-        rng: stream(c.run.seed, tag),
-        pending: None,
-        steps: 0,
-        done: false,
-        names: vec!["move_forward", "turn_left", "turn_right"],
-    };
-    let n = control::run_trial(tree, set, &mut w, c.robot.max_steps).unwrap();
-    println!(
-        "  end after {n}: {} / {} done {}",
-        name(c, w.r.box_seen(), false),
-        name(c, w.r.goal_seen(), true),
-        w.done
-    );
+    run(c, &d, &l, &l, tree, set, scene, tag, true);
 }
 
 /// The turn + sidestep actions sidestep as far as orbiting a touching box needs.
@@ -182,6 +253,246 @@ fn leg(c: &mut RealConfig, p: f64) {
     c.robot.params.body.leg_push = Some(LegPush { half_width: w, forward: p });
 }
 
+/// The test stream family of the batch's greedy tests (`real_family`'s `TAG_TEST`): run `rep`
+/// of situation `i` uses `stream(seed, TAG_TEST + i * 100_000 + rep)`.
+const TAG_TEST: u64 = 3 << 40;
+
+/// The learnt GP+RL tables of a finished run.
+fn learnt(dir: &Path) -> anyhow::Result<QLearner> {
+    let t: Vec<(String, QLearner)> =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("tables.json"))?)?;
+    t.into_iter()
+        .find(|(n, _)| n == "gprl")
+        .map(|(_, l)| l)
+        .ok_or_else(|| anyhow::anyhow!("{}: no gprl tables", dir.display()))
+}
+
+/// Per situation and run, the greedy steps (a failure counts the step limit) and transitions
+/// of `l` over `reps` runs of the stream family `tag`.
+#[allow(clippy::too_many_arguments)]
+fn runs(
+    c: &RealConfig,
+    d: &Driver,
+    l: &QLearner,
+    tree: &Tree,
+    set: &PrimitiveSet,
+    sits: &[Scene],
+    reps: usize,
+    tag: u64,
+) -> Vec<Vec<(f64, f64)>> {
+    sits.par_iter()
+        .enumerate()
+        .map(|(i, &scene)| {
+            (0..reps)
+                .map(|rep| {
+                    let tag = tag + (i * 100_000 + rep) as u64;
+                    let w = run(c, d, l, l, tree, set, scene, tag, false);
+                    let steps = if w.done { w.steps } else { c.robot.max_steps };
+                    (steps as f64, w.decisions as f64)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The means of [`runs`] per situation.
+fn means(v: &[Vec<(f64, f64)>]) -> Vec<(f64, f64)> {
+    v.iter()
+        .map(|r| {
+            let n = r.len() as f64;
+            (r.iter().map(|x| x.0).sum::<f64>() / n, r.iter().map(|x| x.1).sum::<f64>() / n)
+        })
+        .collect()
+}
+
+/// Situations where `after` needs fewer steps (transitions) than `before`.
+fn better(before: &[(f64, f64)], after: &[(f64, f64)]) -> (usize, usize) {
+    let by =
+        |f: fn(&(f64, f64)) -> f64| before.iter().zip(after).filter(|(b, a)| f(a) < f(b)).count();
+    (by(|x| x.0), by(|x| x.1))
+}
+
+fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0).max(1.0);
+    (m, var.sqrt())
+}
+
+/// How greedy runs end, summed over runs: reached, left the field, and at the step limit
+/// with the box lost, the goal lost (box in view), both in view; the box on the goal area
+/// at the limit without the camera rule firing; box / goal losses; decisions, of them in
+/// rows never updated by learning.
+#[derive(Default, Clone, Copy)]
+struct Ends {
+    runs: usize,
+    reached: usize,
+    out: usize,
+    box_lost: usize,
+    goal_lost: usize,
+    both_seen: usize,
+    on_goal: usize,
+    lost_box: usize,
+    lost_goal: usize,
+    decisions: usize,
+    untouched: usize,
+    changed: usize,
+    changed_uninformed: usize,
+    steps_ok: usize,
+}
+
+impl Ends {
+    fn add(&mut self, w: &Trace) {
+        let lost = |x: Seen| matches!(x, Seen::Lost { .. });
+        self.runs += 1;
+        self.lost_box += w.lost_box;
+        self.lost_goal += w.lost_goal;
+        self.decisions += w.decisions;
+        self.untouched += w.untouched;
+        self.changed += w.changed;
+        self.changed_uninformed += w.changed_uninformed;
+        if w.done {
+            self.reached += 1;
+            self.steps_ok += w.steps;
+        } else if w.out {
+            self.out += 1;
+        } else {
+            self.on_goal += usize::from(w.r.reached());
+            if lost(w.r.box_seen()) {
+                self.box_lost += 1;
+            } else if lost(w.r.goal_seen()) {
+                self.goal_lost += 1;
+            } else {
+                self.both_seen += 1;
+            }
+        }
+    }
+    fn print(&self, label: &str) {
+        let n = self.runs as f64;
+        let f = |x: usize| x as f64 / n;
+        println!(
+            "  {label:7} runs {}: reached {:.2} (in {:.1} steps), out of field {:.2}, at the limit with box lost {:.2}, goal lost {:.2}, both in view {:.2} (box on the goal area {:.2}); per run box lost {:.2}x goal lost {:.2}x; decisions {:.1}, in never-updated rows {:.2}, another action than the initial tables' {:.2}, of them in rows no reward has reached {:.2}",
+            self.runs,
+            f(self.reached),
+            self.steps_ok as f64 / self.reached.max(1) as f64,
+            f(self.out),
+            f(self.box_lost),
+            f(self.goal_lost),
+            f(self.both_seen),
+            f(self.on_goal),
+            f(self.lost_box),
+            f(self.lost_goal),
+            f(self.decisions),
+            self.untouched as f64 / self.decisions.max(1) as f64,
+            self.changed as f64 / self.decisions.max(1) as f64,
+            self.changed_uninformed as f64 / self.changed.max(1) as f64
+        );
+    }
+}
+
+/// `--retest REPS`: the noise of `after_better` itself. The learnt tables of every run are
+/// tested again, before and after, on the batch's own test streams with 30 and 10 x `REPS`
+/// runs (a check: they give the batch's counts for those `test_repeats`), on three other
+/// stream families with 30 runs, three with `REPS` and one with 10 x `REPS`. `--losses`:
+/// how the greedy runs before and after learning end (30 runs per situation).
+fn retest(base: &RealConfig, dirs: &[String], reps: usize, losses: bool) -> anyhow::Result<()> {
+    let set = PrimitiveSet::box_pushing();
+    // 30: the test runs per situation until session 5; the batch's streams with 30 and with
+    // 10 x REPS runs reproduce the batch's counts for `test_repeats` of 30 and 10 x REPS.
+    let n = 30;
+    let families: Vec<(String, usize, u64)> = vec![
+        (format!("batch streams, {n} runs"), n, TAG_TEST),
+        (format!("streams A, {n} runs"), n, 11 << 40),
+        (format!("streams B, {n} runs"), n, 12 << 40),
+        (format!("streams C, {n} runs"), n, 13 << 40),
+        (format!("streams D, {reps} runs"), reps, 14 << 40),
+        (format!("streams E, {reps} runs"), reps, 15 << 40),
+        (format!("streams F, {reps} runs"), reps, 16 << 40),
+        (format!("batch streams, {} runs", 10 * reps), 10 * reps, TAG_TEST),
+        (format!("streams G, {} runs", 10 * reps), 10 * reps, 17 << 40),
+    ];
+    // Standard error of a situation's after - before mean steps, paired runs, per family;
+    // situations where after is better (worse) by more than two standard errors.
+    let mut se: Vec<Vec<f64>> = vec![Vec::new(); families.len()];
+    let mut sig: Vec<(usize, usize)> = vec![(0, 0); families.len()];
+    let mut counts: Vec<(Vec<f64>, Vec<f64>)> = vec![(Vec::new(), Vec::new()); families.len()];
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    let (mut before_ends, mut after_ends) = (Ends::default(), Ends::default());
+    for dir in dirs {
+        let dir = Path::new(dir);
+        let (tree, sits) = load(dir)?;
+        let after = learnt(dir)?;
+        let mut c = base.clone();
+        let header: Json =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("header.json"))?)?;
+        c.run.seed = header["seed"].as_u64().unwrap_or(1);
+        let by = by_terminal(&c);
+        let d = Driver::gprl(&tree, &set, &by);
+        let init = QLearner::new(c.rl.params, learn::initial_tables(&c, &d));
+        let mut line = format!("{}: seed {}", dir.display(), c.run.seed);
+        for (k, (label, r, tag)) in families.iter().enumerate() {
+            let rb = runs(&c, &d, &init, &tree, &set, &sits, *r, *tag);
+            let ra = runs(&c, &d, &after, &tree, &set, &sits, *r, *tag);
+            for (xb, xa) in rb.iter().zip(&ra) {
+                let diff: Vec<f64> = xb.iter().zip(xa).map(|(b, a)| a.0 - b.0).collect();
+                let (m, sd) = mean_sd(&diff);
+                let e = sd / (diff.len() as f64).sqrt();
+                se[k].push(e);
+                sig[k].0 += usize::from(m < -2.0 * e);
+                sig[k].1 += usize::from(m > 2.0 * e);
+            }
+            let (b, a) = (means(&rb), means(&ra));
+            let (s, t) = better(&b, &a);
+            counts[k].0.push(s as f64);
+            counts[k].1.push(t as f64);
+            line += &format!(" | {label}: {s} ({t})");
+            if k == families.len() - 1 {
+                for (i, (x, y)) in b.iter().zip(&a).enumerate() {
+                    if rows.len() <= i {
+                        rows.push(Vec::new());
+                    }
+                    rows[i].push(y.0 - x.0);
+                }
+            }
+        }
+        println!("{line}");
+        if losses {
+            let (mut b, mut a) = (Ends::default(), Ends::default());
+            for (i, &scene) in sits.iter().enumerate() {
+                for rep in 0..n {
+                    let tag = TAG_TEST + (i * 100_000 + rep) as u64;
+                    let wb = run(&c, &d, &init, &init, &tree, &set, scene, tag, false);
+                    let wa = run(&c, &d, &after, &init, &tree, &set, scene, tag, false);
+                    (b.add(&wb), before_ends.add(&wb), a.add(&wa), after_ends.add(&wa));
+                }
+            }
+            b.print("before");
+            a.print("after");
+        }
+    }
+    println!("\nafter_better over {} runs, mean +- sd over seeds (by transitions):", dirs.len());
+    for (k, (label, _, _)) in families.iter().enumerate() {
+        let (m, sd) = mean_sd(&counts[k].0);
+        let (mt, sdt) = mean_sd(&counts[k].1);
+        let se = se[k].iter().sum::<f64>() / se[k].len() as f64;
+        let (better, worse) = sig[k];
+        println!(
+            "  {label:24} {m:.1} +- {sd:.1}   ({mt:.1} +- {sdt:.1}); standard error of a situation's after - before steps {se:.2}; of all situations better by > 2 se {better}, worse {worse}"
+        );
+    }
+    println!("after - before steps per situation ({} runs), mean +- sd over seeds:", 10 * reps);
+    for (i, r) in rows.iter().enumerate() {
+        let (m, sd) = mean_sd(r);
+        let better = r.iter().filter(|&&x| x < 0.0).count();
+        println!("  #{}: {m:+.2} +- {sd:.2}, after better in {better} of {}", i + 1, r.len());
+    }
+    if losses {
+        before_ends.print("before");
+        after_ends.print("after");
+    }
+    Ok(())
+}
+
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     anyhow::ensure!(args.len() >= 3, "usage: hoap_trace FILE.toml RUNDIR... [--trace K]");
@@ -190,15 +501,24 @@ fn main() -> anyhow::Result<()> {
     let mut dirs = Vec::new();
     let mut trace_k: Option<usize> = None;
     let mut trace_v = 0;
+    let (mut retest_reps, mut losses) = (None, false);
     let mut it = args[2..].iter();
     while let Some(a) = it.next() {
+        let mut value = || it.next().ok_or_else(|| anyhow::anyhow!("{a}: a value expected"));
         if a == "--trace" {
-            trace_k = Some(it.next().unwrap().parse()?);
+            trace_k = Some(value()?.parse()?);
         } else if a == "--variant" {
-            trace_v = it.next().unwrap().parse()?;
+            trace_v = value()?.parse()?;
+        } else if a == "--retest" {
+            retest_reps = Some(value()?.parse()?);
+        } else if a == "--losses" {
+            losses = true;
         } else {
             dirs.push(a.clone());
         }
+    }
+    if retest_reps.is_some() || losses {
+        return retest(&base, &dirs, retest_reps.unwrap_or(100), losses);
     }
     let set = PrimitiveSet::box_pushing();
     // Variants: each removes one departure of the HOAP model from the ideal simulator.
