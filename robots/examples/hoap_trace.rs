@@ -20,6 +20,7 @@ use evojit_engine::tree::{Node, PrimitiveSet, Tree, TreeModel};
 use evojit_robots::boxpush::gp::{IdealWorld, stream};
 use evojit_robots::boxpush::learn::{self, DQ_BINS, Driver};
 use evojit_robots::boxpush::real_config::RealConfig;
+use evojit_robots::boxpush::stats::mean_sd;
 use evojit_sim::boxpush::{IdealSim, LegPush, RealRobot, Scene, Seen};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
@@ -312,13 +313,6 @@ fn better(before: &[(f64, f64)], after: &[(f64, f64)]) -> (usize, usize) {
     (by(|x| x.0), by(|x| x.1))
 }
 
-fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0).max(1.0);
-    (m, var.sqrt())
-}
-
 /// How greedy runs end, summed over runs: reached, left the field, and at the step limit
 /// with the box lost, the goal lost (box in view), both in view; the box on the goal area
 /// at the limit without the camera rule firing; box / goal losses; decisions, of them in
@@ -463,7 +457,10 @@ fn retest(base: &RealConfig, dirs: &[String], reps: usize, losses: bool) -> anyh
                     let tag = TAG_TEST + (i * 100_000 + rep) as u64;
                     let wb = run(&c, &d, &init, &init, &tree, &set, scene, tag, false);
                     let wa = run(&c, &d, &after, &init, &tree, &set, scene, tag, false);
-                    (b.add(&wb), before_ends.add(&wb), a.add(&wa), after_ends.add(&wa));
+                    b.add(&wb);
+                    before_ends.add(&wb);
+                    a.add(&wa);
+                    after_ends.add(&wa);
                 }
             }
             b.print("before");
