@@ -231,6 +231,21 @@ fn hoap_learning_steps_count_transitions_or_actions() {
 }
 
 #[test]
+fn hoap_test_runs_do_not_change_the_learning() {
+    // The greedy tests draw their own streams: more test runs per situation measure the same
+    // learnt tables more precisely (docs/gprl.md compares 30 and 1000 on the same runs).
+    let learnt = |repeats: &str, name: &str| {
+        let dir = tmp(name);
+        let text = with(&small_real(HOAP), &[("test_repeats", repeats)]);
+        let s = summary(&ok(&run(&write(&dir, "x.toml", &text), &dir.join("res"), &[])));
+        (read(&dir.join("res/tables.json")), s["table"][0]["gprl"]["before"].clone())
+    };
+    let ((t2, b2), (t7, b7)) = (learnt("2", "hoap-tests-2"), learnt("7", "hoap-tests-7"));
+    assert_eq!(t2, t7, "the same learning");
+    assert_ne!(b2, b7, "measured on more runs");
+}
+
+#[test]
 fn real_experiments_malformed_files() {
     malformed("aibo-bad", &small_real(AIBO), "lambda", "1.5", "rl.lambda");
     malformed("aibo-bad2", &small_real(AIBO), "move_forward", "[\"fly\"]", "nodes.move_forward[0]");
