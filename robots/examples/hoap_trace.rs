@@ -333,6 +333,8 @@ struct Ends {
     changed: usize,
     changed_uninformed: usize,
     steps_ok: usize,
+    /// Runs recognised as done (004 §3.1.2's camera rule) with the box not on the goal area.
+    recognised_off_goal: usize,
 }
 
 impl Ends {
@@ -348,6 +350,7 @@ impl Ends {
         if w.done {
             self.reached += 1;
             self.steps_ok += w.steps;
+            self.recognised_off_goal += usize::from(!w.r.reached());
         } else if w.out {
             self.out += 1;
         } else {
@@ -365,10 +368,11 @@ impl Ends {
         let n = self.runs as f64;
         let f = |x: usize| x as f64 / n;
         println!(
-            "  {label:7} runs {}: reached {:.2} (in {:.1} steps), out of field {:.2}, at the limit with box lost {:.2}, goal lost {:.2}, both in view {:.2} (box on the goal area {:.2}); per run box lost {:.2}x goal lost {:.2}x; decisions {:.1}, in never-updated rows {:.2}, another action than the initial tables' {:.2}, of them in rows no reward has reached {:.2}",
+            "  {label:7} runs {}: reached {:.2} (in {:.1} steps; of them with the box not on the goal area {:.2}), out of field {:.2}, at the limit with box lost {:.2}, goal lost {:.2}, both in view {:.2} (box on the goal area {:.2}); per run box lost {:.2}x goal lost {:.2}x; decisions {:.1}, in never-updated rows {:.2}, another action than the initial tables' {:.2}, of them in rows no reward has reached {:.2}",
             self.runs,
             f(self.reached),
             self.steps_ok as f64 / self.reached.max(1) as f64,
+            self.recognised_off_goal as f64 / self.reached.max(1) as f64,
             f(self.out),
             f(self.box_lost),
             f(self.goal_lost),
