@@ -13,9 +13,11 @@ use evojit_engine::tree::expr::{Postfix, TreeEvaluator, TreeInterpreter};
 use evojit_engine::tree::genome::{Limits, Node, Tree};
 use evojit_engine::tree::primitives::PrimitiveSet;
 use evojit_engine::tree::variation::{TreeOperators, TreeVariation};
+use evojit_jit::JitEvaluator;
 use evojit_jit::diff::same;
 use evojit_jit::tree::diff::{HashedStream, mixed_control_set, same_score};
-use evojit_jit::tree::{ControlCompiler, TreeJit};
+use evojit_jit::tree::expr::{machine_with_coefficients, translate_with};
+use evojit_jit::tree::{ControlCompiler, TreeAuto, TreeJit};
 use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -138,6 +140,72 @@ proptest! {
         prop_assert!(trees.iter().all(|t| !t.nodes.iter().any(|n| matches!(n, Node::Const(_)))));
         check_expr(&set, &trees, &cases(n, vars, seed))?;
     }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+
+    /// `--backend auto` decides per tree (node count × rows): whatever it compiles, it
+    /// scores every tree exactly like the interpreter, like always compiling and like never
+    /// compiling, on row counts on both sides of the model's crossover; and the trees
+    /// interpreted are those the model declines.
+    #[test]
+    fn per_tree_auto_is_the_interpreter(seed in any::<u64>(), n in 1usize..1500, vars in 1usize..4) {
+        let set = expr_set(vars);
+        let limits = Limits { max_size: 60, max_depth: 10 };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let trees = create::ramped_half_and_half(&set, &limits, 24, 1, 6, &mut rng);
+        let refs: Vec<&Tree> = trees.iter().collect();
+        let cs = cases(n, vars, seed);
+        let target = TargetStats::of(&cs);
+        let spec = FitnessSpec::scaled_mse();
+        let want = TreeInterpreter::default().score(&set, &refs, &cs, &target, &spec);
+        let auto = TreeAuto::new();
+        let all = TreeAuto::with_model(JitEvaluator::new(), 0, 0);
+        let none = TreeAuto::with_model(JitEvaluator::new(), u64::MAX, 0);
+        for (name, e) in [("auto", &auto), ("all", &all), ("none", &none)] {
+            let got = e.score(&set, &refs, &cs, &target, &spec);
+            for (k, (x, y)) in want.iter().zip(&got).enumerate() {
+                prop_assert!(same_score(x, y), "{name} {}: {x:?} vs {y:?}", trees[k].to_sexpr(&set));
+            }
+        }
+        // The JIT compiles each distinct translation once.
+        let picked = trees.iter().filter(|t| auto.should_compile(t.len(), n)).count() as u64;
+        let stats = auto.stats();
+        prop_assert_eq!(stats.interpreted, trees.len() as u64 - picked);
+        prop_assert!(stats.compiled <= picked && (stats.compiled > 0) == (picked > 0));
+        prop_assert_eq!(none.stats().compiled, 0);
+        prop_assert_eq!(all.stats().interpreted, 0);
+    }
+
+    /// Every instruction of a translation is effective: the evaluators hand translations to
+    /// the JIT as effective code, skipping the linear analysis.
+    #[test]
+    fn translations_are_effective_code(seed in any::<u64>(), vars in 1usize..4) {
+        let set = expr_set(vars);
+        let limits = Limits { max_size: 150, max_depth: 15 };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let mut trees = create::ramped_half_and_half(&set, &limits, 32, 1, 8, &mut rng);
+        evojit_jit::tree::diff::lift_scaled(&set, &mut trees[16..]);
+        let refs: Vec<&Tree> = trees.iter().collect();
+        let (machine, coefs) = machine_with_coefficients(&set, &refs).unwrap().unwrap();
+        for t in &trees {
+            let code = translate_with(t, &set, &machine, &coefs).unwrap();
+            let live = evojit_engine::effective::mark(&code, &machine);
+            prop_assert!(live.iter().all(|&l| l), "{}", t.to_sexpr(&set));
+        }
+    }
+}
+
+/// The default model interprets a one-node tree on a few hundred rows and compiles a
+/// 41-node one there, and compiles both on 10 000 rows.
+#[test]
+fn per_tree_auto_splits_by_size_and_rows() {
+    let auto = TreeAuto::new();
+    assert!(!auto.should_compile(1, 400));
+    assert!(auto.should_compile(41, 400));
+    assert!(auto.should_compile(1, 10_000));
+    assert!(!auto.should_compile(41, 100));
 }
 
 /// More distinct coefficients than one constant table holds: the JIT compiles the trees in

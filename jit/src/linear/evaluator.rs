@@ -620,8 +620,9 @@ impl JitEvaluator {
     }
 
     /// Scores programs whose effective code is given (`None` = invalid); `compile[k]` says
-    /// whether program `k` is compiled or interpreted.
-    fn score_codes<T: JitValue>(
+    /// whether program `k` is compiled or interpreted. Crate-visible for the tree backend,
+    /// whose translations are effective code already (no encoding and decoding on the way).
+    pub(crate) fn score_codes<T: JitValue>(
         &self,
         machine: &MachineSpec,
         codes: &[Option<Vec<Instr>>],

@@ -18,6 +18,7 @@ use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use evojit_engine::cases::Cases;
+use evojit_engine::effective;
 use evojit_engine::evaluator::{EvalStats, Evaluator};
 use evojit_engine::fitness::{FitnessSpec, Score, TargetStats};
 use evojit_engine::isa::{self, Instr, MAX_REGISTERS, Op, Operand};
@@ -27,7 +28,7 @@ use evojit_engine::tree::expr::{TreeEvaluator, TreeInterpreter};
 use evojit_engine::tree::genome::{Node, Tree};
 use evojit_engine::tree::primitives::{FunctionKind, PrimitiveSet, Representation};
 
-use crate::linear::{AutoEvaluator, JitEvaluator, Tier};
+use crate::linear::{DEFAULT_MODEL_F32, Entry, JitEvaluator, Tier};
 
 /// Why a tree or set has no linear translation (the evaluator then interprets it).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -131,6 +132,14 @@ enum Loc {
     Const(u16),
 }
 
+/// The free registers left while `l` holds a value: all but the first if `l` is it.
+fn rest(l: Loc, free: &[u8]) -> &[u8] {
+    match l {
+        Loc::Reg(r) if r == free[0] => &free[1..],
+        _ => free,
+    }
+}
+
 struct Gen<'a> {
     tree: &'a Tree,
     set: &'a PrimitiveSet,
@@ -202,19 +211,13 @@ impl Gen<'_> {
                     return Ok(Loc::Reg(dst));
                 }
                 let (a, b) = self.children(i);
-                let rest = |l: Loc, free: &[u8]| -> Vec<u8> {
-                    match l {
-                        Loc::Reg(r) if r == free[0] => free[1..].to_vec(),
-                        _ => free.to_vec(),
-                    }
-                };
                 let (la, lb) = if self.need[b] > self.need[a] {
                     let lb = self.emit(b, free)?;
-                    let la = self.emit(a, &rest(lb, free))?;
+                    let la = self.emit(a, rest(lb, free))?;
                     (la, lb)
                 } else {
                     let la = self.emit(a, free)?;
-                    let lb = self.emit(b, &rest(la, free))?;
+                    let lb = self.emit(b, rest(la, free))?;
                     (la, lb)
                 };
                 let src1 = match la {
@@ -263,7 +266,7 @@ pub fn translate_with(
     coefs: &CoefIndex,
 ) -> Result<Vec<Instr>, TranslateError> {
     tree.check(set)?;
-    let ends = (0..tree.len()).map(|i| tree.subtree_end(i, set)).collect();
+    let ends = subtree_ends(tree, set);
     let mut g = Gen { tree, set, machine, coefs, ends, need: Vec::new(), code: Vec::new() };
     g.number();
     let free: Vec<u8> = (1..machine.calc_registers as u8).collect();
@@ -281,7 +284,25 @@ pub fn translate_with(
     if g.code.len() > HARD_MAX_LEN {
         return Err(TranslateError::TooLong);
     }
+    // Every value computed is an operand of a later instruction or the output: the
+    // evaluators take the code as effective code without the linear analysis.
+    debug_assert!(effective::mark(&g.code, machine).iter().all(|&live| live));
     Ok(g.code)
+}
+
+/// Where each node's subtree ends, in one backward pass: a node's subtree is the node and
+/// then its arguments' subtrees, one after the other (`Tree::subtree_end` per node would
+/// walk every subtree again: quadratic in the depth).
+fn subtree_ends(tree: &Tree, set: &PrimitiveSet) -> Vec<usize> {
+    let mut ends = vec![0; tree.len()];
+    for i in (0..tree.len()).rev() {
+        let mut j = i + 1;
+        for _ in 0..tree.nodes[i].arity(set) {
+            j = ends[j];
+        }
+        ends[i] = j;
+    }
+    ends
 }
 
 /// [`translate_instrs`] as a genome of instruction words.
@@ -293,11 +314,14 @@ pub fn translate(
     Ok(Program::new(translate_instrs(tree, set, machine)?.iter().map(isa::encode).collect()))
 }
 
-/// Scores trees through a linear evaluator: translates each tree, scores the translations
-/// in batches (as many trees as their coefficients fit one constant table), and interprets
-/// (counting into `fallback`) the trees without a translation.
+/// Scores trees through the JIT: translates each tree, scores the translations in batches
+/// (as many trees as their coefficients fit one constant table), and interprets (counting
+/// into `fallback`) the trees without a translation and those `cranelift` (a break-even
+/// model, see [`TreeAuto`]) declines to compile with Cranelift.
+#[allow(clippy::too_many_arguments)]
 fn score_through(
-    linear: &dyn Evaluator<f32>,
+    jit: &JitEvaluator,
+    cranelift: Option<(u64, u64)>,
     fallback: &AtomicU64,
     set: &PrimitiveSet,
     trees: &[&Tree],
@@ -308,23 +332,29 @@ fn score_through(
     let room = MAX_TABLE.saturating_sub(set.constants.len() + 1);
     let mut out = Vec::with_capacity(trees.len());
     let (mut start, mut used) = (0, 0);
+    let batch =
+        |trees: &[&Tree]| score_batch(jit, cranelift, fallback, set, trees, cases, target, spec);
     for (k, t) in trees.iter().enumerate() {
         // Distinct values per tree over-count shared ones: a batch may end early, never
         // overflow.
         let n = distinct_coefficients(t);
         if used + n > room && k > start {
-            out.extend(score_batch(linear, fallback, set, &trees[start..k], cases, target, spec));
+            out.extend(batch(&trees[start..k]));
             (start, used) = (k, 0);
         }
         used += n;
     }
-    out.extend(score_batch(linear, fallback, set, &trees[start..], cases, target, spec));
+    out.extend(batch(&trees[start..]));
     out
 }
 
-/// [`score_through`] of trees whose coefficients fit one table.
+/// [`score_through`] of trees whose coefficients fit one table. The translations go to
+/// the JIT as effective code (they are, see [`translate_with`]), not as encoded programs
+/// for it to decode and analyse again.
+#[allow(clippy::too_many_arguments)]
 fn score_batch(
-    linear: &dyn Evaluator<f32>,
+    jit: &JitEvaluator,
+    cranelift: Option<(u64, u64)>,
     fallback: &AtomicU64,
     set: &PrimitiveSet,
     trees: &[&Tree],
@@ -333,31 +363,46 @@ fn score_batch(
     spec: &FitnessSpec,
 ) -> Vec<Score> {
     let interp = TreeInterpreter::default();
+    if trees.is_empty() {
+        return Vec::new();
+    }
     let Ok(Some((machine, coefs))) = machine_with_coefficients(set, trees) else {
         fallback.fetch_add(trees.len() as u64, Ordering::Relaxed);
         return interp.score(set, trees, cases, target, spec);
     };
-    let programs: Vec<Option<Program>> = trees
+    let entry = Entry::Fused(spec.terms());
+    let codes: Vec<Option<Vec<Instr>>> = trees
         .iter()
         .map(|t| {
-            translate_with(t, set, &machine, &coefs)
-                .ok()
-                .map(|c| Program::new(c.iter().map(isa::encode).collect()))
+            let code = translate_with(t, set, &machine, &coefs).ok()?;
+            let declined = cranelift.is_some_and(|(min_cases, min_work)| {
+                jit.tier::<f32>(&machine, &code, entry) == Tier::Cranelift
+                    && !pays(min_cases, min_work, code.len(), cases.len())
+            });
+            (!declined).then_some(code)
         })
         .collect();
-    let ok: Vec<&Program> = programs.iter().flatten().collect();
-    let mut compiled = linear.score(&machine, &ok, cases, target, spec).into_iter();
+    let compile = vec![true; codes.len()];
+    let scores = jit.score_codes::<f32>(&machine, &codes, &compile, cases, target, spec);
     trees
         .iter()
-        .zip(&programs)
-        .map(|(t, p)| match p {
-            Some(_) => compiled.next().expect("one score per program"),
+        .zip(&codes)
+        .zip(scores)
+        .map(|((t, c), s)| match c {
+            Some(_) => s,
             None => {
                 fallback.fetch_add(1, Ordering::Relaxed);
                 interp.score(set, &[*t], cases, target, spec)[0]
             }
         })
         .collect()
+}
+
+/// The break-even rule of [`TreeAuto`] and the linear `AutoEvaluator`: compiling `size`
+/// units of code pays on `cases` cases when `size × (cases − min_cases) ≥ min_work`.
+fn pays(min_cases: u64, min_work: u64, size: usize, cases: usize) -> bool {
+    let extra = (cases as u64).saturating_sub(min_cases);
+    size > 0 && extra > 0 && (size as u64).saturating_mul(extra) >= min_work
 }
 
 /// One tree's predictions through a linear evaluator (interpreted without a translation).
@@ -419,7 +464,7 @@ impl TreeEvaluator for TreeJit {
         target: &TargetStats,
         spec: &FitnessSpec,
     ) -> Vec<Score> {
-        score_through(&self.jit, &self.fallback, set, trees, cases, target, spec)
+        score_through(&self.jit, None, &self.fallback, set, trees, cases, target, spec)
     }
 
     fn predict(&self, set: &PrimitiveSet, tree: &Tree, cases: &Cases<f32>) -> Vec<f32> {
@@ -431,26 +476,42 @@ impl TreeEvaluator for TreeJit {
     }
 }
 
-/// Expression trees through [`AutoEvaluator`] (`--backend auto`): each translation is
-/// compiled when its break-even model says compiling pays on these cases, and interpreted
-/// by the linear interpreter otherwise; on case counts where nothing would compile, the
-/// tree interpreter scores the trees directly (the same values every way).
+/// Break-even model of [`TreeAuto`], `(min_rows, min_work)`: a tree of `nodes` nodes is
+/// compiled on `rows` rows iff `nodes × (rows − min_rows) ≥ min_work`. It weighs what
+/// compiling adds per tree (translation, x86-tier code generation, loading: about `a` per
+/// node plus `b` per tree) against what the compiled code saves per node and row over the
+/// batched tree interpreter (`g`): `min_rows = a/g`, `min_work = b/g`. Fitted to
+/// `cargo run --release -p evojit-jit --example tree_generation` on a real generation
+/// (the data and the fit: `docs/tree-jit.md`).
+pub const TREE_AUTO_MODEL: (u64, u64) = (280, 1_000);
+
+/// Expression trees, each compiled or interpreted (`--backend auto`) by the break-even
+/// model [`TREE_AUTO_MODEL`] of its node count and the row count: small trees and few rows
+/// go to the tree interpreter, the rest to [`TreeJit`]'s path, where a translation that
+/// only Cranelift compiles (slow to compile) must also pass the linear model
+/// [`DEFAULT_MODEL_F32`]. The decision depends only on the tree and the row count, and
+/// every path computes the same bits, so a run is the same whatever is compiled.
 pub struct TreeAuto {
-    pub auto: AutoEvaluator,
+    pub jit: JitEvaluator,
+    model: (u64, u64),
     fallback: AtomicU64,
 }
 
 impl TreeAuto {
     pub fn new() -> TreeAuto {
-        TreeAuto { auto: AutoEvaluator::new(), fallback: AtomicU64::new(0) }
+        TreeAuto::with_model(JitEvaluator::new(), TREE_AUTO_MODEL.0, TREE_AUTO_MODEL.1)
     }
 
-    /// Whether no tree can be compiled on `cases` cases: at or below both tiers' minimum
-    /// case count the break-even model never compiles, so translating would only feed the
-    /// linear interpreter what the tree interpreter computes directly (the same values).
-    fn never_compiles(&self, cases: usize) -> bool {
-        let min = |tier| self.auto.model(Kind::F32, tier).0;
-        cases as u64 <= min(Tier::X86).min(min(Tier::Cranelift))
+    /// Another tree model `(min_rows, min_work)` (`(0, 0)` compiles every tree, `(u64::MAX,
+    /// _)` none).
+    pub fn with_model(jit: JitEvaluator, min_rows: u64, min_work: u64) -> TreeAuto {
+        TreeAuto { jit, model: (min_rows, min_work), fallback: AtomicU64::new(0) }
+    }
+
+    /// Whether a tree of `nodes` nodes is compiled on `rows` rows.
+    pub fn should_compile(&self, nodes: usize, rows: usize) -> bool {
+        let (min_rows, min_work) = self.model;
+        pays(min_rows, min_work, nodes, rows)
     }
 }
 
@@ -473,22 +534,38 @@ impl TreeEvaluator for TreeAuto {
         target: &TargetStats,
         spec: &FitnessSpec,
     ) -> Vec<Score> {
-        if self.never_compiles(cases.len()) {
-            self.fallback.fetch_add(trees.len() as u64, Ordering::Relaxed);
-            return TreeInterpreter::default().score(set, trees, cases, target, spec);
+        let compile: Vec<bool> =
+            trees.iter().map(|t| self.should_compile(t.len(), cases.len())).collect();
+        let pick = |jit: bool| -> Vec<&Tree> {
+            trees.iter().zip(&compile).filter(|&(_, &c)| c == jit).map(|(t, _)| *t).collect()
+        };
+        let (compiled, interpreted) = (pick(true), pick(false));
+        let mut compiled = if compiled.is_empty() {
+            Vec::new()
+        } else {
+            let model = Some(DEFAULT_MODEL_F32);
+            score_through(&self.jit, model, &self.fallback, set, &compiled, cases, target, spec)
         }
-        score_through(&self.auto, &self.fallback, set, trees, cases, target, spec)
+        .into_iter();
+        self.fallback.fetch_add(interpreted.len() as u64, Ordering::Relaxed);
+        let mut interpreted =
+            TreeInterpreter::default().score(set, &interpreted, cases, target, spec).into_iter();
+        compile
+            .iter()
+            .map(|&c| if c { compiled.next() } else { interpreted.next() })
+            .map(|s| s.expect("one score per tree"))
+            .collect()
     }
 
     fn predict(&self, set: &PrimitiveSet, tree: &Tree, cases: &Cases<f32>) -> Vec<f32> {
-        if self.never_compiles(cases.len()) {
+        if !self.should_compile(tree.len(), cases.len()) {
             self.fallback.fetch_add(1, Ordering::Relaxed);
             return TreeInterpreter::default().predict(set, tree, cases);
         }
-        predict_through(&self.auto, &self.fallback, set, tree, cases)
+        predict_through(&self.jit, &self.fallback, set, tree, cases)
     }
 
     fn stats(&self) -> EvalStats {
-        with_fallback(Evaluator::<f32>::stats(&self.auto), &self.fallback)
+        with_fallback(Evaluator::<f32>::stats(&self.jit), &self.fallback)
     }
 }
