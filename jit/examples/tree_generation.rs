@@ -3,23 +3,24 @@
 //! all 10 000): the batched tree interpreter against the tree JIT's translation, x86-tier
 //! code generation, code loading (the batch path minus code generation) and the compiled
 //! code's run, plus the whole `TreeJit` and `TreeAuto` calls. The trees are a real
-//! generation: the children of generation `--generation` of a tree-GP run (population
-//! 1000, `+ − × ÷ sin cos exp log sqrt`) on Feynman II.11.3, bucketed by node count, so
+//! generation: the children scored in generation `--generation` of a default `evojit
+//! regress` run on Feynman II.11.3 (seed 2), bucketed by node count, so
 //! that the cost model of `TreeAuto` (`docs/tree-jit.md`) can be fitted per size. One
 //! thread. Prints a table (µs per tree).
 //!
 //! `cargo run --release -p evojit-jit --example tree_generation -- [--seconds 0.3]
 //! [--generation 5] [--rows 250,500,1000,2000,10000]`
 
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use evojit_engine::cases::Cases;
-use evojit_engine::data;
 use evojit_engine::evaluator::EvalStats;
 use evojit_engine::fitness::{FitnessSpec, Score, TargetStats};
-use evojit_engine::isa::{Instr, Op};
-use evojit_engine::tree::evolve::{ExprObjective, TreeEvolution, TreeParams};
+use evojit_engine::isa::Instr;
+use evojit_engine::regress::{
+    Problem, ProblemSource, RegressConfig, RegressOptions, Representation, run_tree,
+};
 use evojit_engine::tree::expr::{TreeEvaluator, TreeInterpreter};
 use evojit_engine::tree::genome::Tree;
 use evojit_engine::tree::primitives::PrimitiveSet;
@@ -28,9 +29,9 @@ use evojit_jit::linear::x86;
 use evojit_jit::tree::expr::{machine_with_coefficients, translate_with};
 use evojit_jit::tree::{TreeAuto, TreeJit};
 
-/// Keeps the last batch of trees it was asked to score.
+/// Keeps every batch of trees it is asked to score (interpreting them).
 struct Recorder {
-    last: Mutex<Vec<Tree>>,
+    calls: Mutex<Vec<Vec<Tree>>>,
 }
 
 impl TreeEvaluator for Recorder {
@@ -46,7 +47,8 @@ impl TreeEvaluator for Recorder {
         target: &TargetStats,
         spec: &FitnessSpec,
     ) -> Vec<Score> {
-        *self.last.lock().expect("not poisoned") = trees.iter().map(|t| (*t).clone()).collect();
+        let batch = trees.iter().map(|t| (*t).clone()).collect();
+        self.calls.lock().expect("not poisoned").push(batch);
         TreeInterpreter::default().score(set, trees, cases, target, spec)
     }
 
@@ -76,23 +78,29 @@ fn main() {
         rows.split(',').map(|r| r.parse().expect("--rows: comma-separated counts")).collect();
     let budget = Duration::from_secs_f64(seconds);
 
-    let problem = data::find("feynman-II.11.3").expect("built-in problem");
-    let (train, _) = problem.generate(2).expect("generated");
-    let to_f32 = |c: &Vec<f64>| c.iter().map(|&v| v as f32).collect::<Vec<f32>>();
-    let all =
-        Cases::new(train.columns.iter().map(to_f32).collect(), to_f32(&train.target)).unwrap();
-    let ops = [Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sin, Op::Cos, Op::Exp, Op::Log, Op::Sqrt];
-    let set = PrimitiveSet::expression(&ops, train.names.clone(), vec![0.5, 1.0, 2.0, 3.0, -1.0]);
-
-    // A real generation: the children the run scores in generation `generation`.
-    let recorder = Recorder { last: Mutex::new(Vec::new()) };
-    let evolve_cases = rows_of(&all, 1000);
-    let objective = ExprObjective::new(&recorder, &evolve_cases, FitnessSpec::scaled_mse());
-    let mut run = TreeEvolution::new(TreeParams::default(), set.clone(), 2, &objective).unwrap();
-    for _ in 0..generation {
-        run.step(&objective);
-    }
-    let generation_trees = recorder.last.into_inner().unwrap();
+    // A real generation: the trees a default `evojit regress` run (coefficient leaves,
+    // Levenberg-Marquardt on a tenth of them) scores in generation `generation`, in its
+    // scoring chunks, on 10 000 rows.
+    let source = ProblemSource::Builtin { name: "feynman-II.11.3".into(), train_rows: None };
+    let problem = Problem::load(&source, 2).expect("built-in problem");
+    let options = RegressOptions {
+        representation: Representation::Tree,
+        seed: 2,
+        generations: Some(generation as u64),
+        ..RegressOptions::default()
+    };
+    let config = RegressConfig::resolve(&options, &problem).expect("valid options");
+    let recorder = Arc::new(Recorder { calls: Mutex::new(Vec::new()) });
+    let mut observe = |_: &evojit_engine::StepReport| Ok(());
+    run_tree(&config, &problem, recorder.clone(), None, &mut observe).expect("run");
+    let calls = std::mem::take(&mut *recorder.calls.lock().unwrap());
+    // The last generation's chunks (each generation scores its children in `score_chunks`
+    // calls; the front and pruning score a few trees at a time after the run).
+    let run = config.tree.as_ref().expect("a tree run");
+    let chunks: Vec<Vec<Tree>> = calls.into_iter().filter(|c| c.len() >= 50).collect();
+    let generation_trees: Vec<Tree> = chunks[chunks.len() - run.params.score_chunks..].concat();
+    let set = run.primitive_set.clone();
+    let all = problem_cases(&problem);
     let sizes: Vec<usize> = generation_trees.iter().map(Tree::len).collect();
     println!(
         "generation {generation}: {} trees, nodes min {} median {} max {}",
@@ -215,6 +223,13 @@ fn main() {
     }
 }
 
+/// A problem's training data as f32 cases.
+fn problem_cases(problem: &Problem) -> Cases<f32> {
+    let to_f32 = |c: &Vec<f64>| c.iter().map(|&v| v as f32).collect::<Vec<f32>>();
+    let train = &problem.train;
+    Cases::new(train.columns.iter().map(to_f32).collect(), to_f32(&train.target)).unwrap()
+}
+
 /// The first `n` rows.
 fn rows_of(all: &Cases<f32>, n: usize) -> Cases<f32> {
     let n = n.min(all.len());
@@ -222,17 +237,26 @@ fn rows_of(all: &Cases<f32>, n: usize) -> Cases<f32> {
         .unwrap()
 }
 
-/// The fastest of repeated calls of `f` over about `budget` (at least three): on a loaded
-/// machine the minimum is the call that was not preempted.
+/// This thread's CPU seconds: on a loaded machine, what a call costs without the time it
+/// waited for a core.
+fn thread_cpu() -> f64 {
+    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `t` is a valid timespec to write to.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+}
+
+/// The cheapest of repeated calls of `f` over about `budget` (at least three), in thread
+/// CPU seconds.
 fn time_per_call(budget: Duration, mut f: impl FnMut()) -> f64 {
     f();
     let start = Instant::now();
     let mut best = f64::INFINITY;
     let mut calls = 0;
     while calls < 3 || start.elapsed() < budget {
-        let t = Instant::now();
+        let t = thread_cpu();
         f();
-        best = best.min(t.elapsed().as_secs_f64());
+        best = best.min(thread_cpu() - t);
         calls += 1;
     }
     best

@@ -19,8 +19,9 @@ use evojit_engine::tree::primitives::{
     Function, FunctionKind, HeadPrimitive, PrimitiveSet, Representation,
 };
 
-use super::{ControlCompiler, TreeJit};
+use super::{ControlCompiler, TreeAuto, TreeJit};
 use crate::diff::{same, same_f64};
+use crate::linear::JitEvaluator;
 
 /// Trees per input, at most.
 pub const MAX_TREES: usize = 16;
@@ -96,6 +97,13 @@ fn tree_jit() -> &'static TreeJit {
     JIT.get_or_init(TreeJit::new)
 }
 
+/// `--backend auto` with a model that splits the fuzzer's batches (≤ 200 rows): trees of
+/// `n` nodes compiled on `r` rows iff `n × r ≥ 300`, the others interpreted.
+fn tree_auto() -> &'static TreeAuto {
+    static AUTO: OnceLock<TreeAuto> = OnceLock::new();
+    AUTO.get_or_init(|| TreeAuto::with_model(JitEvaluator::new(), 0, 300))
+}
+
 fn f32_from(data: &mut &[u8]) -> f32 {
     let mut b = [0u8; 4];
     for x in &mut b {
@@ -119,7 +127,8 @@ pub fn lift_scaled(set: &PrimitiveSet, trees: &mut [Tree]) {
 }
 
 /// Expression trees from `data`: compiled scores (all three reductions) and predictions
-/// must equal the interpreter's. `Err` describes the first disagreement.
+/// must equal the interpreter's, and so must those of a per-tree auto that compiles some
+/// trees of the batch and interprets the others. `Err` describes the first disagreement.
 pub fn check_expr_bytes(mut data: &[u8]) -> Result<(), String> {
     let d = &mut data;
     let first = take(d).unwrap_or(0) as usize;
@@ -154,10 +163,11 @@ pub fn check_expr_bytes(mut data: &[u8]) -> Result<(), String> {
     for spec in crate::diff::SPECS {
         let a = interp.score(&set, &refs, &cases, &stats, &spec);
         let b = tree_jit().score(&set, &refs, &cases, &stats, &spec);
-        for (k, (x, y)) in a.iter().zip(&b).enumerate() {
-            if !same_score(x, y) {
+        let c = tree_auto().score(&set, &refs, &cases, &stats, &spec);
+        for (k, ((x, y), z)) in a.iter().zip(&b).zip(&c).enumerate() {
+            if !same_score(x, y) || !same_score(x, z) {
                 return Err(format!(
-                    "{spec:?} {}: interp {x:?}, jit {y:?}",
+                    "{spec:?} {}: interp {x:?}, jit {y:?}, auto {z:?}",
                     trees[k].to_sexpr(&set)
                 ));
             }

@@ -483,7 +483,7 @@ impl TreeEvaluator for TreeJit {
 /// batched tree interpreter (`g`): `min_rows = a/g`, `min_work = b/g`. Fitted to
 /// `cargo run --release -p evojit-jit --example tree_generation` on a real generation
 /// (the data and the fit: `docs/tree-jit.md`).
-pub const TREE_AUTO_MODEL: (u64, u64) = (280, 1_000);
+pub const TREE_AUTO_MODEL: (u64, u64) = (300, 900);
 
 /// Expression trees, each compiled or interpreted (`--backend auto`) by the break-even
 /// model [`TREE_AUTO_MODEL`] of its node count and the row count: small trees and few rows
