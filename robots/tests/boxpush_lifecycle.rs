@@ -201,6 +201,34 @@ fn aibo_gap_screening_is_reproducible_and_logged() {
 }
 
 #[test]
+fn aibo_screening_by_both_methods_is_reproducible_and_logged() {
+    // `situations.screen_both` (shipped): candidates screened with RL+RL's simulator table
+    // too, hard for both: the same log whatever the thread count and across interrupt +
+    // resume, each chosen situation's screened steps the smaller of the two methods'; the
+    // program's screening alone logs no RL+RL steps.
+    let text = small_real(AIBO);
+    assert!(text.contains("screen_both = true"), "the shipped file screens by both");
+    let s = lifecycle("aibo-both", &text, "4", &["tables.json"]);
+    assert_eq!(s["situations"], 3);
+    let log =
+        read(&Path::new(env!("CARGO_TARGET_TMPDIR")).join("khepera/aibo-both/straight/log.ndjson"));
+    let rec = log.lines().find(|l| l.contains("\"phase\":\"situations\"")).expect("situations");
+    let v: serde_json::Value = serde_json::from_str(rec).unwrap();
+    let rlrl = v["screen_steps_rlrl"].as_array().unwrap_or_else(|| panic!("rlrl steps: {rec}"));
+    let both = v["screen_steps"].as_array().unwrap();
+    assert_eq!((rlrl.len(), both.len()), (3, 3));
+    for (b, r) in both.iter().zip(rlrl) {
+        assert!(b.as_f64().unwrap() <= r.as_f64().unwrap(), "{rec}");
+    }
+    let dir = tmp("aibo-program-screen");
+    let file = write(&dir, "p.toml", &with(&text, &[("screen_both", "false")]));
+    ok(&run(&file, &dir.join("res"), &[]));
+    let alone = read(&dir.join("res/log.ndjson"));
+    let rec2 = alone.lines().find(|l| l.contains("\"phase\":\"situations\"")).unwrap();
+    assert!(!rec2.contains("screen_steps_rlrl"), "{rec2}");
+}
+
+#[test]
 fn hoap_lifecycle_and_table() {
     let s = lifecycle("hoap", &small_real(HOAP), "4", &["model.json", "tables.json"]);
     assert_eq!(s["experiment"], "hoap");
@@ -254,6 +282,8 @@ fn real_experiments_malformed_files() {
         "0.1\nepsilon_end = 2.0",
         "rl.epsilon_end",
     );
+    let moves = "[\"fly\"]";
+    malformed("aibo-bad5", &small_real(AIBO), "sim_moves", moves, "rlrl.sim_moves");
     let nan_gap = with_gap(&small_real(AIBO), "nan");
     malformed("aibo-bad4", &nan_gap, "min_success", "0.3", "situations.hard_gap");
 }

@@ -270,6 +270,27 @@ pub fn ideal_move(cfg: &RealConfig, a: usize) -> Move {
     Move { advance, turn }
 }
 
+/// The simulator move of each real action (`None`: the simulator does not have it):
+/// `rlrl.sim_moves` by name, else [`ideal_move`].
+pub fn sim_moves(cfg: &RealConfig, rl: &RlRlSection) -> Vec<Option<Move>> {
+    let n = cfg.robot.params.actions.len();
+    match &rl.sim_moves {
+        None => (0..n).map(|a| Some(ideal_move(cfg, a))).collect(),
+        Some(names) => names
+            .iter()
+            .map(|m| match m.as_str() {
+                "forward" => Some(Move::FORWARD),
+                "turn_left" => Some(Move::TURN_LEFT),
+                "turn_right" => Some(Move::TURN_RIGHT),
+                "retreat" => Some(Move::RETREAT),
+                "retreat_left" => Some(Move::RETREAT_LEFT),
+                "retreat_right" => Some(Move::RETREAT_RIGHT),
+                _ => None,
+            })
+            .collect(),
+    }
+}
+
 /// The sim class of a real class under the RL+RL simulator's view.
 fn to_sim(real: &ViewSpec, sim: &ViewSpec, k: usize) -> usize {
     let last = sim.band_count() - 1;
@@ -295,16 +316,17 @@ pub fn rlrl_sim_table(
     world.box_view = rl.box_view.clone();
     world.goal_view = rl.goal_view.clone();
     let n_act = cfg.robot.params.actions.len();
-    let moves: Vec<Move> = (0..n_act).map(|a| ideal_move(cfg, a)).collect();
+    // The simulator's table has a column per real action the simulator has.
+    let all = sim_moves(cfg, rl);
+    let real_of: Vec<usize> = (0..n_act).filter(|&a| all[a].is_some()).collect();
+    let moves: Vec<Move> = all.into_iter().flatten().collect();
     let goals = rl.goal_view.classes();
     let states = rl.box_view.classes() * goals;
     let mut learner = QLearner::new(
         cfg.rl.params,
-        vec![QTable::new(
-            states,
-            n_act,
-            |_, a| if a == 0 { cfg.nodes.preferred_value } else { 0.0 },
-        )],
+        vec![QTable::new(states, moves.len(), |_, a| {
+            if real_of[a] == 0 { cfg.nodes.preferred_value } else { 0.0 }
+        })],
     );
     learner.params.lambda = 0.0;
     let state = |sim: &IdealSim| {
@@ -353,7 +375,7 @@ pub fn rlrl_sim_table(
     let real = QTable::new(p.box_view.classes() * rgoals, n_act, |s, a| {
         let b = to_sim(&p.box_view, &rl.box_view, s / rgoals);
         let g = to_sim(&p.goal_view, &rl.goal_view, s % rgoals);
-        sim_q.get(b * goals + g, a)
+        real_of.iter().position(|&r| r == a).map_or(0.0, |col| sim_q.get(b * goals + g, col))
     });
     (real, successes)
 }
@@ -503,6 +525,45 @@ mod tests {
         assert_eq!(run(&c), plain, "the same stream, the same table");
         c.rlrl.as_mut().unwrap().sim_fail_terminal = true;
         assert_ne!(run(&c), plain, "8-step episodes mostly fail: their backups change the table");
+    }
+
+    #[test]
+    fn rlrl_simulator_learns_only_the_moves_it_has() {
+        // `rlrl.sim_moves`: the simulator's three ideal actions (001 §2.2.2); the retreats
+        // are not learnt there and reach the robot at 0; without the field, every action
+        // has its mean arc's move and every column is learnt.
+        let mut c: RealConfig =
+            toml::from_str(include_str!("../../experiments/aibo-gprl.toml")).unwrap();
+        let rl = c.rlrl.as_mut().unwrap();
+        (rl.sim_steps, rl.sim_max_steps) = (4000, 30);
+        let names = ["forward", "none", "turn_left", "turn_right", "none", "none"];
+        rl.sim_moves = Some(names.iter().map(|s| s.to_string()).collect());
+        c.validate().unwrap();
+        let run = |c: &RealConfig| {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+            rlrl_sim_table(c, c.rlrl.as_ref().unwrap(), &mut rng).0
+        };
+        let t = run(&c);
+        assert_eq!(run(&c), t, "the same stream, the same table");
+        let col = |t: &QTable, a: usize| (0..t.states).map(|s| t.get(s, a)).collect::<Vec<_>>();
+        for (a, name) in names.iter().enumerate() {
+            let nonzero = col(&t, a).iter().filter(|v| **v != 0.0).count();
+            if *name == "none" {
+                assert_eq!(nonzero, 0, "action {a} is not in the simulator");
+            } else {
+                assert!(nonzero > 0, "action {a} ({name}) learnt");
+            }
+        }
+        let mut arcs = c.clone();
+        arcs.rlrl.as_mut().unwrap().sim_moves = None;
+        let t = run(&arcs);
+        assert!((0..6).all(|a| col(&t, a).iter().any(|v| *v != 0.0)), "every column learnt");
+        let rl = c.rlrl.as_mut().unwrap();
+        rl.sim_moves.as_mut().unwrap()[1] = "jump".into();
+        let err = c.validate().unwrap_err();
+        assert!(err.contains("rlrl.sim_moves[1]") && err.contains("retreat_left"), "{err}");
+        c.rlrl.as_mut().unwrap().sim_moves.as_mut().unwrap().pop();
+        assert!(c.validate().unwrap_err().contains("rlrl.sim_moves: 5 entries"));
     }
 
     #[test]

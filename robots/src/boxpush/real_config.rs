@@ -117,6 +117,13 @@ pub struct SituationsSection {
     /// ... and it reaches the goal in at least this share of the screening runs (hard, not
     /// hopeless: the papers' situations were completed before learning).
     pub min_success: f64,
+    /// Screen with both methods' initial policies (GP+RL's program with its initial tables,
+    /// RL+RL's simulator-learnt table): a candidate is hard when it is hard, and reached,
+    /// for each of them (seed 001 §2.4: "difficult to complete at the beginning of
+    /// Q-learning", said of the situations, not of one method). Off (the default): the
+    /// program alone.
+    #[serde(default)]
+    pub screen_both: bool,
     /// Greedy test runs per situation before/after learning.
     pub test_repeats: usize,
     /// Share of learning episodes that start from one of the situations (the rest start at
@@ -146,9 +153,21 @@ pub struct RlRlSection {
     /// `rl.fail_terminal` does on the robot), so both stages learn under the same rule.
     #[serde(default)]
     pub sim_fail_terminal: bool,
+    /// The simulator move of each real action (in `robot.actions` order): one of
+    /// [`SIM_MOVES`], `"none"` for an action the simulator does not have (its column is not
+    /// learnt there and starts on the robot at 0, as a GP+RL node's non-preferred actions).
+    /// Absent: the signs of each action's mean arc (a turn that walks at least half a
+    /// simulator step forward is a step and a turn).
+    #[serde(default)]
+    pub sim_moves: Option<Vec<String>>,
     pub box_view: ViewSpec,
     pub goal_view: ViewSpec,
 }
+
+/// The names `rlrl.sim_moves` allows: the ideal simulator's moves (seed 001 §2.2.2: ideal
+/// actions, a turn on the spot), or `none`.
+pub const SIM_MOVES: [&str; 7] =
+    ["forward", "turn_left", "turn_right", "retreat", "retreat_left", "retreat_right", "none"];
 
 /// An `aibo` or `hoap` experiment file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -340,6 +359,26 @@ impl RealConfig {
             }
             if !(0.0..=1.0).contains(&rl.sim_epsilon) {
                 return Err(format!("rlrl.sim_epsilon = {}: must be in 0..=1", rl.sim_epsilon));
+            }
+            if let Some(moves) = &rl.sim_moves {
+                let n = r.params.actions.len();
+                if moves.len() != n {
+                    return Err(format!(
+                        "rlrl.sim_moves: {} entries, robot.actions has {n} (one per action, in order)",
+                        moves.len()
+                    ));
+                }
+                for (k, m) in moves.iter().enumerate() {
+                    if !SIM_MOVES.contains(&m.as_str()) {
+                        return Err(format!(
+                            "rlrl.sim_moves[{k}] = \"{m}\": allowed: {}",
+                            SIM_MOVES.join(", ")
+                        ));
+                    }
+                }
+                if moves.iter().all(|m| m == "none") {
+                    return Err("rlrl.sim_moves: at least one action the simulator has".into());
+                }
             }
         }
         Ok(())

@@ -186,23 +186,42 @@ impl RealExperiment {
                     .filter_map(|_| learn::draw_straight_start(c, &mut rng)),
             );
         }
-        let screened: Vec<(f64, f64)> = candidates
-            .par_iter()
-            .enumerate()
-            .map(|(i, scene)| {
-                let (mut total, mut ok) = (0.0, 0.0);
-                for rep in 0..c.situations.screen_repeats {
-                    let mut rng = stream(c.run.seed, TAG_SCREEN + (i * 1000 + rep) as u64);
-                    let mut l = init.clone();
-                    let mut dq = [0; DQ_BINS];
-                    let (e, _) = learn::episode(c, &d, &mut l, *scene, &mut rng, None, &mut dq);
-                    total += if e.reached { e.steps } else { c.robot.max_steps } as f64;
-                    ok += f64::from(u8::from(e.reached));
-                }
-                let n = c.situations.screen_repeats as f64;
-                (total / n, ok / n)
-            })
-            .collect();
+        let screen = |d: &Driver, init: &QLearner| -> Vec<(f64, f64)> {
+            candidates
+                .par_iter()
+                .enumerate()
+                .map(|(i, scene)| {
+                    let (mut total, mut ok) = (0.0, 0.0);
+                    for rep in 0..c.situations.screen_repeats {
+                        let mut rng = stream(c.run.seed, TAG_SCREEN + (i * 1000 + rep) as u64);
+                        let mut l = init.clone();
+                        let mut dq = [0; DQ_BINS];
+                        let (e, _) = learn::episode(c, d, &mut l, *scene, &mut rng, None, &mut dq);
+                        total += if e.reached { e.steps } else { c.robot.max_steps } as f64;
+                        ok += f64::from(u8::from(e.reached));
+                    }
+                    let n = c.situations.screen_repeats as f64;
+                    (total / n, ok / n)
+                })
+                .collect()
+        };
+        let mut screened = screen(&d, &init);
+        // `screen_both`: RL+RL's initial policy too (its simulator stage, from the stream its
+        // learning uses, so the same table it will start from); hard for both.
+        let rlrl_k = c.run.methods.iter().position(|m| m == "rlrl");
+        let mut rlrl_screen = None;
+        if c.situations.screen_both
+            && let (Some(k), Some(rl)) = (rlrl_k, c.rlrl.as_ref())
+        {
+            let mut rng = stream(c.run.seed, TAG_LEARN + k as u64);
+            let (table, _) = learn::rlrl_sim_table(c, rl, &mut rng);
+            let dr = driver(c, "rlrl", tree, &set);
+            let other = screen(&dr, &QLearner::new(c.rl.params, vec![table]));
+            for (s, o) in screened.iter_mut().zip(&other) {
+                *s = (s.0.min(o.0), s.1.min(o.1));
+            }
+            rlrl_screen = Some(other);
+        }
         let means: Vec<f64> = screened.iter().map(|s| s.0).collect();
         // With `hard_gap`, hardness is the real steps' excess over the ideal simulator's.
         let ideal: Option<Vec<f64>> = c
@@ -263,6 +282,9 @@ impl RealExperiment {
         let mut rec = json!({"phase": "situations", "candidates": candidates.len(), "hard": qualified, "screen_steps": self.s.screen});
         if let Some(v) = &ideal {
             rec["ideal_steps"] = json!(chosen.iter().map(|&i| v[i]).collect::<Vec<_>>());
+        }
+        if let Some(v) = &rlrl_screen {
+            rec["screen_steps_rlrl"] = json!(chosen.iter().map(|&i| v[i].0).collect::<Vec<_>>());
         }
         rec
     }
