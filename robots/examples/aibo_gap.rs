@@ -100,11 +100,7 @@ impl World for Replay<'_> {
     }
 
     fn done(&self) -> bool {
-        let r2 = self.cfg.robot.field_radius.powi(2);
-        let sc = &self.robot.scene;
-        self.reached
-            || sc.robot.minus(sc.goal).norm2() > r2
-            || sc.box_at.minus(sc.goal).norm2() > r2
+        self.reached || learn::off_field(self.cfg, &self.robot.scene)
     }
 }
 

@@ -181,12 +181,15 @@ impl World for RealWorld<'_, '_> {
     }
 
     fn done(&self) -> bool {
-        let r2 = self.cfg.robot.field_radius * self.cfg.robot.field_radius;
-        let sc = &self.robot.scene;
-        self.ep.reached
-            || sc.robot.minus(sc.goal).norm2() > r2
-            || sc.box_at.minus(sc.goal).norm2() > r2
+        self.ep.reached || off_field(self.cfg, &self.robot.scene)
     }
+}
+
+/// Robot or box farther from the goal than `robot.field_radius`: an episode ends there,
+/// failed (seed 004 §4: "until the robot protruded from the field").
+pub fn off_field(cfg: &RealConfig, sc: &Scene) -> bool {
+    let r2 = cfg.robot.field_radius * cfg.robot.field_radius;
+    sc.robot.minus(sc.goal).norm2() > r2 || sc.box_at.minus(sc.goal).norm2() > r2
 }
 
 /// One real episode from `scene`; learns with exploration ε if `learn` is `Some(ε)`, else
