@@ -5,6 +5,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
+use crate::error::{self, Error};
+
 /// Writes `bytes` to `path` atomically and durably: a temporary file in the same folder,
 /// flushed to disk, renamed over the target, then the folder itself synced so that the
 /// rename survives a crash. A reader (or a killed run) never sees half a file.
@@ -49,13 +51,90 @@ pub fn write_json<T: serde::Serialize + ?Sized>(path: &Path, value: &T) -> anyho
 }
 
 /// Creates (if needed) and returns the results folder: `out` if given, otherwise
-/// `results/<name>-seed<seed>` under the current directory.
-pub fn results_dir(out: Option<&Path>, name: &str, seed: u64) -> anyhow::Result<PathBuf> {
+/// `results/<name>-seed<seed>` under the current directory. A folder that cannot be created
+/// or written in is the user's to fix (a file in the way, no permission): a user error
+/// naming the folder and the reason, before anything is written.
+pub fn results_dir(out: Option<&Path>, name: &str, seed: u64) -> error::Result<PathBuf> {
     let dir = match out {
         Some(d) => d.to_path_buf(),
         None => PathBuf::from("results").join(format!("{name}-seed{seed}")),
     };
-    std::fs::create_dir_all(&dir)
-        .with_context(|| format!("{}: cannot create results folder", dir.display()))?;
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::user(format!(
+            "{}: is a file; the results folder (--out) must be a folder",
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(&dir).map_err(|e| {
+        Error::user(format!("{}: cannot create the results folder: {e}", dir.display()))
+    })?;
+    writable(&dir)?;
     Ok(dir)
+}
+
+/// Checks that files can be created in `dir`, by creating and removing one: a read-only
+/// results folder is reported before a run or a redraw has done any work.
+pub fn writable(dir: &Path) -> error::Result<()> {
+    let probe = dir.join(format!("{PROBE}{}", std::process::id()));
+    std::fs::File::create(&probe)
+        .map_err(|e| Error::user(format!("{}: cannot write in this folder: {e}", dir.display())))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
+const PROBE: &str = ".evojit-probe";
+
+/// Whether `name` is one of our own scratch files: a [`write_atomic`] temporary
+/// (`.NAME.tmpPID`) or a [`writable`] probe, left behind only by a killed process.
+pub fn is_scratch(name: &str) -> bool {
+    let temp = name.starts_with('.')
+        && name
+            .rsplit_once(".tmp")
+            .is_some_and(|(_, pid)| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()));
+    temp || name.starts_with(PROBE)
+}
+
+/// Removes the scratch files a killed run left in `dir` (they are never read).
+pub fn remove_scratch(dir: &Path) {
+    for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        if is_scratch(&entry.file_name().to_string_lossy()) {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scratch_names_are_our_temporaries_only() {
+        assert!(is_scratch(".checkpoint.json.tmp4242"));
+        assert!(is_scratch(".evojit-probe17"));
+        for name in ["checkpoint.json", ".checkpoint.json.tmp", ".x.tmpabc", "log.tmp12", ".hidden"]
+        {
+            assert!(!is_scratch(name), "{name}");
+        }
+    }
+
+    #[test]
+    fn a_file_in_the_way_is_the_users_error() {
+        let base = std::env::temp_dir().join(format!("evojit-out-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&base);
+        std::fs::create_dir_all(&base).unwrap();
+        let file = base.join("f.txt");
+        std::fs::write(&file, "x").unwrap();
+        for (out, says) in [(file.clone(), "is a file"), (file.join("sub"), "cannot create")] {
+            match results_dir(Some(&out), "x", 1) {
+                Err(Error::User(m)) => {
+                    assert!(m.starts_with(&out.display().to_string()) && m.contains(says), "{m}")
+                }
+                other => panic!("{out:?}: {other:?}"),
+            }
+        }
+        let dir = results_dir(Some(&base.join("new")), "x", 1).unwrap();
+        assert!(dir.is_dir());
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "the probe is removed");
+        let _ = std::fs::remove_dir_all(&base);
+    }
 }

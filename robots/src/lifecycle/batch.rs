@@ -1,10 +1,12 @@
 //! `evojit batch FILE --seeds A..B`: one run per seed into `OUT/seed<N>`, then the family's
 //! table over them ([`Family::batch`](super::Family::batch)), saved as `OUT/batch.json`.
+//! Seeds already in `OUT` with the same config continue from their checkpoints, so the same
+//! command finishes an interrupted batch.
 
 use std::path::Path;
 
 use super::registry::Setup;
-use super::run::{Outcome, launch};
+use super::run::{Held, Outcome, continue_run, held, launch};
 use super::{Report, RunOptions, Summary};
 use crate::error::{self, Error};
 use crate::output;
@@ -46,23 +48,27 @@ pub fn batch(
     for &seed in seeds {
         let mut one = setup.clone_box();
         one.set_seed(seed);
+        let dir = out.join(format!("seed{seed}"));
         let run_opts = RunOptions {
-            out: Some(out.join(format!("seed{seed}"))),
+            out: Some(dir.clone()),
             interrupt: opts.interrupt.clone(),
             interrupt_at: None,
             progress: None,
         };
-        match launch(one.as_ref(), &run_opts)? {
+        // A seed already run (or interrupted) with this config is continued from its
+        // checkpoint: running the same batch again finishes an interrupted batch, and a
+        // finished seed only writes its summary again.
+        let outcome = match held(&dir, one.as_ref()) {
+            Held::Same { checkpoint: Some(_) } => continue_run(one.as_ref(), &dir, &run_opts)?,
+            _ => launch(one.as_ref(), &run_opts)?,
+        };
+        match outcome {
             Outcome::Finished(s) => {
                 each(&s);
                 runs.push(s);
             }
-            Outcome::Interrupted { .. } => {
-                return Err(Error::user(format!(
-                    "batch interrupted at seed {seed}; finished runs are in {}",
-                    out.display()
-                )));
-            }
+            // The seed's checkpoint is written; the caller says how to continue.
+            Outcome::Interrupted { .. } => return Err(Error::Interrupted),
         }
     }
     let report = setup.batch(&runs, out);

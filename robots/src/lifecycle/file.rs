@@ -29,13 +29,27 @@ pub fn toml_error(text: &str, origin: &str, e: &toml::de::Error) -> Error {
     let Some(span) = e.span() else { return Error::user(format!("{origin}: {message}")) };
     let before = &text[..span.start.min(text.len())];
     let line = before.matches('\n').count() + 1;
-    // The enclosing [table] header names the section the key belongs to.
+    // The enclosing [table] header names the section the key belongs to (without the
+    // comment that may follow it on its line: the message is one short line).
     let section = before
         .lines()
         .rev()
         .map(str::trim)
         .find(|l| l.starts_with('['))
-        .map(|l| format!("{l} "))
+        .map(|l| format!("{} ", l.split('#').next().unwrap_or(l).trim_end()))
         .unwrap_or_default();
     Error::user(format!("{origin}:{line}: {section}{message}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_name_the_line_and_section_without_its_comment() {
+        let text = "experiment = \"x\"\n[gp]                 # Table 1\nmax_len = [1,\n";
+        let err = parse_toml::<toml::Table>(text, "f.toml").unwrap_err().to_string();
+        assert!(err.starts_with("f.toml:3: [gp] "), "{err}");
+        assert!(!err.contains("Table 1") && !err.contains('\n'), "one short line: {err}");
+    }
 }

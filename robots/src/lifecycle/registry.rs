@@ -138,6 +138,15 @@ impl Registry {
             .map_err(|e| Error::user(format!("{}: {e}", path.display())))?;
         let header: Json = serde_json::from_str(&text)
             .map_err(|e| Error::user(format!("{}: {e}", path.display())))?;
+        let format = header.get("format").and_then(Json::as_str).unwrap_or_default();
+        if format != super::run::HEADER_FORMAT {
+            return Err(Error::user(format!(
+                "{}: format = \"{format}\": not an experiment's results folder (expected \"{}\"; \
+                 an `evojit regress` folder holds model.json, for `evojit eval`)",
+                path.display(),
+                super::run::HEADER_FORMAT
+            )));
+        }
         let config = &header["config"];
         let key = config.get("experiment").and_then(Json::as_str).unwrap_or_default();
         let entry = self.find(key).ok_or_else(|| {

@@ -59,17 +59,44 @@ impl Books {
     }
 }
 
-/// `evojit run`: a new results folder, then the run.
+/// `evojit run`: a new results folder, then the run. A folder that already holds something
+/// the run would overwrite (another run, an unfinished run of this one, files that are no
+/// run) is refused: nothing is lost. A finished run of the same experiment, seed and config
+/// may be run again (it writes the same log).
 pub fn launch(setup: &dyn Setup, opts: &RunOptions) -> error::Result<Outcome> {
+    let dir = output::results_dir(opts.out.as_deref(), setup.key(), setup.schedule().seed)?;
+    match held(&dir, setup) {
+        Held::Nothing | Held::Same { checkpoint: None | Some(Stage::Finished) } => {}
+        Held::Same { checkpoint: Some(Stage::At(progress)) } => {
+            return Err(Error::user(format!(
+                "{}: holds an unfinished run of this experiment (checkpoint at {progress:.2} {}); \
+                 continue it with `evojit resume {}`, or remove the folder to start again",
+                dir.display(),
+                setup.schedule().unit,
+                dir.display()
+            )));
+        }
+        Held::Other(what) => {
+            return Err(Error::user(format!(
+                "{}: {what}; a new run would overwrite it: choose another --out, or remove it",
+                dir.display()
+            )));
+        }
+    }
+    start(setup, &dir, opts)
+}
+
+/// A run from its beginning in `dir` (already checked by [`launch`] or [`resume`]).
+fn start(setup: &dyn Setup, dir: &Path, opts: &RunOptions) -> error::Result<Outcome> {
     let schedule = setup.schedule();
-    let dir = output::results_dir(opts.out.as_deref(), setup.key(), schedule.seed)?;
     let header = json!({
-        "format": "evojit-run",
+        "format": HEADER_FORMAT,
         "version": env!("CARGO_PKG_VERSION"),
         "experiment": setup.key(),
         "seed": schedule.seed,
         "config": setup.config_json(),
     });
+    output::remove_scratch(dir);
     output::write_json(&dir.join("header.json"), &header)?;
     for stale in ["checkpoint.json", "summary.json"] {
         let _ = std::fs::remove_file(dir.join(stale));
@@ -84,16 +111,114 @@ pub fn launch(setup: &dyn Setup, opts: &RunOptions) -> error::Result<Outcome> {
         wall_before: 0.0,
         started: Instant::now(),
     };
-    drive(exp, setup, &dir, books, opts)
+    drive(exp, setup, dir, books, opts)
+}
+
+/// `header.json`'s `format`.
+pub const HEADER_FORMAT: &str = "evojit-run";
+const CHECKPOINT_FORMAT: &str = "evojit-checkpoint";
+
+/// How far a checkpointed run is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Stage {
+    At(f64),
+    Finished,
+}
+
+/// What a results folder already holds, for a run of `setup` about to start there.
+#[derive(Debug, PartialEq)]
+pub enum Held {
+    /// Nothing (or only the scratch files of a killed process).
+    Nothing,
+    /// A run of the same experiment, seed and config; its checkpoint, if it wrote one.
+    Same { checkpoint: Option<Stage> },
+    /// Something else, described for the error message.
+    Other(String),
+}
+
+/// Reads what `dir` holds (see [`Held`]).
+pub fn held(dir: &Path, setup: &dyn Setup) -> Held {
+    let any = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .any(|e| !output::is_scratch(&e.file_name().to_string_lossy()));
+    if !any {
+        return Held::Nothing;
+    }
+    let header = std::fs::read_to_string(dir.join("header.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<Json>(&t).ok());
+    let Some(header) = header else {
+        return Held::Other(if dir.join("header.json").exists() {
+            "holds a run whose header.json is unreadable".into()
+        } else {
+            "is not empty and holds no evojit run (no header.json)".into()
+        });
+    };
+    let same = header["format"] == HEADER_FORMAT
+        && header["experiment"] == setup.key()
+        && header["seed"] == setup.schedule().seed
+        && header["config"] == setup.config_json();
+    if !same {
+        let what = |k: &str| header.get(k).map_or("?".into(), |v| v.to_string());
+        return Held::Other(format!(
+            "holds another run (experiment {}, seed {}{})",
+            what("experiment"),
+            what("seed"),
+            if header["experiment"] == setup.key() && header["seed"] == setup.schedule().seed {
+                ", another config"
+            } else {
+                ""
+            }
+        ));
+    }
+    let checkpoint = std::fs::read_to_string(dir.join("checkpoint.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<Checkpoint>(&t).ok())
+        .map(|ck| if ck.finished { Stage::Finished } else { Stage::At(ck.progress) });
+    Held::Same { checkpoint }
 }
 
 /// `evojit resume`: continue from `checkpoint.json`, the log cut back to its length.
 pub fn resume(registry: &Registry, dir: &Path, opts: &RunOptions) -> error::Result<Outcome> {
+    if !dir.is_dir() {
+        let what = if dir.exists() { "is a file, not a results folder" } else { "no such folder" };
+        return Err(Error::user(format!("{}: {what}", dir.display())));
+    }
     let setup = registry.read_header(dir)?;
+    let header = dir.join("header.json");
+    let version = std::fs::read_to_string(&header)
+        .ok()
+        .and_then(|t| serde_json::from_str::<Json>(&t).ok())
+        .and_then(|h| h.get("version").and_then(Json::as_str).map(str::to_string));
+    if let Some(v) = version.filter(|v| v != env!("CARGO_PKG_VERSION")) {
+        return Err(Error::user(format!(
+            "{}: version = \"{v}\": the run was started by evojit {v}, this is {}; a run \
+             resumes only under the version that started it (the same log is promised only \
+             there): run it again with this version",
+            header.display(),
+            env!("CARGO_PKG_VERSION")
+        )));
+    }
+    continue_run(setup.as_ref(), dir, opts)
+}
+
+/// Continues the run of `setup` in `dir` from its checkpoint; without one (killed before
+/// its first), starts it again from the beginning, which writes the same log.
+pub fn continue_run(setup: &dyn Setup, dir: &Path, opts: &RunOptions) -> error::Result<Outcome> {
+    output::writable(dir)?;
     let path = dir.join("checkpoint.json");
+    if !path.exists() {
+        return start(setup, dir, opts);
+    }
+    output::remove_scratch(dir);
     let bad = |e: &dyn std::fmt::Display| Error::user(format!("{}: {e}", path.display()));
     let text = std::fs::read_to_string(&path).map_err(|e| bad(&e))?;
     let ck: Checkpoint = serde_json::from_str(&text).map_err(|e| bad(&e))?;
+    if ck.format != CHECKPOINT_FORMAT {
+        return Err(bad(&format!("format = \"{}\": must be \"{CHECKPOINT_FORMAT}\"", ck.format)));
+    }
     if ck.experiment != setup.key() {
         return Err(bad(&format!(
             "experiment = \"{}\", but header.json says \"{}\"",
@@ -102,11 +227,25 @@ pub fn resume(registry: &Registry, dir: &Path, opts: &RunOptions) -> error::Resu
         )));
     }
     let exp = setup.restore(&ck.state).map_err(|e| bad(&format!("{e:#}")))?;
+    let (at, schedule) = (exp.progress(), setup.schedule());
+    // A state beyond the run's end (or not a number) would "finish" without the work.
+    if !(0.0..=schedule.total + EPS).contains(&at) {
+        return Err(bad(&format!(
+            "state: at {at} {}, outside the run's 0..={} (the state does not fit the config)",
+            schedule.unit, schedule.total
+        )));
+    }
     let log = dir.join("log.ndjson");
-    let file = std::fs::OpenOptions::new()
-        .write(true)
-        .open(&log)
-        .with_context(|| format!("{}", log.display()))?;
+    let file =
+        std::fs::OpenOptions::new().write(true).create(ck.log_bytes == 0).open(&log).map_err(
+            |e| {
+                Error::user(format!(
+                    "{}: {e} (the checkpoint continues a log of {} bytes)",
+                    log.display(),
+                    ck.log_bytes
+                ))
+            },
+        )?;
     let len = file.metadata().context("log.ndjson")?.len();
     if len < ck.log_bytes {
         return Err(bad(&format!(
@@ -123,7 +262,7 @@ pub fn resume(registry: &Registry, dir: &Path, opts: &RunOptions) -> error::Resu
         wall_before: ck.wall_seconds,
         started: Instant::now(),
     };
-    drive(exp, setup.as_ref(), dir, books, opts)
+    drive(exp, setup, dir, books, opts)
 }
 
 fn checkpoint(
@@ -134,7 +273,7 @@ fn checkpoint(
     finished: bool,
 ) -> anyhow::Result<()> {
     let ck = Checkpoint {
-        format: "evojit-checkpoint".into(),
+        format: CHECKPOINT_FORMAT.into(),
         experiment: setup.key().into(),
         progress: exp.progress(),
         log_bytes: b.log_bytes,
@@ -235,12 +374,16 @@ fn drive(
     Ok(Outcome::Finished(summary))
 }
 
-/// `evojit view DIR [--at X]`.
+/// `evojit view DIR [--at X]` (it draws into `dir`: checked writable first).
 pub fn view(registry: &Registry, dir: &Path, at: Option<f64>) -> error::Result<Report> {
-    registry.read_header(dir)?.view(dir, at)
+    let setup = registry.read_header(dir)?;
+    output::writable(dir)?;
+    setup.view(dir, at)
 }
 
-/// `evojit plot DIR`.
+/// `evojit plot DIR` (checked writable first: a read-only folder is the user's to fix).
 pub fn plot(registry: &Registry, dir: &Path) -> error::Result<Vec<PathBuf>> {
-    registry.read_header(dir)?.plot(dir)
+    let setup = registry.read_header(dir)?;
+    output::writable(dir)?;
+    setup.plot(dir)
 }

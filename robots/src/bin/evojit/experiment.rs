@@ -170,7 +170,19 @@ pub fn batch(args: &BatchArgs, interrupt: &Arc<AtomicBool>, out: &mut Out) -> er
             eprintln!("seed {}: {first}, {:.1} wall s", s.seed, s.wall_seconds);
         }
     };
-    let b = lifecycle::batch(setup.as_ref(), &args.seeds, &dir, &opts, &mut each)?;
+    let b = match lifecycle::batch(setup.as_ref(), &args.seeds, &dir, &opts, &mut each) {
+        Err(Error::Interrupted) => {
+            eprintln!(
+                "batch interrupted (checkpoint written); finished runs are in {}\n\
+                 continue with the same command: evojit batch {} --seeds ... --out {}",
+                dir.display(),
+                args.experiment.display(),
+                dir.display()
+            );
+            return Err(Error::Interrupted);
+        }
+        other => other?,
+    };
     if json {
         return out.line(&serde_json::to_string(&b.report.json)?);
     }
