@@ -145,6 +145,7 @@ impl ControlExperiment {
             "state.evolution.machine is not the controller machine (8 sensors -> 2 motors)"
         );
         let s: SimState = serde_json::from_value(state["sim"].clone())?;
+        super::track::check(&s.track, "state.sim.track").map_err(anyhow::Error::msg)?;
         let world = World::restore(&cfg.arena, &s.world)?;
         Ok(Self::assemble(cfg, evo, world, RobotId(0), s))
     }

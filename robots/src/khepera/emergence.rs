@@ -21,6 +21,9 @@ pub fn time_to_avoidance(
     let mut end = 0;
     for start in samples.partition_point(|s| s.t < from)..samples.len() {
         let t0 = samples[start].t;
+        // The window never ends before it starts (restored tracks are checked sorted; this
+        // keeps the slice below in bounds whatever the times).
+        end = end.max(start);
         while end < samples.len() && samples[end].t < t0 + window_s - 1e-9 {
             end += 1;
         }

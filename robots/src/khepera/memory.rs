@@ -332,6 +332,7 @@ fn check_restored(
     plan: &PlanState,
     learn: &LearnState,
 ) -> anyhow::Result<()> {
+    track::check(&plan.track, "state.plan.track").map_err(anyhow::Error::msg)?;
     learn.learner.check().map_err(|e| anyhow::anyhow!("state.learn.learner: {e}"))?;
     anyhow::ensure!(
         learn.learner.params() == &cfg.gp,

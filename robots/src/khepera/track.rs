@@ -48,9 +48,68 @@ impl Sample {
     }
 }
 
+/// Checks a restored track: finite poses and times that never go back (the window searches
+/// of [`last`] and emergence detection rely on sorted times), collisions never decreasing.
+pub fn check(samples: &[Sample], field: &str) -> Result<(), String> {
+    let mut before: Option<&Sample> = None;
+    for (i, s) in samples.iter().enumerate() {
+        if ![s.t, s.x, s.y, s.theta].iter().all(|v| v.is_finite()) || s.t < 0.0 {
+            return Err(format!("{field}[{i}]: t, x, y and theta must be finite (t >= 0)"));
+        }
+        if let Some(b) = before
+            && (s.t < b.t || s.collisions < b.collisions)
+        {
+            return Err(format!(
+                "{field}[{i}]: t = {} and collisions = {} go back from sample {} (t = {}, \
+                 collisions = {})",
+                s.t,
+                s.collisions,
+                i - 1,
+                b.t,
+                b.collisions
+            ));
+        }
+        before = Some(s);
+    }
+    Ok(())
+}
+
 /// Samples of the last `seconds` (all of them if the track is shorter).
 pub fn last(samples: &[Sample], seconds: f64) -> &[Sample] {
     let Some(end) = samples.last() else { return samples };
     let from = samples.partition_point(|s| s.t < end.t - seconds);
     &samples[from..]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub fn sample(t: f64, x: f64, collisions: u64) -> Sample {
+        Sample { t, x, y: 0.0, theta: 0.0, m: [8, 8], ir: [0; 8], contact: false, collisions }
+    }
+
+    #[test]
+    fn check_refuses_tracks_that_go_back_or_are_not_finite() {
+        let good: Vec<Sample> =
+            (0..5).map(|i| sample(0.3 * i as f64, 0.01 * i as f64, i)).collect();
+        check(&good, "track").unwrap();
+        let mut late = good.clone();
+        late[0].t = 1e300;
+        assert!(check(&late, "track").unwrap_err().starts_with("track[1]: t = 0.3"));
+        let mut fewer = good.clone();
+        fewer[3].collisions = 0;
+        assert!(check(&fewer, "track").unwrap_err().starts_with("track[3]"));
+        let mut nan = good;
+        nan[2].x = f64::NAN;
+        assert!(check(&nan, "track").unwrap_err().starts_with("track[2]: t, x, y and theta"));
+    }
+
+    #[test]
+    fn emergence_does_not_panic_on_unsorted_times() {
+        // Such a track is refused on restore; the search itself still stays in bounds.
+        let mut track: Vec<Sample> = (0..400).map(|i| sample(0.3 * i as f64, 0.0, 0)).collect();
+        track[0].t = 1e300;
+        let _ = super::super::emergence::time_to_avoidance(&track, 60.0, 0.3, 0.0);
+    }
 }

@@ -34,13 +34,28 @@ pub struct ViewResult {
 pub fn model_path(dir: &Path, at: Option<f64>) -> error::Result<PathBuf> {
     let Some(at) = at else { return Ok(dir.join("model.json")) };
     let wanted = at.floor().max(1.0) as u64;
-    (1..=wanted)
-        .rev()
-        .map(|m| dir.join("models").join(format!("min-{m:04}.json")))
-        .find(|p| p.exists())
-        .ok_or_else(|| {
-            Error::user(format!("{}: no model saved at or before minute {at}", dir.display()))
-        })
+    // The saved minutes are listed, not probed one by one: `--at 1e9` must not stat a
+    // billion names.
+    let saved = std::fs::read_dir(dir.join("models"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| saved_minute(&e.file_name().to_string_lossy()))
+        .filter(|&m| (1..=wanted).contains(&m))
+        .max();
+    saved.map(|m| dir.join("models").join(format!("min-{m:04}.json"))).ok_or_else(|| {
+        Error::user(format!("{}: no model saved at or before minute {at}", dir.display()))
+    })
+}
+
+/// The minute of a snapshot's file name, `min-NNNN.json`.
+fn saved_minute(name: &str) -> Option<u64> {
+    let digits = name.strip_prefix("min-")?.strip_suffix(".json")?;
+    // Only the names the run writes (`{m:04}`), so that the path rebuilt from `m` exists.
+    (digits.len() >= 4 && digits.bytes().all(|b| b.is_ascii_digit()))
+        .then(|| digits.parse().ok())
+        .flatten()
+        .filter(|m| format!("{m:04}") == digits)
 }
 
 pub fn view(config: &ExperimentConfig, dir: &Path, at: Option<f64>) -> error::Result<ViewResult> {
@@ -90,4 +105,34 @@ pub fn view(config: &ExperimentConfig, dir: &Path, at: Option<f64>) -> error::Re
         picture,
         measures,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn at_picks_the_latest_saved_minute_at_or_before_it() {
+        let dir = std::env::temp_dir().join(format!("evojit-view-at-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("models")).unwrap();
+        for m in [1, 3, 12] {
+            std::fs::write(dir.join("models").join(format!("min-{m:04}.json")), "{}").unwrap();
+        }
+        // Not a name the run writes: never picked.
+        std::fs::write(dir.join("models/min-7.json"), "{}").unwrap();
+        let at = |x: f64| {
+            model_path(&dir, Some(x)).map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        };
+        assert_eq!(at(0.5).unwrap(), "min-0001.json");
+        assert_eq!(at(2.9).unwrap(), "min-0001.json");
+        assert_eq!(at(8.0).unwrap(), "min-0003.json");
+        // Far beyond the run: the last snapshot, at once (this probed 1e9 names before).
+        assert_eq!(at(1e9).unwrap(), "min-0012.json");
+        assert_eq!(at(f64::MAX).unwrap(), "min-0012.json");
+        std::fs::remove_dir_all(dir.join("models")).unwrap();
+        let err = at(5.0).unwrap_err().to_string();
+        assert!(err.contains("no model saved at or before minute 5"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -72,6 +72,21 @@ impl SbotRun {
         if s.level > cfg.max_level {
             anyhow::bail!("state.level = {}: allowed [0, max_level = {}]", s.level, cfg.max_level);
         }
+        let genes = cfg.net_spec().num_genes();
+        // The final report replays `best`: a run with generations done must carry one that
+        // fits the network (a damaged checkpoint is refused here, not at the end of the run).
+        match &s.best {
+            None if s.population.generation > 0 => anyhow::bail!(
+                "state.best = null, but {} generations are done",
+                s.population.generation
+            ),
+            Some((genome, ..)) if genome.len() != genes => anyhow::bail!(
+                "state.best has {} genes: the {:?} network needs {genes}",
+                genome.len(),
+                cfg.robot_controller_type
+            ),
+            _ => {}
+        }
         let ga = Ga::resume(cfg.ga_params(), cfg.seed, s.population)?;
         let compiler = compiler_for(&cfg)?;
         Ok(SbotRun { cfg, ga, level: s.level, best: s.best, stopped: s.stopped, compiler })

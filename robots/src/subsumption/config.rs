@@ -155,13 +155,14 @@ impl SubsumptionConfig {
 
     /// Range checks: `section.field = value: allowed range`.
     pub fn validate(&self) -> Result<(), String> {
-        fn range<T: PartialOrd + std::fmt::Display>(
+        fn range<T: PartialOrd + Copy + std::fmt::Display>(
             field: &str,
             v: T,
             lo: T,
             hi: T,
         ) -> Result<(), String> {
-            if v < lo || v > hi {
+            // `contains` is false for NaN, which `v < lo || v > hi` would let through.
+            if !(lo..=hi).contains(&v) {
                 return Err(format!("{field} = {v}: must be in {lo}..={hi}"));
             }
             Ok(())
@@ -284,5 +285,23 @@ mod tests {
         let mut c = config();
         c.level2.step_limit = 0.5;
         assert!(c.validate().unwrap_err().starts_with("level2.step_limit"));
+    }
+
+    #[test]
+    fn nan_rates_are_refused() {
+        // NaN compares false both ways: each rate must still be refused, naming its field.
+        for (field, set) in [
+            (
+                "level2.crossover",
+                (|c: &mut SubsumptionConfig| c.level2.crossover = f64::NAN) as fn(&mut _),
+            ),
+            ("level2.mutation", |c| c.level2.mutation = f64::NAN),
+            ("level2.elite", |c| c.level2.elite = f64::NAN),
+        ] {
+            let mut c = config();
+            set(&mut c);
+            let err = c.validate().unwrap_err();
+            assert!(err.starts_with(&format!("{field} = NaN: must be in")), "{err}");
+        }
     }
 }
