@@ -84,6 +84,32 @@ pub fn writable(dir: &Path) -> error::Result<()> {
 
 const PROBE: &str = ".evojit-probe";
 
+/// The file whose lock marks a results folder as in use by a running process (kept: it is
+/// never removed, so that every process locks the same file).
+pub const LOCK_FILE: &str = ".evojit-lock";
+
+/// Takes `dir`'s lock for as long as the returned file lives: a second process running or
+/// resuming into the same folder is refused, since two writers would interleave one log.
+/// The operating system releases the lock when the process ends, `kill -9` included, so a
+/// killed run never leaves its folder locked.
+pub fn lock(dir: &Path) -> error::Result<std::fs::File> {
+    let path = dir.join(LOCK_FILE);
+    let file =
+        std::fs::OpenOptions::new().write(true).create(true).truncate(false).open(&path).map_err(
+            |e| Error::user(format!("{}: cannot write in this folder: {e}", dir.display())),
+        )?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(Error::user(format!(
+            "{}: another evojit process is running in this folder; let it finish or stop it \
+             first",
+            dir.display()
+        ))),
+        // A file system without locks: run unguarded rather than not at all.
+        Err(std::fs::TryLockError::Error(_)) => Ok(file),
+    }
+}
+
 /// Whether `name` is one of our own scratch files: a [`write_atomic`] temporary
 /// (`.NAME.tmpPID`) or a [`writable`] probe, left behind only by a killed process.
 pub fn is_scratch(name: &str) -> bool {
@@ -115,6 +141,20 @@ mod tests {
         {
             assert!(!is_scratch(name), "{name}");
         }
+    }
+
+    #[test]
+    fn a_locked_folder_is_refused_until_its_lock_is_dropped() {
+        let dir = std::env::temp_dir().join(format!("evojit-lock-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let held = lock(&dir).unwrap();
+        match lock(&dir) {
+            Err(Error::User(m)) => assert!(m.contains("another evojit process"), "{m}"),
+            other => panic!("{other:?}"),
+        }
+        drop(held);
+        lock(&dir).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

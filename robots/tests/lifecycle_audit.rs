@@ -151,6 +151,38 @@ fn damaged_results_folders_are_refused_naming_the_file_and_field() {
 }
 
 #[test]
+fn a_folder_in_use_by_another_process_is_refused() {
+    let dir = tmp_in("audit", "locked");
+    let light = write(&dir, "l.toml", &small_light());
+    let res = dir.join("res");
+    assert_eq!(run(&light, &res, &["--interrupt-at", "2"]).status.code(), Some(130));
+    // This test process holds the locks as a running `evojit` would.
+    let lock = |d: &Path| {
+        std::fs::create_dir_all(d).unwrap();
+        let f = std::fs::File::options()
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(d.join(".evojit-lock"))
+            .unwrap();
+        f.try_lock().unwrap();
+        f
+    };
+    let (held, fresh) = (lock(&res), dir.join("fresh"));
+    let held_fresh = lock(&fresh);
+    user_error(&resume(&res), &["res", "another evojit process is running"]);
+    user_error(&run(&light, &fresh, &[]), &["fresh", "another evojit process is running"]);
+    drop((held, held_fresh));
+    ok(&resume(&res));
+    ok(&run(&light, &fresh, &[]));
+    // An unfinished run's view says how to get the files only its end writes.
+    let part = dir.join("part");
+    let k = write(&dir, "k.toml", &with(DIRECT, &[("duration_min", "1.0")]));
+    assert_eq!(run(&k, &part, &["--interrupt-at", "0.5"]).status.code(), Some(130));
+    user_error(&evojit(&["view", part.to_str().unwrap()]), &["model.json", "evojit resume"]);
+}
+
+#[test]
 fn the_same_batch_command_continues_an_interrupted_batch() {
     let dir = tmp_in("audit", "batch");
     let light = write(&dir, "l.toml", &small_light());

@@ -819,6 +819,71 @@ def g_model(a):
     a.many(items)
 
 
+def g_partial(a):
+    """view / plot / batch on interrupted and killed runs of every family; SIGINT at random times; bench flags."""
+    names = ["khepera-direct.toml", "khepera-memory.toml", "boxpush-gp.toml", "aibo-gprl.toml", "hoap-gprl.toml", "subsumption.toml", "subsumption-direct.toml", "sbot-light.toml", "sbot-incremental.toml"]
+    items = []
+    for name in names:
+        d = a.fresh(f"partial-{name}")
+        f = a.file("partial-" + name, small(name))
+        at = "0.3" if name == "khepera-memory.toml" else "1"
+        rc, err, _, secs = a.exe(["run", f, "--out", d, "--interrupt-at", at], 120)
+        a.record("partial", f"{name}: run --interrupt-at {at}", ["run", f], "nopanic", rc, err, secs)
+        for cmd in (["view", d], ["view", d, "--at", "1"], ["plot", d]):
+            items.append(("partial", f"{name}: {cmd[0]} {' '.join(cmd[2:])} on an interrupted run", cmd, "nopanic", 60))
+        # Only a header (killed at once).
+        d2 = a.fresh(f"partial0-{name}")
+        os.makedirs(d2)
+        shutil.copy(Path(d) / "header.json", d2)
+        for cmd in (["view", d2], ["plot", d2]):
+            items.append(("partial", f"{name}: {cmd[0]} on a run killed before any record", cmd, "nopanic", 60))
+    a.many(items)
+    # Ctrl-C (SIGINT) at random times: exit 130, then resume gives the uninterrupted log.
+    rng = random.Random(11)
+    for name in ["sbot-light.toml", "boxpush-gp.toml", "subsumption.toml", "khepera-memory.toml"]:
+        f = a.file("sigint-" + name, with_(small(name), KILL.get(name, {})))
+        straight = a.fresh(f"sigint-{name}-straight")
+        rc, err, _, secs = a.exe(["run", f, "--out", straight, "--json"], 300)
+        want = (Path(straight) / "log.ndjson").read_bytes()
+        for trial in range(3):
+            d = a.fresh(f"sigint-{name}-{trial}")
+            p = subprocess.Popen([a.bin, "run", f, "--out", d, "--json"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+            time.sleep(rng.uniform(0.05, max(0.1, secs * 0.6)))
+            p.send_signal(signal.SIGINT)
+            p.wait()
+            err = p.stderr.read().decode(errors="replace")
+            code = p.returncode
+            r2 = a.exe(["resume", d, "--json"], 300) if code == 130 else (code, err, b"", 0)
+            got = (Path(d) / "log.ndjson").read_bytes() if (Path(d) / "log.ndjson").exists() else b""
+            note = "same" if r2[0] == 0 and got == want else f"differ (run exit {code}, resume exit {r2[0]})"
+            a.record("sigint", f"{name}: SIGINT #{trial} (run exit {code}), resume", ["run|resume", f], "same", r2[0], r2[1], secs, note)
+    # Two processes into one folder at once: one runs, the other is refused; the log is whole.
+    for name in ["sbot-light.toml", "boxpush-gp.toml"]:
+        f = a.file("twice-" + name, with_(small(name), KILL.get(name, {})))
+        straight = a.fresh(f"twice-{name}-straight")
+        a.exe(["run", f, "--out", straight, "--json"], 300)
+        d = a.fresh(f"twice-{name}")
+        procs = [subprocess.Popen([a.bin, "run", f, "--out", d, "--json"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE) for _ in range(2)]
+        codes = sorted(p.wait() for p in procs)
+        errs = " / ".join(p.stderr.read().decode(errors="replace").strip()[:160] for p in procs)
+        same = (Path(d) / "log.ndjson").read_bytes() == (Path(straight) / "log.ndjson").read_bytes()
+        # Either the second was refused (0, 2) or it started after the first had finished (0, 0).
+        good = same and codes in ([0, 2], [0, 0])
+        a.record("partial", f"{name}: two runs into one --out at once", ["run", f, "x2"], "same", codes[-1], errs, 0, "same" if good else f"codes {codes}, log {'same' if same else 'differs'}")
+    items = [
+        ("bench", "bench --machines bogus", ["bench", "--machines", "bogus"], "user"),
+        ("bench", "bench --machines ''", ["bench", "--machines", ""], "user"),
+        ("bench", "bench --threads 0", ["bench", "--threads", "0"], "user"),
+        ("bench", "bench --threads 99999", ["bench", "--threads", "99999"], "user"),
+    ]
+    a.many(items)
+    # The default job with an unwritable current folder (uid 65534).
+    ro = a.fresh("demo-ro")
+    os.makedirs(ro)
+    os.chmod(ro, 0o555)
+    a.attack("bench", "default job in a read-only folder (uid 65534)", [], "user", 120, user=True, cwd=ro)
+
+
 GROUPS = {
     "toml": g_toml,
     "cli": g_cli,
@@ -830,6 +895,7 @@ GROUPS = {
     "fields": g_fields,
     "state": g_state,
     "model": g_model,
+    "partial": g_partial,
 }
 
 
@@ -840,6 +906,7 @@ def main():
     ap.add_argument("--only", default=",".join(GROUPS))
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--list", action="store_true")
+    ap.add_argument("--files", default="", help="fields: these experiment files (default: one per family)")
     args = ap.parse_args()
     if args.list:
         for k, g in GROUPS.items():
@@ -848,7 +915,10 @@ def main():
     a = Audit(args.bin, args.out, args.jobs)
     (a.out / "files").mkdir(parents=True, exist_ok=True)
     for g in args.only.split(","):
-        GROUPS[g](a)
+        if g == "fields" and args.files:
+            g_fields(a, files=args.files.split(","))
+        else:
+            GROUPS[g](a)
     (a.out / "results.json").write_text(json.dumps(a.rows, indent=1))
     print("| group | attack | expect | exit | panic | message / note | pass |")
     print("|---|---|---|---|---|---|---|")

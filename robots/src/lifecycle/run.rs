@@ -65,25 +65,30 @@ impl Books {
 /// may be run again (it writes the same log).
 pub fn launch(setup: &dyn Setup, opts: &RunOptions) -> error::Result<Outcome> {
     let dir = output::results_dir(opts.out.as_deref(), setup.key(), setup.schedule().seed)?;
-    match held(&dir, setup) {
-        Held::Nothing | Held::Same { checkpoint: None | Some(Stage::Finished) } => {}
-        Held::Same { checkpoint: Some(Stage::At(progress)) } => {
-            return Err(Error::user(format!(
-                "{}: holds an unfinished run of this experiment (checkpoint at {progress:.2} {}); \
-                 continue it with `evojit resume {}`, or remove the folder to start again",
-                dir.display(),
-                setup.schedule().unit,
-                dir.display()
-            )));
-        }
-        Held::Other(what) => {
-            return Err(Error::user(format!(
-                "{}: {what}; a new run would overwrite it: choose another --out, or remove it",
-                dir.display()
-            )));
-        }
-    }
+    // Checked before the lock (a refused folder gets no lock file) and again under it (a
+    // process that was running there may have ended in between).
+    may_start(&dir, setup)?;
+    let _lock = output::lock(&dir)?;
+    may_start(&dir, setup)?;
     start(setup, &dir, opts)
+}
+
+/// Whether a new run of `setup` may start in `dir` (see [`launch`]).
+fn may_start(dir: &Path, setup: &dyn Setup) -> error::Result<()> {
+    match held(dir, setup) {
+        Held::Nothing | Held::Same { checkpoint: None | Some(Stage::Finished) } => Ok(()),
+        Held::Same { checkpoint: Some(Stage::At(progress)) } => Err(Error::user(format!(
+            "{}: holds an unfinished run of this experiment (checkpoint at {progress:.2} {}); \
+             continue it with `evojit resume {}`, or remove the folder to start again",
+            dir.display(),
+            setup.schedule().unit,
+            dir.display()
+        ))),
+        Held::Other(what) => Err(Error::user(format!(
+            "{}: {what}; a new run would overwrite it: choose another --out, or remove it",
+            dir.display()
+        ))),
+    }
 }
 
 /// A run from its beginning in `dir` (already checked by [`launch`] or [`resume`]).
@@ -138,11 +143,10 @@ pub enum Held {
 
 /// Reads what `dir` holds (see [`Held`]).
 pub fn held(dir: &Path, setup: &dyn Setup) -> Held {
-    let any = std::fs::read_dir(dir)
-        .into_iter()
-        .flatten()
-        .flatten()
-        .any(|e| !output::is_scratch(&e.file_name().to_string_lossy()));
+    let any = std::fs::read_dir(dir).into_iter().flatten().flatten().any(|e| {
+        let name = e.file_name().to_string_lossy().into_owned();
+        !output::is_scratch(&name) && name != output::LOCK_FILE
+    });
     if !any {
         return Held::Nothing;
     }
@@ -208,6 +212,7 @@ pub fn resume(registry: &Registry, dir: &Path, opts: &RunOptions) -> error::Resu
 /// its first), starts it again from the beginning, which writes the same log.
 pub fn continue_run(setup: &dyn Setup, dir: &Path, opts: &RunOptions) -> error::Result<Outcome> {
     output::writable(dir)?;
+    let _lock = output::lock(dir)?;
     let path = dir.join("checkpoint.json");
     if !path.exists() {
         return start(setup, dir, opts);
@@ -378,12 +383,26 @@ fn drive(
 pub fn view(registry: &Registry, dir: &Path, at: Option<f64>) -> error::Result<Report> {
     let setup = registry.read_header(dir)?;
     output::writable(dir)?;
-    setup.view(dir, at)
+    setup.view(dir, at).map_err(|e| unfinished(dir, e))
 }
 
 /// `evojit plot DIR` (checked writable first: a read-only folder is the user's to fix).
 pub fn plot(registry: &Registry, dir: &Path) -> error::Result<Vec<PathBuf>> {
     let setup = registry.read_header(dir)?;
     output::writable(dir)?;
-    setup.plot(dir)
+    setup.plot(dir).map_err(|e| unfinished(dir, e))
+}
+
+/// A user error of `view` or `plot` in a run that has not finished (no `summary.json`) is
+/// most likely a file only the end of the run writes: say so, and how to get it.
+fn unfinished(dir: &Path, e: Error) -> Error {
+    match e {
+        Error::User(m) if !dir.join("summary.json").exists() && !m.contains("finished") => {
+            Error::User(format!(
+                "{m} (the run has not finished: `evojit resume {}` completes it)",
+                dir.display()
+            ))
+        }
+        other => other,
+    }
 }
