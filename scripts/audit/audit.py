@@ -244,7 +244,7 @@ def table_of(lines, i):
     for l in reversed(lines[:i]):
         s = l.strip()
         if s.startswith("["):
-            return s
+            return s.split("#")[0].strip()
     return ""
 
 
@@ -726,37 +726,56 @@ def set_path(value, path, new):
     obj[path[-1]] = new
 
 
+# One small file per family (both subsumption methods, two s-bot kinds).
+FAMILIES = ["khepera-direct.toml", "khepera-memory.toml", "boxpush-gp.toml", "aibo-gprl.toml", "hoap-gprl.toml", "subsumption.toml", "subsumption-direct.toml", "sbot-light.toml", "sbot-incremental.toml"]
+
+
+def interrupted(a, name, tag):
+    """A small run of `name` stopped by --interrupt-at early on: (file, folder, at, exe result)."""
+    d = a.fresh(f"{tag}-{name}")
+    f = a.file(f"{tag}-{name}", small(name))
+    at = "0.3" if name == "khepera-memory.toml" else "1"
+    return f, d, at, a.exe(["run", f, "--out", d, "--interrupt-at", at], 120)
+
+
 BAD_LEAVES = (("null", None), ("-1", -1), ("huge", 1e300), ("text", "x"), ("2^40", 2**40))
+
+
+def damaged(value, shapes=None, labels=BAD_LEAVES):
+    """(path, label, copy of `value` with that leaf replaced): one path per distinct shape
+    (array indices folded), at most `shapes` of them, each with every bad leaf of `labels`."""
+    seen = set()
+    for path, _ in leaves(value):
+        shape = tuple("#" if isinstance(p, int) else p for p in path)
+        if shape in seen or (shapes is not None and len(seen) >= shapes):
+            continue
+        seen.add(shape)
+        for label, bad in labels:
+            copy = json.loads(json.dumps(value))
+            set_path(copy, path, bad)
+            yield path, label, copy
+
+
+def tag_of(path, label):
+    return re.sub(r"\W+", "-", ".".join(map(str, path)))[:60] + "-" + re.sub(r"\W+", "-", label)
 
 
 def g_state(a):
     """Every leaf of a checkpoint's state (depth <= 6, arrays' first 2) damaged, every family; resume."""
-    names = ["khepera-direct.toml", "khepera-memory.toml", "boxpush-gp.toml", "aibo-gprl.toml", "hoap-gprl.toml", "subsumption.toml", "subsumption-direct.toml", "sbot-light.toml", "sbot-incremental.toml"]
+    names = FAMILIES
     items = []
     for name in names:
-        base = a.fresh(f"state-{name}")
-        f = a.file("state-" + name, small(name))
-        at = "0.3" if name == "khepera-memory.toml" else "1"
-        rc, err, _, secs = a.exe(["run", f, "--out", base, "--interrupt-at", at], 120)
+        f, base, at, (rc, err, _, secs) = interrupted(a, name, "state")
         if rc != 130:
             a.record("state", f"{name}: setup (interrupt at 1)", ["run", f], "ok", rc, err, secs)
             continue
         ck = json.loads((Path(base) / "checkpoint.json").read_text())
-        seen = set()
-        for path, leaf in leaves(ck["state"]):
-            # One attack per distinct shape of path (indices folded), to stay quick.
-            shape = tuple("#" if isinstance(p, int) else p for p in path)
-            if shape in seen:
-                continue
-            seen.add(shape)
-            for label, bad in BAD_LEAVES:
-                c = json.loads(json.dumps(ck))
-                set_path(c["state"], path, bad)
-                tag = re.sub(r"\W+", "-", ".".join(map(str, path)))[:60] + "-" + label
-                d = a.fresh(f"st-{name}-{tag}")
-                shutil.copytree(base, d)
-                (Path(d) / "checkpoint.json").write_text(json.dumps(c))
-                items.append(("state", f"{name}: state.{'.'.join(map(str, path))} = {label}", ["resume", d, "--json"], "nopanic", 60))
+        for path, label, state in damaged(ck["state"]):
+            c = dict(ck, state=state)
+            d = a.fresh(f"st-{name}-{tag_of(path, label)}")
+            shutil.copytree(base, d)
+            (Path(d) / "checkpoint.json").write_text(json.dumps(c))
+            items.append(("state", f"{name}: state.{'.'.join(map(str, path))} = {label}", ["resume", d, "--json"], "nopanic", 60))
     a.many(items)
 
 
@@ -773,19 +792,10 @@ def g_model(a):
             a.record("model", f"{kind}: setup", ["regress"], "ok", rc, err, secs)
             continue
         model = json.loads((Path(d) / "model.json").read_text())
-        seen = set()
-        for path, leaf in leaves(model):
-            shape = tuple("#" if isinstance(p, int) else p for p in path)
-            if shape in seen:
-                continue
-            seen.add(shape)
-            for label, bad in BAD_LEAVES:
-                m = json.loads(json.dumps(model))
-                set_path(m, path, bad)
-                tag = re.sub(r"\W+", "-", ".".join(map(str, path)))[:60] + "-" + label
-                f = a.file(f"model-{kind}-{tag}.json", json.dumps(m))
-                for backend in ("interp", "jit"):
-                    items.append(("model", f"{kind} model.{'.'.join(map(str, path))} = {label} ({backend})", ["eval", f, data, "--backend", backend], "nopanic", 30))
+        for path, label, m in damaged(model):
+            f = a.file(f"model-{kind}-{tag_of(path, label)}.json", json.dumps(m))
+            for backend in ("interp", "jit"):
+                items.append(("model", f"{kind} model.{'.'.join(map(str, path))} = {label} ({backend})", ["eval", f, data, "--backend", backend], "nopanic", 30))
     # Experiment models read by `view`: the Khepera model.json, the s-bot best and the box-pushing model.
     for name in ["khepera-direct.toml", "khepera-memory.toml", "boxpush-gp.toml", "subsumption.toml", "sbot-light.toml"]:
         base = a.fresh(f"vmodel-{name}")
@@ -802,32 +812,20 @@ def g_model(a):
                 model = json.loads(mf.read_text())
             except Exception:  # noqa: BLE001
                 continue
-            seen = set()
-            for path, leaf in leaves(model):
-                shape = tuple("#" if isinstance(p, int) else p for p in path)
-                if shape in seen or len(seen) > 60:
-                    continue
-                seen.add(shape)
-                for label, bad in BAD_LEAVES[:4]:
-                    m = json.loads(json.dumps(model))
-                    set_path(m, path, bad)
-                    tag = re.sub(r"\W+", "-", mf.name + "." + ".".join(map(str, path)))[:70] + "-" + label
-                    d = a.fresh(f"vm-{name}-{tag}")
-                    shutil.copytree(base, d)
-                    (Path(d) / mf.name).write_text(json.dumps(m))
-                    items.append(("model", f"{name}: view, {mf.name}.{'.'.join(map(str, path))} = {label}", ["view", d], "nopanic", 60))
+            for path, label, m in damaged(model, shapes=60, labels=BAD_LEAVES[:4]):
+                d = a.fresh(f"vm-{name}-{tag_of(path, mf.name + '.' + label)}")
+                shutil.copytree(base, d)
+                (Path(d) / mf.name).write_text(json.dumps(m))
+                items.append(("model", f"{name}: view, {mf.name}.{'.'.join(map(str, path))} = {label}", ["view", d], "nopanic", 60))
     a.many(items)
 
 
 def g_partial(a):
     """view / plot / batch on interrupted and killed runs of every family; SIGINT at random times; bench flags."""
-    names = ["khepera-direct.toml", "khepera-memory.toml", "boxpush-gp.toml", "aibo-gprl.toml", "hoap-gprl.toml", "subsumption.toml", "subsumption-direct.toml", "sbot-light.toml", "sbot-incremental.toml"]
+    names = FAMILIES
     items = []
     for name in names:
-        d = a.fresh(f"partial-{name}")
-        f = a.file("partial-" + name, small(name))
-        at = "0.3" if name == "khepera-memory.toml" else "1"
-        rc, err, _, secs = a.exe(["run", f, "--out", d, "--interrupt-at", at], 120)
+        f, d, at, (rc, err, _, secs) = interrupted(a, name, "partial")
         a.record("partial", f"{name}: run --interrupt-at {at}", ["run", f], "nopanic", rc, err, secs)
         for cmd in (["view", d], ["view", d, "--at", "1"], ["plot", d]):
             items.append(("partial", f"{name}: {cmd[0]} {' '.join(cmd[2:])} on an interrupted run", cmd, "nopanic", 60))
