@@ -337,6 +337,9 @@ fn drive(
             while b.next_checkpoint <= at + EPS {
                 b.next_checkpoint += schedule.checkpoint_every;
             }
+            // The log on disk first: a checkpoint must never count bytes a crash of the
+            // machine (not only of the process) could lose, or the run could not resume.
+            log.sync_data().context("cannot sync log.ndjson")?;
             checkpoint(exp.as_mut(), setup, dir, &b, false)?;
         }
         if interrupt {
@@ -354,6 +357,7 @@ fn drive(
     if let Some(p) = &opts.progress {
         p.finish();
     }
+    log.sync_data().context("cannot sync log.ndjson")?;
     checkpoint(exp.as_mut(), setup, dir, &b, true)?;
     let finished = exp.finish(dir)?;
     let details = match finished.details {
