@@ -133,6 +133,11 @@ fn damaged_results_folders_are_refused_naming_the_file_and_field() {
     let d = copy("nolog", "log.ndjson", String::new());
     std::fs::remove_file(d.join("log.ndjson")).unwrap();
     user_error(&resume(&d), &["log.ndjson", "No such file"]);
+    // Killed before it wrote its header: nothing to resume, the message says what to do.
+    let d = dir.join("no-header");
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join(".evojit-lock"), "").unwrap();
+    user_error(&resume(&d), &["header.json", "start it with `evojit run FILE --out"]);
     // A symbolic-regression folder is not an experiment's.
     let d = copy("regress", "header.json", "{\"problem\": \"koza-1\"}".into());
     for cmd in ["resume", "view", "plot"] {

@@ -670,7 +670,7 @@ def g_kill(a, rounds=None, families=None):
             a.record("kill", f"{name}: straight run", ["run", f], "ok", rc, err, secs)
             continue
         want = (Path(straight) / "log.ndjson").read_bytes()
-        for trial in range(rounds or 3):
+        for trial in range(rounds or 5):
             d = a.fresh(f"kill-{name}-{trial}")
             kills, resumes, notes = 0, 0, []
             cmd = [a.bin, "run", f, "--out", d, "--json"]
@@ -688,6 +688,11 @@ def g_kill(a, rounds=None, families=None):
                 if p.returncode == 0:
                     final = 0
                     break
+                if "start it with `evojit run" in err:
+                    # Killed before the header was written: what the message says to do.
+                    cmd = [a.bin, "run", f, "--out", d, "--json"]
+                    notes.append("restarted (killed before its header)")
+                    continue
                 if p.returncode not in (-9, 0):
                     notes.append(f"rc {p.returncode}: {err.strip()[:200]}")
                     final = p.returncode
@@ -699,6 +704,7 @@ def g_kill(a, rounds=None, families=None):
             note = ("same" if same else "differ") + f" ({kills} kills, {resumes} resumes)"
             if notes:
                 note += "; " + "; ".join(notes)
+                notes = [n for n in notes if not n.startswith("restarted")]
             a.record("kill", f"{name}: kill -9 loop #{trial}", ["run|resume", f], "same", final if final is not None else -1, "\n".join(notes), secs, note if not same else "same")
             a.rows[-1]["note"] = note
 

@@ -190,8 +190,18 @@ pub fn resume(registry: &Registry, dir: &Path, opts: &RunOptions) -> error::Resu
         let what = if dir.exists() { "is a file, not a results folder" } else { "no such folder" };
         return Err(Error::user(format!("{}: {what}", dir.display())));
     }
-    let setup = registry.read_header(dir)?;
     let header = dir.join("header.json");
+    if !header.exists() {
+        // Killed before it wrote its header, the run has nothing to resume from (its file is
+        // not named anywhere): the user starts it again.
+        return Err(Error::user(format!(
+            "{}: no header.json: no run started here (or it was stopped before it began); \
+             start it with `evojit run FILE --out {}`",
+            header.display(),
+            dir.display()
+        )));
+    }
+    let setup = registry.read_header(dir)?;
     let version = std::fs::read_to_string(&header)
         .ok()
         .and_then(|t| serde_json::from_str::<Json>(&t).ok())
