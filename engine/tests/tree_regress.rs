@@ -6,7 +6,7 @@ use evojit_engine::disasm;
 use evojit_engine::isa::Op;
 use evojit_engine::machine::{MachineError, MachineSpec};
 use evojit_engine::regress::{
-    Problem, ProblemSource, RegressConfig, RegressOptions, Representation, TreeSearch, drive,
+    Problem, ProblemSource, RegressConfig, RegressOptions, Representation, Stop, TreeSearch, drive,
 };
 use evojit_engine::tree::expr::{Postfix, Step};
 use evojit_engine::tree::genome::{Node, Tree};
@@ -142,6 +142,85 @@ fn parsimony_pressure_shrinks_the_population() {
     assert!(pressed < 0.7 * plain, "mean size {pressed} with parsimony, {plain} without");
 }
 
+/// A search scored on a subsample of the training rows stays thread-independent, and what it
+/// reports is judged on all rows: the model's error is its error on the whole training set
+/// (its R² follows from it), the front's errors too, and a run that stops at the target
+/// reached it on all rows.
+#[test]
+fn a_subsample_search_reports_all_row_errors() {
+    // feynman-I.12.2 has 10 000 training rows; the search scores on 300 of them.
+    let source = ProblemSource::Builtin { name: "feynman-I.12.2".into(), train_rows: None };
+    let run = |threads: usize| {
+        let options = RegressOptions {
+            representation: Representation::Tree,
+            generations: Some(6),
+            population: Some(200),
+            seed: 2,
+            score_rows: Some(300),
+            target_r2: 0.99,
+            ..RegressOptions::default()
+        };
+        let problem = Problem::load(&source, options.seed).unwrap();
+        let config = RegressConfig::resolve(&options, &problem).unwrap();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let (result, fitted) = pool.install(|| {
+            let mut search =
+                TreeSearch::new(&config, &problem, Arc::new(CountingInterpreter::default()))
+                    .unwrap();
+            drive(&mut search, &config, None, &mut |_| Ok(())).unwrap()
+        });
+        (problem, config, result, fitted)
+    };
+    let (problem, config, result, fitted) = run(1);
+    let (_, _, two, two_fitted) = run(2);
+    assert_eq!((result.error, &result.program), (two.error, &two.program));
+    assert_eq!(fitted.model, two_fitted.model);
+    // The model's predictions on all training rows give the reported error and R².
+    let y = &problem.train.target;
+    let n = y.len() as f64;
+    let mse =
+        fitted.train_predictions.iter().zip(y).map(|(p, t)| (p - t) * (p - t)).sum::<f64>() / n;
+    assert!((mse - result.error).abs() <= 1e-6 * mse.max(1e-12), "{mse} vs {}", result.error);
+    let mean = y.iter().sum::<f64>() / n;
+    let sst = y.iter().map(|t| (t - mean) * (t - mean)).sum::<f64>();
+    let r2 = result.r2_train.unwrap();
+    assert!((r2 - (1.0 - result.error * n / sst)).abs() < 1e-9, "{r2}");
+    for p in &result.front {
+        let d = p.r2_train.unwrap() - (1.0 - p.error * n / sst);
+        assert!(d.abs() < 1e-9, "{d} {p:?}");
+    }
+    // The model (the chosen point, pruned) is within the front tolerance of the best.
+    assert_eq!(result.front.iter().filter(|p| p.chosen).count(), 1);
+    let best = result.front.last().unwrap().error;
+    assert!(result.error <= best + 1e-4 * sst / n + 1e-15, "{} vs {best}", result.error);
+    assert_eq!(result.solved, r2 >= config.target_r2 || result.stop == Stop::Solved);
+    if result.stop == Stop::Solved {
+        assert!(r2 >= config.target_r2 - 1e-4, "stopped at training R² {r2}");
+    }
+}
+
+/// A subsample at least as large as the training set is the whole set: the very same run.
+#[test]
+fn score_rows_of_the_whole_set_is_the_plain_run() {
+    let source = ProblemSource::Builtin { name: "koza-1".into(), train_rows: None };
+    let run = |score_rows: Option<usize>| {
+        let options = RegressOptions {
+            representation: Representation::Tree,
+            generations: Some(3),
+            population: Some(100),
+            score_rows,
+            ..RegressOptions::default()
+        };
+        let problem = Problem::load(&source, options.seed).unwrap();
+        let config = RegressConfig::resolve(&options, &problem).unwrap();
+        let mut search =
+            TreeSearch::new(&config, &problem, Arc::new(CountingInterpreter::default())).unwrap();
+        let (result, fitted) = drive(&mut search, &config, None, &mut |_| Ok(())).unwrap();
+        (result.error, result.program, result.evaluations, fitted.model)
+    };
+    assert_eq!(run(Some(0)), run(Some(1_000_000)));
+}
+
 #[test]
 fn tree_config_rejects_linear_only_choices() {
     let source = ProblemSource::Builtin { name: "koza-1".into(), train_rows: None };
@@ -167,6 +246,14 @@ fn tree_config_rejects_linear_only_choices() {
             "optimize_probability = NaN",
         ),
         (RegressOptions { optimize_rows: Some(usize::MAX), ..tree.clone() }, "optimize_rows"),
+        (
+            RegressOptions { score_rows: Some(usize::MAX), ..tree.clone() },
+            "score_rows = 18446744073709551615: must be in",
+        ),
+        (
+            RegressOptions { score_rows: Some(100), ..Default::default() },
+            "score_rows, front_tolerance",
+        ),
         (
             RegressOptions { front_tolerance: Some(-1.0), ..tree.clone() },
             "front_tolerance = -1: must be in 0..=1",

@@ -400,6 +400,7 @@ fn bad_tree_flags_are_user_errors() {
         &["optimize_iterations", "0..=1000"],
     );
     user_error(&with(&["linear", "--optimize-rows", "10"]), &["optimize_rows", "tree"]);
+    user_error(&with(&["linear", "--score-rows", "10"]), &["score_rows", "tree"]);
 }
 
 /// Malformed tree models and primitive sets that break their own rules: exit 2, naming the

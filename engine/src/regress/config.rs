@@ -126,6 +126,10 @@ pub struct RegressOptions {
     /// Trees: training rows the optimiser fits (evenly spread; default [`OPTIMIZE_ROWS`];
     /// 0: all).
     pub optimize_rows: Option<usize>,
+    /// Trees: training rows the search scores its trees on (evenly spread; default
+    /// [`SCORE_ROWS`]; 0: all). The stopping rule, the front the model is chosen from and
+    /// pruning are judged on all training rows (see [`TreeRun::score_rows`]).
+    pub score_rows: Option<usize>,
     /// Trees: the model is the smallest tree of the error/size front whose training error
     /// is at most the best plus this fraction of the target's variance (under mse with
     /// scaling: training R² at most this below the best); default [`FRONT_TOLERANCE`].
@@ -143,6 +147,9 @@ pub const FRONT_TOLERANCE: f64 = 1e-4;
 pub const OPTIMIZE_ITERATIONS: usize = 10;
 pub const OPTIMIZE_PROBABILITY: f64 = 0.1;
 pub const OPTIMIZE_ROWS: usize = 250;
+/// Default [`RegressOptions::score_rows`] (measured: `docs/feynman.md`, "Scoring on a
+/// subsample").
+pub const SCORE_ROWS: usize = 0;
 /// Largest `optimize_iterations` and `optimize_rows`.
 pub const MAX_OPTIMIZE_ITERATIONS: usize = 1000;
 pub const MAX_OPTIMIZE_ROWS: usize = 50_000_000;
@@ -169,6 +176,7 @@ impl Default for RegressOptions {
             optimize_iterations: None,
             optimize_probability: None,
             optimize_rows: None,
+            score_rows: None,
             front_tolerance: None,
             parsimony: None,
         }
@@ -210,9 +218,21 @@ pub struct TreeRun {
     pub optimize: Option<LmOptions>,
     /// [`RegressOptions::front_tolerance`].
     pub front_tolerance: f64,
+    /// Training rows the search scores trees on (an evenly spread subsample, as the
+    /// optimiser's; 0 or at least the training rows: all). With a subsample, selection
+    /// reads subsample errors, while the best tree of every generation (and any that
+    /// reaches the target R² on the subsample) is re-scored on all training rows: the
+    /// stopping rule, the logged best error, the front the model is chosen from and pruning
+    /// use all rows only.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub score_rows: usize,
     /// Prune the chosen model within the same bound (`super::prune`; with constant
     /// optimisation only, which re-fits the pruned trees). On by default.
     pub prune: bool,
+}
+
+fn is_zero(v: &usize) -> bool {
+    *v == 0
 }
 
 /// The name of a model's output column: `y_out`, with `_` appended until no input has it.
@@ -277,11 +297,12 @@ impl RegressConfig {
         } else if options.optimize_iterations.is_some()
             || options.optimize_probability.is_some()
             || options.optimize_rows.is_some()
+            || options.score_rows.is_some()
             || options.front_tolerance.is_some()
             || options.parsimony.is_some()
         {
             return Err(RegressError::input(
-                "representation linear: optimize_iterations, optimize_probability, optimize_rows, front_tolerance and parsimony are tree options (use representation tree)",
+                "representation linear: optimize_iterations, optimize_probability, optimize_rows, score_rows, front_tolerance and parsimony are tree options (use representation tree)",
             ));
         }
         let kind =
@@ -432,6 +453,12 @@ fn tree_run(
         )));
     }
     let optimize = (iterations > 0 && probability > 0.0).then_some(LmOptions { iterations, rows });
+    let score_rows = options.score_rows.unwrap_or(SCORE_ROWS);
+    if score_rows > MAX_OPTIMIZE_ROWS {
+        return Err(RegressError::input(format!(
+            "score_rows = {score_rows}: must be in 0..={MAX_OPTIMIZE_ROWS} (0: all rows)"
+        )));
+    }
     let front_tolerance = options.front_tolerance.unwrap_or(FRONT_TOLERANCE);
     if !(0.0..=1.0).contains(&front_tolerance) {
         return Err(RegressError::input(format!(
@@ -452,5 +479,5 @@ fn tree_run(
     }
     params.validate(&primitive_set).map_err(|e| RegressError::input(e.to_string()))?;
     let prune = optimize.is_some();
-    Ok(TreeRun { primitive_set, params, optimize, front_tolerance, prune })
+    Ok(TreeRun { primitive_set, params, optimize, front_tolerance, score_rows, prune })
 }

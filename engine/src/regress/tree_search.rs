@@ -5,6 +5,13 @@
 //! Fitness and linear scaling are the linear search's: the same [`FitnessSpec`] and the same
 //! reduction, so a tree and a linear program with the same predictions score the same. One
 //! step is one generation (population-many children less the elites).
+//!
+//! With [`TreeRun::score_rows`] the search scores on an evenly spread subsample of the
+//! training rows (selection only needs a ranking, and a few thousand rows of a smooth target
+//! rank trees nearly as all rows do), while everything reported or decided about the model
+//! uses all rows: every generation's best (and any member that reaches the target R² on the
+//! subsample) is re-scored on all rows, the run stops when such a tree reaches the target,
+//! and the front is re-scored before the model is chosen and pruned.
 
 use std::sync::Arc;
 
@@ -14,7 +21,8 @@ use crate::evaluator::EvalStats;
 use crate::evolve::StepReport;
 use crate::fitness::FitnessSpec;
 use crate::fitness::{self, Score, TargetStats};
-use crate::optimize::{Optimizer, OptimizingObjective};
+use crate::optimize::{self, Optimizer, OptimizingObjective};
+use crate::selection::rank_key;
 use crate::tree::evolve::{ExprObjective, TreeEvolution, TreeObjective};
 use crate::tree::expr::{Postfix, TreeEvaluator};
 use crate::tree::front::Front;
@@ -38,9 +46,19 @@ pub struct TreeSearch {
     evaluator: Arc<dyn TreeEvaluator>,
     /// Constant optimisation on its subsample of the training cases, if on.
     optimizer: Option<Optimizer>,
-    /// Every generation's members, as an error/size front.
+    /// Every generation's members, as an error/size front (errors on the scoring rows).
     front: Front,
+    /// The scoring subsample and its target statistics, if the search scores on fewer
+    /// rows than the training set has.
+    subsample: Option<(Cases<f32>, TargetStats)>,
+    /// With a subsample: the best tree re-scored on all training rows so far, and its
+    /// error there.
+    best_full: Option<(Tree, f64)>,
 }
+
+/// Members re-scored on all rows per generation at most, besides the best: those that reach
+/// the target on the subsample, lowest error first.
+const RESCORED: usize = 8;
 
 /// The run's objective: the training error, with constant optimisation when on.
 fn objective<'a>(
@@ -72,8 +90,17 @@ impl TreeSearch {
         let train_target = TargetStats::of(&train);
         let optimizer =
             run.optimize.map(|o| Optimizer::new(&train, o, config.fitness.linear_scaling));
+        let subsample = (run.score_rows > 0 && run.score_rows < train.len()).then(|| {
+            let cases = optimize::subsample(&train, run.score_rows);
+            let target = TargetStats::of(&cases);
+            (cases, target)
+        });
+        let (cases, target) = match &subsample {
+            Some((c, t)) => (c, *t),
+            None => (&train, train_target),
+        };
         let objective =
-            objective(evaluator.as_ref(), &train, train_target, config.fitness, optimizer.as_ref());
+            objective(evaluator.as_ref(), cases, target, config.fitness, optimizer.as_ref());
         let evolution = TreeEvolution::new(
             run.params.clone(),
             run.primitive_set.clone(),
@@ -84,7 +111,7 @@ impl TreeSearch {
         drop(objective);
         let mut front = Front::default();
         front.offer(&evolution.population, &evolution.errors);
-        Ok(TreeSearch {
+        let mut search = TreeSearch {
             config: config.clone(),
             run,
             evolution,
@@ -94,7 +121,67 @@ impl TreeSearch {
             evaluator,
             optimizer,
             front,
-        })
+            subsample,
+            best_full: None,
+        };
+        search.rescore_best();
+        Ok(search)
+    }
+
+    /// With a subsample: re-scores the generation's best and the members that reach the
+    /// target on the subsample (at most [`RESCORED`], lowest error first) on all training
+    /// rows, and keeps the best of them and of the earlier generations' in `best_full`.
+    fn rescore_best(&mut self) {
+        let Some((_, sub_target)) = &self.subsample else { return };
+        let e = &self.evolution;
+        let mut picked: Vec<usize> = (0..e.errors.len())
+            .filter(|&i| solved_at(&self.config, sub_target, e.errors[i]))
+            .collect();
+        picked.sort_by(|&a, &b| rank_key(e.errors[a]).total_cmp(&rank_key(e.errors[b])));
+        picked.insert(0, e.best_index());
+        let mut trees: Vec<&Tree> = Vec::new();
+        for i in picked {
+            let t = &e.population[i];
+            let known = self.best_full.as_ref().is_some_and(|(b, _)| b == t);
+            if !known && !trees.contains(&t) && trees.len() <= RESCORED {
+                trees.push(t);
+            }
+        }
+        if trees.is_empty() {
+            return;
+        }
+        let set = &self.run.primitive_set;
+        let scores = self.evaluator.score(
+            set,
+            &trees,
+            &self.train,
+            &self.train_target,
+            &self.config.fitness,
+        );
+        for (t, s) in trees.into_iter().zip(scores) {
+            if self.best_full.as_ref().is_none_or(|(_, b)| rank_key(s.error) < rank_key(*b)) {
+                self.best_full = Some((t.clone(), s.error));
+            }
+        }
+    }
+
+    /// The front to choose the model from, on all training rows: with a subsample, every
+    /// size's best tree (and the best re-scored tree) scored on all rows.
+    fn full_front(&self) -> Option<Front> {
+        self.subsample.as_ref()?;
+        let mut trees: Vec<Tree> = self.front.trees().cloned().collect();
+        trees.extend(self.best_full.as_ref().map(|(t, _)| t.clone()));
+        let refs: Vec<&Tree> = trees.iter().collect();
+        let set = &self.run.primitive_set;
+        let errors: Vec<f64> = self
+            .evaluator
+            .score(set, &refs, &self.train, &self.train_target, &self.config.fitness)
+            .into_iter()
+            .map(|s| s.error)
+            .collect();
+        let mut front = Front::default();
+        front.offer(&trees, &errors);
+        Some(front)
     }
 
     pub fn evolution(&self) -> &TreeEvolution {
@@ -155,16 +242,21 @@ impl Search for TreeSearch {
     }
 
     fn step(&mut self) -> StepReport {
+        let (cases, target) = match &self.subsample {
+            Some((c, t)) => (c, *t),
+            None => (&self.train, self.train_target),
+        };
         let objective = objective(
             self.evaluator.as_ref(),
-            &self.train,
-            self.train_target,
+            cases,
+            target,
             self.config.fitness,
             self.optimizer.as_ref(),
         );
         self.evolution.step(objective.as_ref());
         drop(objective);
         self.front.offer(&self.evolution.population, &self.evolution.errors);
+        self.rescore_best();
         self.report()
     }
 
@@ -172,14 +264,19 @@ impl Search for TreeSearch {
         let e = &self.evolution;
         let n = e.population.len().max(1) as f64;
         let mean_len = e.population.iter().map(Tree::len).sum::<usize>() as f64 / n;
-        StepReport::of_errors(
+        let mut report = StepReport::of_errors(
             e.generation as u64,
             e.evaluations,
             &e.errors,
             e.best_index(),
             mean_len,
             mean_len,
-        )
+        );
+        // The best is reported on all training rows (mean and quartiles: scoring rows).
+        if let Some((_, error)) = &self.best_full {
+            report.best = *error;
+        }
+        report
     }
 
     fn evaluations(&self) -> u64 {
@@ -187,18 +284,25 @@ impl Search for TreeSearch {
     }
 
     fn solved(&self) -> bool {
-        solved_at(&self.config, &self.train_target, self.evolution.best().1)
+        let best = match &self.best_full {
+            Some((_, error)) => *error,
+            None => self.evolution.best().1,
+        };
+        solved_at(&self.config, &self.train_target, best)
     }
 
     fn fitted(&self) -> Fitted {
         let set = &self.run.primitive_set;
-        let points = self.front.points();
+        let rescored = self.full_front();
+        let full = rescored.as_ref().unwrap_or(&self.front);
+        let points = full.points();
         let n = self.train_target.n as f64;
         let sst = self.train_target.sst();
-        let chosen = self.front.choose(self.run.front_tolerance * sst / n.max(1.0));
-        let (best, error) = match chosen {
-            Some(k) => (points[k].1, points[k].0),
-            None => self.evolution.best(),
+        let chosen = full.choose(self.run.front_tolerance * sst / n.max(1.0));
+        let (best, error) = match (chosen, &self.best_full) {
+            (Some(k), _) => (points[k].1, points[k].0),
+            (None, Some((t, e))) => (t, *e),
+            (None, None) => self.evolution.best(),
         };
         let pruned = self.prune(best, error, points.last().map(|p| p.0));
         let (best, error) = match &pruned {

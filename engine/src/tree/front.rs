@@ -35,6 +35,11 @@ impl Front {
         }
     }
 
+    /// Every size's best tree, by increasing size (dominated ones included).
+    pub fn trees(&self) -> impl Iterator<Item = &Tree> {
+        self.by_size.iter().flatten().map(|(_, t)| t)
+    }
+
     /// The non-dominated points by increasing size (and so strictly decreasing error).
     pub fn points(&self) -> Vec<(f64, &Tree)> {
         let mut out: Vec<(f64, &Tree)> = Vec::new();

@@ -95,6 +95,10 @@ pub struct RegressArgs {
     /// Trees: training rows the optimiser fits, evenly spread (0: all; default 250).
     #[arg(long)]
     pub optimize_rows: Option<u64>,
+    /// Trees: training rows the search scores trees on, evenly spread (0: all; default 0);
+    /// the target R², the front and the model are judged on all training rows.
+    #[arg(long)]
+    pub score_rows: Option<u64>,
     /// Trees: the model is the smallest tree of the error/size front within this fraction of
     /// the target's variance of the best training error (i.e. of its R²; 0..=1; default
     /// 1e-4; `--json` lists the front).
@@ -196,6 +200,7 @@ impl RegressArgs {
             optimize_iterations: self.optimize_iterations.map(|v| v as usize),
             optimize_probability: self.optimize_probability,
             optimize_rows: self.optimize_rows.map(|v| v as usize),
+            score_rows: self.score_rows.map(|v| v as usize),
             front_tolerance: self.front_tolerance,
             parsimony: self.parsimony,
         }
