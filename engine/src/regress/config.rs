@@ -130,6 +130,9 @@ pub struct RegressOptions {
     /// [`SCORE_ROWS`]; 0: all). The stopping rule, the front the model is chosen from and
     /// pruning are judged on all training rows (see [`TreeRun::score_rows`]).
     pub score_rows: Option<usize>,
+    /// Trees: Operon's keep-best reinsertion ([`TreeParams::keep_best`]); default
+    /// [`KEEP_BEST`].
+    pub keep_best: Option<bool>,
     /// Trees: the model is the smallest tree of the error/size front whose training error
     /// is at most the best plus this fraction of the target's variance (under mse with
     /// scaling: training R² at most this below the best); default [`FRONT_TOLERANCE`].
@@ -150,6 +153,8 @@ pub const OPTIMIZE_ROWS: usize = 250;
 /// Default [`RegressOptions::score_rows`] (measured: `docs/feynman.md`, "Scoring on a
 /// subsample").
 pub const SCORE_ROWS: usize = 0;
+/// Default [`RegressOptions::keep_best`] (measured: `docs/feynman.md`).
+pub const KEEP_BEST: bool = false;
 /// Largest `optimize_iterations` and `optimize_rows`.
 pub const MAX_OPTIMIZE_ITERATIONS: usize = 1000;
 pub const MAX_OPTIMIZE_ROWS: usize = 50_000_000;
@@ -177,6 +182,7 @@ impl Default for RegressOptions {
             optimize_probability: None,
             optimize_rows: None,
             score_rows: None,
+            keep_best: None,
             front_tolerance: None,
             parsimony: None,
         }
@@ -298,11 +304,12 @@ impl RegressConfig {
             || options.optimize_probability.is_some()
             || options.optimize_rows.is_some()
             || options.score_rows.is_some()
+            || options.keep_best.is_some()
             || options.front_tolerance.is_some()
             || options.parsimony.is_some()
         {
             return Err(RegressError::input(
-                "representation linear: optimize_iterations, optimize_probability, optimize_rows, score_rows, front_tolerance and parsimony are tree options (use representation tree)",
+                "representation linear: optimize_iterations, optimize_probability, optimize_rows, score_rows, keep_best, front_tolerance and parsimony are tree options (use representation tree)",
             ));
         }
         let kind =
@@ -433,6 +440,7 @@ fn tree_run(
         score_chunks: TREE_SCORE_CHUNKS,
         // A tree's error is a function of the tree: a copy of a parent need not be rescored.
         reuse_parent_errors: true,
+        keep_best: options.keep_best.unwrap_or(KEEP_BEST),
     };
     let iterations = options.optimize_iterations.unwrap_or(OPTIMIZE_ITERATIONS);
     let probability = options.optimize_probability.unwrap_or(OPTIMIZE_PROBABILITY);

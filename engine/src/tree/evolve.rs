@@ -94,6 +94,12 @@ pub struct TreeParams {
     /// shared or random trials must keep `false`, the default.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub reuse_parent_errors: bool,
+    /// Operon's "keep-best" reinsertion: the next generation is the best `population` of
+    /// the current members and their children together (ranked as selection ranks, ties:
+    /// members first, then children in order), instead of the children in their slots
+    /// (with `elitism` elites). Stronger selection pressure; off (`false`) by default.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub keep_best: bool,
 }
 
 fn is_one(v: &usize) -> bool {
@@ -114,6 +120,7 @@ impl Default for TreeParams {
             parsimony: 0.0,
             score_chunks: 1,
             reuse_parent_errors: false,
+            keep_best: false,
         }
     }
 }
@@ -299,15 +306,37 @@ impl TreeEvolution {
             improve_and_score(&self.params, &self.set, objective, &mut trees, &fresh_picks);
         self.evaluations += trees.len() as u64;
         let mut scored = trees.into_iter().zip(errors);
+        let mut offspring = Vec::with_capacity(placed.len());
         for (slot, known) in placed {
             let (tree, e) = match known {
                 Some(te) => te,
                 None => scored.next().expect("the objective scores every tree it is given"),
             };
-            self.population[slot] = tree;
-            self.errors[slot] = e;
+            offspring.push((slot, tree, e));
+        }
+        if self.params.keep_best {
+            self.keep_best(offspring);
+        } else {
+            for (slot, tree, e) in offspring {
+                self.population[slot] = tree;
+                self.errors[slot] = e;
+            }
         }
         self.generation += 1;
+    }
+
+    /// [`TreeParams::keep_best`]: the best `population` of members and children.
+    fn keep_best(&mut self, offspring: Vec<(usize, Tree, f64)>) {
+        let n = self.population.len();
+        let c = self.params.parsimony;
+        let members = std::mem::take(&mut self.population).into_iter().zip(self.errors.drain(..));
+        let mut all: Vec<(Tree, f64)> =
+            members.chain(offspring.into_iter().map(|(_, t, e)| (t, e))).collect();
+        let key = |(t, e): &(Tree, f64)| rank_key(*e) + c * t.len() as f64;
+        // A stable sort: equal keys keep members before children, each in order.
+        all.sort_by(|a, b| key(a).total_cmp(&key(b)));
+        all.truncate(n);
+        (self.population, self.errors) = all.into_iter().unzip();
     }
 
     /// The best member (first of equals) and its error.
@@ -503,6 +532,29 @@ mod state_tests {
         assert_eq!(one, run(7, 1));
         let bad = TreeParams { score_chunks: 0, ..TreeParams::default() };
         assert!(bad.validate(&set).unwrap_err().to_string().contains("score_chunks"));
+    }
+
+    /// Keep-best reinsertion: the new population is the best of members and children, so
+    /// every error is at most the worst of the old population's, and they come sorted.
+    #[test]
+    fn keep_best_keeps_the_best_of_members_and_children() {
+        let (set, cases) = cubic();
+        let interp = TreeInterpreter::default();
+        let obj = ExprObjective::new(&interp, &cases, FitnessSpec::sae());
+        let params = TreeParams { population: 90, keep_best: true, ..TreeParams::default() };
+        let mut e = TreeEvolution::new(params, set.clone(), 11, &obj).unwrap();
+        for _ in 0..3 {
+            let worst = e.errors.iter().copied().map(rank_key).fold(f64::MIN, f64::max);
+            let best = e.best().1;
+            e.step(&obj);
+            assert_eq!(e.population.len(), 90);
+            assert!(e.errors.windows(2).all(|w| rank_key(w[0]) <= rank_key(w[1])));
+            assert!(e.errors.iter().all(|&x| rank_key(x) <= worst));
+            assert!(e.best().1 <= best);
+            assert_eq!(e.best_index(), 0);
+        }
+        let refs: Vec<&Tree> = e.population.iter().collect();
+        assert_eq!(obj.errors(&set, &refs), e.errors);
     }
 
     /// Children equal to a parent take its error: the very same populations and errors

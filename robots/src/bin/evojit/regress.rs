@@ -99,6 +99,10 @@ pub struct RegressArgs {
     /// the target R², the front and the model are judged on all training rows.
     #[arg(long)]
     pub score_rows: Option<u64>,
+    /// Trees: the next generation is the best members and children together (Operon's
+    /// keep-best reinsertion): true or false (default false).
+    #[arg(long)]
+    pub keep_best: Option<bool>,
     /// Trees: the model is the smallest tree of the error/size front within this fraction of
     /// the target's variance of the best training error (i.e. of its R²; 0..=1; default
     /// 1e-4; `--json` lists the front).
@@ -201,6 +205,7 @@ impl RegressArgs {
             optimize_probability: self.optimize_probability,
             optimize_rows: self.optimize_rows.map(|v| v as usize),
             score_rows: self.score_rows.map(|v| v as usize),
+            keep_best: self.keep_best,
             front_tolerance: self.front_tolerance,
             parsimony: self.parsimony,
         }
