@@ -152,9 +152,9 @@ pub const OPTIMIZE_PROBABILITY: f64 = 0.1;
 pub const OPTIMIZE_ROWS: usize = 250;
 /// Default [`RegressOptions::score_rows`] (measured: `docs/feynman.md`, "Scoring on a
 /// subsample").
-pub const SCORE_ROWS: usize = 0;
+pub const SCORE_ROWS: usize = 2000;
 /// Default [`RegressOptions::keep_best`] (measured: `docs/feynman.md`).
-pub const KEEP_BEST: bool = false;
+pub const KEEP_BEST: bool = true;
 /// Largest `optimize_iterations` and `optimize_rows`.
 pub const MAX_OPTIMIZE_ITERATIONS: usize = 1000;
 pub const MAX_OPTIMIZE_ROWS: usize = 50_000_000;

@@ -95,12 +95,12 @@ pub struct RegressArgs {
     /// Trees: training rows the optimiser fits, evenly spread (0: all; default 250).
     #[arg(long)]
     pub optimize_rows: Option<u64>,
-    /// Trees: training rows the search scores trees on, evenly spread (0: all; default 0);
+    /// Trees: training rows the search scores trees on, evenly spread (0: all; default 2000);
     /// the target R², the front and the model are judged on all training rows.
     #[arg(long)]
     pub score_rows: Option<u64>,
     /// Trees: the next generation is the best members and children together (Operon's
-    /// keep-best reinsertion): true or false (default false).
+    /// keep-best reinsertion): true or false (default true).
     #[arg(long)]
     pub keep_best: Option<bool>,
     /// Trees: the model is the smallest tree of the error/size front within this fraction of
