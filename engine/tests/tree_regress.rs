@@ -252,7 +252,7 @@ fn tree_config_rejects_linear_only_choices() {
         ),
         (
             RegressOptions { score_rows: Some(100), ..Default::default() },
-            "score_rows, keep_best, front_tolerance",
+            "score_rows, keep_best, distinct, front_tolerance",
         ),
         (
             RegressOptions { front_tolerance: Some(-1.0), ..tree.clone() },

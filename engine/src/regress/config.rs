@@ -133,6 +133,9 @@ pub struct RegressOptions {
     /// Trees: Operon's keep-best reinsertion ([`TreeParams::keep_best`]); default
     /// [`KEEP_BEST`].
     pub keep_best: Option<bool>,
+    /// Trees, with keep-best: distinct trees first ([`TreeParams::distinct`]); default
+    /// [`DISTINCT`].
+    pub distinct: Option<bool>,
     /// Trees: the model is the smallest tree of the error/size front whose training error
     /// is at most the best plus this fraction of the target's variance (under mse with
     /// scaling: training R² at most this below the best); default [`FRONT_TOLERANCE`].
@@ -155,6 +158,8 @@ pub const OPTIMIZE_ROWS: usize = 250;
 pub const SCORE_ROWS: usize = 2000;
 /// Default [`RegressOptions::keep_best`] (measured: `docs/feynman.md`).
 pub const KEEP_BEST: bool = true;
+/// Default [`RegressOptions::distinct`] (measured: `docs/feynman.md`).
+pub const DISTINCT: bool = false;
 /// Largest `optimize_iterations` and `optimize_rows`.
 pub const MAX_OPTIMIZE_ITERATIONS: usize = 1000;
 pub const MAX_OPTIMIZE_ROWS: usize = 50_000_000;
@@ -183,6 +188,7 @@ impl Default for RegressOptions {
             optimize_rows: None,
             score_rows: None,
             keep_best: None,
+            distinct: None,
             front_tolerance: None,
             parsimony: None,
         }
@@ -305,11 +311,12 @@ impl RegressConfig {
             || options.optimize_rows.is_some()
             || options.score_rows.is_some()
             || options.keep_best.is_some()
+            || options.distinct.is_some()
             || options.front_tolerance.is_some()
             || options.parsimony.is_some()
         {
             return Err(RegressError::input(
-                "representation linear: optimize_iterations, optimize_probability, optimize_rows, score_rows, keep_best, front_tolerance and parsimony are tree options (use representation tree)",
+                "representation linear: optimize_iterations, optimize_probability, optimize_rows, score_rows, keep_best, distinct, front_tolerance and parsimony are tree options (use representation tree)",
             ));
         }
         let kind =
@@ -441,6 +448,7 @@ fn tree_run(
         // A tree's error is a function of the tree: a copy of a parent need not be rescored.
         reuse_parent_errors: true,
         keep_best: options.keep_best.unwrap_or(KEEP_BEST),
+        distinct: options.distinct.unwrap_or(DISTINCT),
     };
     let iterations = options.optimize_iterations.unwrap_or(OPTIMIZE_ITERATIONS);
     let probability = options.optimize_probability.unwrap_or(OPTIMIZE_PROBABILITY);

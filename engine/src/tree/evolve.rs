@@ -100,6 +100,11 @@ pub struct TreeParams {
     /// (with `elitism` elites). Stronger selection pressure; off (`false`) by default.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub keep_best: bool,
+    /// With `keep_best`: distinct trees first — a tree equal to a better-ranked one (a copy
+    /// of a parent, say) is kept only if fewer than `population` distinct trees exist, so
+    /// copies do not crowd out diversity. Off by default.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub distinct: bool,
 }
 
 fn is_one(v: &usize) -> bool {
@@ -121,6 +126,7 @@ impl Default for TreeParams {
             score_chunks: 1,
             reuse_parent_errors: false,
             keep_best: false,
+            distinct: false,
         }
     }
 }
@@ -335,6 +341,13 @@ impl TreeEvolution {
         let key = |(t, e): &(Tree, f64)| rank_key(*e) + c * t.len() as f64;
         // A stable sort: equal keys keep members before children, each in order.
         all.sort_by(|a, b| key(a).total_cmp(&key(b)));
+        if self.params.distinct {
+            let mut seen = std::collections::HashSet::with_capacity(all.len());
+            let (first, copies): (Vec<_>, Vec<_>) =
+                all.into_iter().partition(|(t, _)| seen.insert(t.clone()));
+            all = first;
+            all.extend(copies);
+        }
         all.truncate(n);
         (self.population, self.errors) = all.into_iter().unzip();
     }
@@ -555,6 +568,27 @@ mod state_tests {
         }
         let refs: Vec<&Tree> = e.population.iter().collect();
         assert_eq!(obj.errors(&set, &refs), e.errors);
+    }
+
+    /// With `distinct`, copies (children equal to a parent, mostly) give way to distinct
+    /// trees: a population with enough distinct candidates has no duplicates.
+    #[test]
+    fn distinct_keep_best_keeps_no_copies() {
+        let (set, cases) = cubic();
+        let interp = TreeInterpreter::default();
+        let obj = ExprObjective::new(&interp, &cases, FitnessSpec::sae());
+        let params = TreeParams { population: 90, keep_best: true, ..TreeParams::default() };
+        let distinct =
+            |e: &TreeEvolution| e.population.iter().collect::<std::collections::HashSet<_>>().len();
+        let mut plain = TreeEvolution::new(params.clone(), set.clone(), 11, &obj).unwrap();
+        let p = TreeParams { distinct: true, ..params };
+        let mut e = TreeEvolution::new(p, set.clone(), 11, &obj).unwrap();
+        for _ in 0..3 {
+            plain.step(&obj);
+            e.step(&obj);
+        }
+        assert_eq!(distinct(&e), 90);
+        assert!(distinct(&plain) < 90, "{}", distinct(&plain));
     }
 
     /// Children equal to a parent take its error: the very same populations and errors

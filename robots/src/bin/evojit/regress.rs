@@ -103,6 +103,10 @@ pub struct RegressArgs {
     /// keep-best reinsertion): true or false (default true).
     #[arg(long)]
     pub keep_best: Option<bool>,
+    /// Trees, with keep-best: distinct trees first, copies only to fill the population:
+    /// true or false (default false).
+    #[arg(long)]
+    pub distinct: Option<bool>,
     /// Trees: the model is the smallest tree of the error/size front within this fraction of
     /// the target's variance of the best training error (i.e. of its R²; 0..=1; default
     /// 1e-4; `--json` lists the front).
@@ -206,6 +210,7 @@ impl RegressArgs {
             optimize_rows: self.optimize_rows.map(|v| v as usize),
             score_rows: self.score_rows.map(|v| v as usize),
             keep_best: self.keep_best,
+            distinct: self.distinct,
             front_tolerance: self.front_tolerance,
             parsimony: self.parsimony,
         }
