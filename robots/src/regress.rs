@@ -23,7 +23,7 @@ use serde::Serialize;
 use crate::backend::{self, MachineValue};
 use crate::error::{self, Error, UserErr};
 use crate::khepera::render::{self, Series};
-use crate::lifecycle::Progress;
+use crate::lifecycle::{Progress, run};
 use crate::output;
 
 /// A finished regression run and where its files are (`--json` prints this).
@@ -38,6 +38,46 @@ pub struct RegressRun {
     pub results: PathBuf,
 }
 
+/// Refuses a results folder that holds something a regression would overwrite without a
+/// way back: an experiment run (`evojit run`, whose log and checkpoint `resume` needs) or
+/// files of another kind. A folder holding an earlier regression is written over, as rerunning
+/// the same command (e.g. the default job) does.
+fn may_write_regress(dir: &Path) -> error::Result<()> {
+    let names: Vec<String> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| !output::is_scratch(n) && n != output::LOCK_FILE)
+        .collect();
+    if names.is_empty() {
+        return Ok(());
+    }
+    let header = std::fs::read_to_string(dir.join("header.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
+    let refuse = |what: &str| {
+        Err(Error::user(format!(
+            "{}: {what}; a regression would overwrite it: choose another --out or an empty folder",
+            dir.display()
+        )))
+    };
+    match header {
+        Some(h) if h.get("problem").is_some() && h.get("representation").is_some() => Ok(()),
+        Some(h) if h.get("format").and_then(|f| f.as_str()) == Some(run::HEADER_FORMAT) => {
+            refuse(&format!(
+                "holds an experiment run ({})",
+                h.get("experiment").and_then(|e| e.as_str()).unwrap_or("?")
+            ))
+        }
+        Some(_) => refuse("holds a header.json that is not a regression's"),
+        None if names.iter().any(|n| n == "header.json") => {
+            refuse("holds a header.json that cannot be read")
+        }
+        None => refuse("is not empty and holds no evojit results (no header.json)"),
+    }
+}
+
 /// Loads `source`, resolves `options` against it, evolves, and writes the results folder
 /// (`out`, default `results/<problem>-seed<N>`).
 pub fn run(
@@ -50,6 +90,9 @@ pub fn run(
     let problem = Problem::load(source, options.seed)?;
     let config = RegressConfig::resolve(options, &problem)?;
     let dir = output::results_dir(out, &config.problem, config.seed)?;
+    may_write_regress(&dir)?;
+    // Held until the results are written: a second process writing here would mix two runs.
+    let _lock = output::lock(&dir)?;
     output::write_json(&dir.join("header.json"), &config)?;
     // The exact data of the run, so that other tools can be compared on the same points.
     problem.train.to_csv(&dir.join("train.csv")).map_err(anyhow::Error::from)?;

@@ -472,3 +472,57 @@ fn bad_tree_model_files_are_user_errors() {
         &["other.csv", "'x'"],
     );
 }
+
+#[test]
+fn regress_writes_over_its_own_results_only() {
+    let dir = temp_dir("out-folders");
+    let quick = |out: &Path| {
+        evojit(&[
+            "regress",
+            "--problem",
+            "koza-1",
+            "--generations",
+            "1",
+            "--json",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    // A rerun into its own results folder (what the default job does every time) is allowed.
+    let own = dir.join("own");
+    json(&quick(&own));
+    json(&quick(&own));
+    // An experiment run there would lose its log and checkpoint, which `resume` needs.
+    let run = dir.join("run");
+    std::fs::create_dir_all(&run).unwrap();
+    write(&run, "header.json", r#"{"format": "evojit-run", "experiment": "sbot", "seed": 1}"#);
+    write(&run, "log.ndjson", "{}\n");
+    user_error(&quick(&run), &["holds an experiment run (sbot)", "--out"]);
+    assert_eq!(std::fs::read_to_string(run.join("log.ndjson")).unwrap(), "{}\n", "left untouched");
+    // Nor a folder of somebody's other files.
+    let other = dir.join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    write(&other, "notes.txt", "mine");
+    user_error(&quick(&other), &["holds no evojit results"]);
+    assert!(!other.join("header.json").exists());
+}
+
+#[test]
+fn linear_initial_lengths_follow_a_smaller_max_len() {
+    // The initial length range is not a regress option: `--max-len 1` must not be refused
+    // for a field the user never set.
+    let dir = temp_dir("max-len-1");
+    let out = evojit(&[
+        "regress",
+        "--problem",
+        "koza-1",
+        "--max-len",
+        "1",
+        "--generations",
+        "1",
+        "--json",
+        "--out",
+        dir.join("r").to_str().unwrap(),
+    ]);
+    json(&out);
+}

@@ -361,6 +361,10 @@ impl RegressConfig {
             }
             if let Some(m) = options.max_len {
                 gp.max_len = m;
+                // The initial lengths are not options of a regression: they follow a
+                // smaller limit, so `--max-len 4` starts with programs of at most 4.
+                gp.init_len_max = gp.init_len_max.min(m.max(1));
+                gp.init_len_min = gp.init_len_min.min(gp.init_len_max);
             }
             gp.batch = options.batch;
             gp.validate().map_err(RegressError::input)?;
