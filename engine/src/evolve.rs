@@ -92,6 +92,8 @@ pub struct GpParams {
     pub selection: SelectionKind,
     pub tournament_size: usize,
     /// Generational selection only: members copied unchanged into the next generation.
+    /// Bounded by the population under every scheme, so that no file carries a value that
+    /// would break the run if its selection were switched.
     pub elitism: usize,
     /// Steady-state only: disjoint tournaments drawn and scored together. 1 is Nordin's
     /// sequential algorithm; more is the batched variant (see the module doc); `None`:
@@ -196,9 +198,10 @@ impl GpParams {
                     self.population,
                     " (generational: 1..=population)",
                 )?;
-                check_range("elitism", self.elitism, 0, self.population - 1, " (population - 1)")?;
             }
         }
+        // Every scheme: elites are members of the population, one place left for a child.
+        check_range("elitism", self.elitism, 0, self.population - 1, " (population - 1)")?;
         Ok(())
     }
 
@@ -564,5 +567,24 @@ fn sanitize(e: Option<f64>) -> f64 {
     match e {
         Some(e) if !e.is_nan() => e,
         _ => f64::INFINITY,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn elitism_is_bounded_by_the_population_under_every_selection() {
+        for selection in [SelectionKind::SteadyState, SelectionKind::Generational] {
+            let p = GpParams { selection, population: 100, elitism: 99, ..GpParams::default() };
+            assert_eq!(p.validate(), Ok(()), "{selection:?}");
+            let p = GpParams { elitism: 100, ..p };
+            let e = p.validate().unwrap_err();
+            assert_eq!(e.field, "elitism", "{selection:?}");
+            assert!(e.to_string().contains("must be in 0..=99"), "{e}");
+            let p = GpParams { elitism: 99_999_999_999, ..p };
+            assert_eq!(p.validate().unwrap_err().field, "elitism", "{selection:?}");
+        }
     }
 }

@@ -49,8 +49,13 @@ fn lifecycle(name: &str, text: &str, at: &str, compare: &[&str]) -> serde_json::
 }
 
 fn malformed(name: &str, text: &str, key: &str, value: &str, field: &str) {
+    refused(name, &with(text, &[(key, value)]), field);
+}
+
+/// `text` is refused with exit 2, naming the file and `field`.
+fn refused(name: &str, text: &str, field: &str) {
     let dir = tmp(name);
-    let file = write(&dir, "bad.toml", &with(text, &[(key, value)]));
+    let file = write(&dir, "bad.toml", text);
     let out = run(&file, &dir.join("res"), &[]);
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
     let err = String::from_utf8_lossy(&out.stderr);
@@ -100,6 +105,13 @@ fn gp_stage_malformed_file() {
     malformed("gp-bad", &small_gp(), "population", "1", "gp.tree.population");
     malformed("gp-bad2", &small_gp(), "max_size", "0", "gp.tree.operators.limits.max_size");
     malformed("gp-bad3", &small_gp(), "turn_deg", "-3.0", "gp.world.turn_deg");
+    // A tournament larger than the population never ended (10^11 draws per child).
+    let huge = "99999999999";
+    malformed("gp-bad4", &small_gp(), "tournament_size", huge, "gp.tree.tournament_size");
+    malformed("gp-bad5", &small_gp(), "tournament_size", "61", "gp.tree.tournament_size");
+    malformed("gp-bad6", &small_gp(), "robot_radius", "1e30", "gp.world.robot_radius");
+    malformed("gp-bad7", &small_gp(), "step", "1e30", "gp.world.step");
+    malformed("gp-bad8", &small_gp(), "box_distance", "[0.5, 1e30]", "gp.start.box_distance");
 }
 
 const AIBO: &str = include_str!("../experiments/aibo-gprl.toml");
@@ -271,6 +283,43 @@ fn hoap_test_runs_do_not_change_the_learning() {
     let ((t2, b2), (t7, b7)) = (learnt("2", "hoap-tests-2"), learnt("7", "hoap-tests-7"));
     assert_eq!(t2, t7, "the same learning");
     assert_ne!(b2, b7, "measured on more runs");
+}
+
+/// `small_real(text)` with the first line starting `from` (the `[robot]` tables come before
+/// `[gp.world]`, which has keys of the same names) replaced by `to`.
+fn small_real_first(text: &str, from: &str, to: &str) -> String {
+    assert!(text.contains(from), "no {from}");
+    small_real(&text.replacen(from, to, 1))
+}
+
+#[test]
+fn real_experiments_refuse_sizes_and_counts_out_of_range() {
+    // A 1e30 m body panicked drawing HOAP's straight starts (`touch..touch + 1e-3` empty).
+    let big_robot = small_real_first(HOAP, "robot_radius = 0.12", "robot_radius = 1e30");
+    refused("hoap-size1", &big_robot, "robot.body.robot_radius");
+    let big_box = small_real_first(HOAP, "box_radius = 0.08", "box_radius = 1e30");
+    refused("hoap-size2", &big_box, "robot.body.box_radius");
+    // Within 100 m but not inside HOAP's 3 m field.
+    let no_room = small_real_first(HOAP, "robot_radius = 0.12", "robot_radius = 2.95");
+    refused("hoap-size3", &no_room, "robot.body.robot_radius + box_radius");
+    malformed("hoap-size4", &small_real(HOAP), "field_radius", "1e30", "robot.field_radius");
+    let far = small_real_first(AIBO, "forward = 0.", "forward = 1e30 #");
+    refused("aibo-size1", &far, "robot.actions[0].forward");
+    let spin = small_real_first(AIBO, "turn_deg = ", "turn_deg = 1e30 #");
+    refused("aibo-size2", &spin, "turn_deg");
+    // Counts that made a run without end.
+    let huge = "99999999999";
+    malformed("aibo-count1", &small_real(AIBO), "tournament_size", huge, "gp.tree.tournament_size");
+    malformed("aibo-count2", &small_real(AIBO), "sim_steps", huge, "rlrl.sim_steps");
+    malformed("aibo-count3", &small_real(AIBO), "sim_max_steps", huge, "rlrl.sim_max_steps");
+    let f = "situations.straight_candidates";
+    malformed("hoap-count1", &small_real(HOAP), "straight_candidates", huge, f);
+    // NaN compares false both ways: it passed, and screened every candidate as not hard.
+    for (k, v) in ["nan", "-1", "61"].iter().enumerate() {
+        let f = "situations.hard_steps";
+        malformed(&format!("aibo-hard{k}"), &small_real(AIBO), "hard_steps", v, f);
+    }
+    malformed("hoap-hard", &small_real(HOAP), "hard_steps", "nan", "situations.hard_steps");
 }
 
 #[test]

@@ -51,6 +51,15 @@ impl GpSection {
             TreeRunError::Limits(l) => format!("gp.tree.operators.{l}"),
             other => format!("gp.{other}"),
         })?;
+        // A tournament draws this many members per selection: more than the population
+        // only repeats them (and 10^11 draws per child never end).
+        let t = &self.tree;
+        if !(1..=t.population).contains(&t.tournament_size) {
+            return Err(format!(
+                "gp.tree.tournament_size = {}: must be in 1..=gp.tree.population ({})",
+                t.tournament_size, t.population
+            ));
+        }
         if !(self.size_penalty.is_finite() && self.size_penalty >= 0.0) {
             return Err(format!(
                 "gp.size_penalty = {}: must be finite and >= 0",

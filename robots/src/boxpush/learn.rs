@@ -421,7 +421,10 @@ pub fn draw_straight_start(cfg: &RealConfig, rng: &mut Xoshiro256PlusPlus) -> Op
     let touch = p.body.robot_radius + p.body.box_radius;
     for _ in 0..10_000 {
         let mut s = cfg.robot.start.draw(rng);
-        let ahead = rng.random_range(touch..reach.max(touch + 1e-3));
+        // Validated files keep `touch` far below 100 m, where `+ 1e-3` is not lost; the
+        // check keeps an empty range (which `random_range` panics on) from ever being drawn.
+        let far = reach.max(touch + 1e-3);
+        let ahead = if touch < far { rng.random_range(touch..far) } else { touch };
         let left = rng.random_range(-st.lateral..st.lateral);
         s.robot = s.box_at.minus(s.heading.scale(ahead)).minus(s.heading.left().scale(left));
         let r = RealRobot::new(p, s);
@@ -480,6 +483,17 @@ mod tests {
             assert!(matches!(r.box_seen(), Seen::Straight { .. }), "{s:?}");
             assert!(!is_lost(r.goal_seen()), "goal in view: {s:?}");
         }
+    }
+
+    #[test]
+    fn straight_starts_of_a_body_too_big_to_validate_do_not_panic() {
+        // Validation refuses it (robot.body.robot_radius <= 100 m); the sampler must still
+        // not panic on the empty range `touch..touch + 1e-3` that 1e30 m gives.
+        let mut c = hoap();
+        c.robot.params.body.robot_radius = 1e30;
+        assert!(c.validate().unwrap_err().contains("robot.body.robot_radius"));
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        assert_eq!(draw_straight_start(&c, &mut rng), None, "no straight start at 1e30 m");
     }
 
     #[test]

@@ -5,7 +5,7 @@
 //! (`[rlrl]`, seed 001 §2.4).
 
 use evojit_engine::rl::RlParams;
-use evojit_sim::boxpush::{RealParams, StartSpec, ViewSpec};
+use evojit_sim::boxpush::{RealParams, StartSpec, ViewSpec, check_length};
 use serde::{Deserialize, Serialize};
 
 use super::config::GpSection;
@@ -212,8 +212,21 @@ impl RealConfig {
         if !(1..=10_000).contains(&r.max_steps) {
             return Err(format!("robot.max_steps = {}: must be in 1..=10000", r.max_steps));
         }
-        if !(r.field_radius.is_finite() && r.field_radius > 0.0) {
-            return Err(format!("robot.field_radius = {}: must be > 0", r.field_radius));
+        check_length("robot", "field_radius", r.field_radius, false)?;
+        // The robot must be able to touch the box, and reach the goal, inside the field.
+        let b = &r.params.body;
+        if b.robot_radius + b.box_radius >= r.field_radius {
+            return Err(format!(
+                "robot.body.robot_radius + box_radius = {}: must be below robot.field_radius = {}",
+                b.robot_radius + b.box_radius,
+                r.field_radius
+            ));
+        }
+        if b.goal_radius >= r.field_radius {
+            return Err(format!(
+                "robot.body.goal_radius = {}: must be below robot.field_radius = {}",
+                b.goal_radius, r.field_radius
+            ));
         }
         let n = &self.nodes;
         for (name, list) in [
@@ -296,6 +309,21 @@ impl RealConfig {
                 return Err(format!("situations.{name} = {v}: must be in 1..=100000"));
             }
         }
+        // Each straight candidate is searched for among up to 10^4 random starts.
+        if s.straight_candidates > 100_000 {
+            return Err(format!(
+                "situations.straight_candidates = {}: must be in 0..=100000",
+                s.straight_candidates
+            ));
+        }
+        // Mean steps of a screening run lie in 0..=robot.max_steps (failures count
+        // max_steps): a threshold outside it is "every candidate" or "none", NaN neither.
+        if !(0.0..=r.max_steps as f64).contains(&s.hard_steps) {
+            return Err(format!(
+                "situations.hard_steps = {}: must be in 0..=robot.max_steps ({})",
+                s.hard_steps, r.max_steps
+            ));
+        }
         if s.straight_situations > s.count {
             return Err(format!(
                 "situations.straight_situations = {}: more than situations.count = {}",
@@ -322,10 +350,14 @@ impl RealConfig {
                 s.count, s.candidates
             ));
         }
+        // A gap of two step counts, each in 0..=robot.max_steps.
+        let m = r.max_steps as f64;
         if let Some(g) = s.hard_gap
-            && !g.is_finite()
+            && !(-m..=m).contains(&g)
         {
-            return Err(format!("situations.hard_gap = {g}: must be finite"));
+            return Err(format!(
+                "situations.hard_gap = {g}: must be in -{m}..={m} (robot.max_steps)"
+            ));
         }
         if !(0.0..=1.0).contains(&s.min_success) {
             return Err(format!("situations.min_success = {}: must be in 0..=1", s.min_success));
@@ -354,8 +386,15 @@ impl RealConfig {
             };
             rl.box_view.validate("rlrl.box_view")?;
             rl.goal_view.validate("rlrl.goal_view")?;
-            if rl.sim_steps == 0 || rl.sim_max_steps == 0 {
-                return Err("rlrl.sim_steps, rlrl.sim_max_steps: must be at least 1".into());
+            // As rl.learn_steps and gp.max_steps: what a run can do in minutes.
+            if !(1..=10_000_000).contains(&rl.sim_steps) {
+                return Err(format!("rlrl.sim_steps = {}: must be in 1..=10000000", rl.sim_steps));
+            }
+            if !(1..=100_000).contains(&rl.sim_max_steps) {
+                return Err(format!(
+                    "rlrl.sim_max_steps = {}: must be in 1..=100000",
+                    rl.sim_max_steps
+                ));
             }
             if !(0.0..=1.0).contains(&rl.sim_epsilon) {
                 return Err(format!("rlrl.sim_epsilon = {}: must be in 0..=1", rl.sim_epsilon));

@@ -5,6 +5,24 @@ use rand::RngExt;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
+/// The largest length (metres) a box-pushing world may have: the seeds' fields are a lab
+/// floor a few metres across (the shipped files: field radius 3-4 m, bodies 0.1-0.2 m), so
+/// 100 m leaves room for other worlds while every length stays far above f64 resolution of
+/// the others (a 1e30 m body made `touch + 1e-3 == touch`, an empty range to draw from).
+pub const MAX_LENGTH: f64 = 100.0;
+
+/// `field.name = v: must be in (0, 100] metres` (`zero`: `[0, 100]`) unless `v` is a length
+/// of a box-pushing world.
+pub fn check_length(field: &str, name: &str, v: f64, zero: bool) -> Result<(), String> {
+    let low_ok = if zero { v >= 0.0 } else { v > 0.0 };
+    if low_ok && v <= MAX_LENGTH {
+        Ok(())
+    } else {
+        let open = if zero { '[' } else { '(' };
+        Err(format!("{field}.{name} = {v}: must be in {open}0, {MAX_LENGTH}] metres"))
+    }
+}
+
 /// A point or direction on the plane (metres).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct V2 {
@@ -111,9 +129,9 @@ impl StartSpec {
         for (name, r) in
             [("box_distance", self.box_distance), ("robot_distance", self.robot_distance)]
         {
-            if !(r[0].is_finite() && r[1].is_finite() && 0.0 <= r[0] && r[0] <= r[1]) {
+            if !(0.0 <= r[0] && r[0] <= r[1] && r[1] <= MAX_LENGTH) {
                 return Err(format!(
-                    "{field}.{name} = [{}, {}]: need finite 0 <= min <= max (metres)",
+                    "{field}.{name} = [{}, {}]: need 0 <= min <= max <= {MAX_LENGTH} (metres)",
                     r[0], r[1]
                 ));
             }

@@ -13,7 +13,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::geom::Scene;
+use super::geom::{Scene, check_length};
 use super::view::{Camera, LostMemory, Seen, ViewSpec, coarse};
 
 /// The ideal world's dimensions, moves and camera.
@@ -43,15 +43,17 @@ impl IdealParams {
             ("box_radius", self.box_radius),
             ("goal_radius", self.goal_radius),
             ("step", self.step),
-            ("turn_deg", self.turn_deg),
             ("ahead_half_width", self.ahead_half_width),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{field}.{name} = {v}: must be finite and > 0"));
-            }
+            check_length(field, name, v, false)?;
         }
-        if !(self.ahead_reach.is_finite() && self.ahead_reach >= 0.0) {
-            return Err(format!("{field}.ahead_reach = {}: must be >= 0", self.ahead_reach));
+        check_length(field, "ahead_reach", self.ahead_reach, true)?;
+        // A turn of more than half a revolution is a smaller one the other way.
+        if !(self.turn_deg > 0.0 && self.turn_deg <= 180.0) {
+            return Err(format!(
+                "{field}.turn_deg = {}: must be in (0, 180] degrees",
+                self.turn_deg
+            ));
         }
         self.box_view.validate(&format!("{field}.box_view"))?;
         self.goal_view.validate(&format!("{field}.goal_view"))

@@ -16,7 +16,7 @@ pub mod ideal;
 pub mod real;
 pub mod view;
 
-pub use geom::{Scene, StartSpec, V2};
+pub use geom::{MAX_LENGTH, Scene, StartSpec, V2, check_length};
 pub use ideal::{IdealParams, IdealSim, IdealState, Move};
 pub use real::{LegPush, RealAction, RealBody, RealParams, RealRobot};
 pub use view::{Camera, Dir, LostMemory, Seen, ViewSpec};

@@ -18,7 +18,7 @@ use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
-use super::geom::Scene;
+use super::geom::{MAX_LENGTH, Scene, check_length};
 use super::view::{Camera, Dir, LostMemory, Seen, ViewSpec};
 
 /// One real action: a mean arc and its noise (σ), per execution.
@@ -99,39 +99,30 @@ pub struct RealParams {
     pub goal_view: ViewSpec,
 }
 
-fn positive(field: &str, name: &str, v: f64) -> Result<(), String> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(format!("{field}.{name} = {v}: must be finite and > 0"))
-    }
-}
-
-fn non_negative(field: &str, name: &str, v: f64) -> Result<(), String> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(format!("{field}.{name} = {v}: must be finite and >= 0"))
-    }
-}
+/// A turn (or its σ) beyond a full revolution means nothing more than a smaller one.
+const MAX_TURN_DEG: f64 = 360.0;
 
 impl RealParams {
     /// `field.name = value: rule` for parameters that are not a robot.
     pub fn validate(&self, field: &str) -> Result<(), String> {
         let b = &self.body;
         let bf = format!("{field}.body");
-        positive(&bf, "robot_radius", b.robot_radius)?;
-        positive(&bf, "box_radius", b.box_radius)?;
-        positive(&bf, "goal_radius", b.goal_radius)?;
-        non_negative(&bf, "hold_reach", b.hold_reach)?;
-        positive(&bf, "hold_half_width", b.hold_half_width)?;
-        non_negative(&bf, "slide_sd", b.slide_sd)?;
-        non_negative(&bf, "push_noise_sd", b.push_noise_sd)?;
+        for (name, v, zero) in [
+            ("robot_radius", b.robot_radius, false),
+            ("box_radius", b.box_radius, false),
+            ("goal_radius", b.goal_radius, false),
+            ("hold_reach", b.hold_reach, true),
+            ("hold_half_width", b.hold_half_width, false),
+            ("slide_sd", b.slide_sd, true),
+            ("push_noise_sd", b.push_noise_sd, true),
+        ] {
+            check_length(&bf, name, v, zero)?;
+        }
         if !(0.0..=1.0).contains(&b.hold_keep_turn) {
             return Err(format!("{bf}.hold_keep_turn = {}: must be in 0..=1", b.hold_keep_turn));
         }
         if let Some(lp) = &b.leg_push {
-            positive(&format!("{bf}.leg_push"), "half_width", lp.half_width)?;
+            check_length(&format!("{bf}.leg_push"), "half_width", lp.half_width, false)?;
             if !(0.0..=1.0).contains(&lp.forward) {
                 return Err(format!("{bf}.leg_push.forward = {}: must be in 0..=1", lp.forward));
             }
@@ -141,16 +132,27 @@ impl RealParams {
         }
         for (k, a) in self.actions.iter().enumerate() {
             let af = format!("{field}.actions[{k}]");
-            for (name, v) in
-                [("forward", a.forward), ("lateral", a.lateral), ("turn_deg", a.turn_deg)]
-            {
-                if !v.is_finite() {
-                    return Err(format!("{af}.{name} = {v}: must be finite"));
+            for (name, v) in [("forward", a.forward), ("lateral", a.lateral)] {
+                if !(v.abs() <= MAX_LENGTH) {
+                    return Err(format!(
+                        "{af}.{name} = {v}: must be in -{MAX_LENGTH}..={MAX_LENGTH} metres"
+                    ));
                 }
             }
-            non_negative(&af, "forward_sd", a.forward_sd)?;
-            non_negative(&af, "lateral_sd", a.lateral_sd)?;
-            non_negative(&af, "turn_sd_deg", a.turn_sd_deg)?;
+            check_length(&af, "forward_sd", a.forward_sd, true)?;
+            check_length(&af, "lateral_sd", a.lateral_sd, true)?;
+            if !(a.turn_deg.abs() <= MAX_TURN_DEG) {
+                return Err(format!(
+                    "{af}.turn_deg = {}: must be in -{MAX_TURN_DEG}..={MAX_TURN_DEG} degrees",
+                    a.turn_deg
+                ));
+            }
+            if !(0.0..=MAX_TURN_DEG).contains(&a.turn_sd_deg) {
+                return Err(format!(
+                    "{af}.turn_sd_deg = {}: must be in 0..={MAX_TURN_DEG} degrees",
+                    a.turn_sd_deg
+                ));
+            }
             if self.actions[..k].iter().any(|o| o.name == a.name) {
                 return Err(format!("{af}.name = \"{}\": used twice", a.name));
             }

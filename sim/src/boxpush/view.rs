@@ -11,7 +11,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::geom::Scene;
+use super::geom::{MAX_LENGTH, Scene, check_length};
 
 /// A direction sector.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -85,8 +85,11 @@ impl ViewSpec {
                 return Err(format!("{field}.bands[{}] = {}: bands must ascend", k + 1, w[1]));
             }
         }
-        if let Some(b) = self.bands.iter().position(|b| !(b.is_finite() && *b > 0.0)) {
-            return Err(format!("{field}.bands[{b}] = {}: must be finite and > 0", self.bands[b]));
+        if let Some(b) = self.bands.iter().position(|b| !(*b > 0.0 && *b <= MAX_LENGTH)) {
+            return Err(format!(
+                "{field}.bands[{b}] = {}: must be in (0, {MAX_LENGTH}] metres",
+                self.bands[b]
+            ));
         }
         if let Some(s) = &self.straight {
             if s.band > self.bands.len() {
@@ -97,9 +100,7 @@ impl ViewSpec {
                     self.bands.len()
                 ));
             }
-            if !(s.lateral.is_finite() && s.lateral > 0.0) {
-                return Err(format!("{field}.straight.lateral = {}: must be > 0", s.lateral));
-            }
+            check_length(&format!("{field}.straight"), "lateral", s.lateral, false)?;
         }
         Ok(())
     }
