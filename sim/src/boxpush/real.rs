@@ -133,7 +133,7 @@ impl RealParams {
         for (k, a) in self.actions.iter().enumerate() {
             let af = format!("{field}.actions[{k}]");
             for (name, v) in [("forward", a.forward), ("lateral", a.lateral)] {
-                if !(v.abs() <= MAX_LENGTH) {
+                if !(-MAX_LENGTH..=MAX_LENGTH).contains(&v) {
                     return Err(format!(
                         "{af}.{name} = {v}: must be in -{MAX_LENGTH}..={MAX_LENGTH} metres"
                     ));
@@ -141,7 +141,7 @@ impl RealParams {
             }
             check_length(&af, "forward_sd", a.forward_sd, true)?;
             check_length(&af, "lateral_sd", a.lateral_sd, true)?;
-            if !(a.turn_deg.abs() <= MAX_TURN_DEG) {
+            if !(-MAX_TURN_DEG..=MAX_TURN_DEG).contains(&a.turn_deg) {
                 return Err(format!(
                     "{af}.turn_deg = {}: must be in -{MAX_TURN_DEG}..={MAX_TURN_DEG} degrees",
                     a.turn_deg
