@@ -184,6 +184,20 @@ pub struct RealConfig {
     pub rlrl: Option<RlRlSection>,
 }
 
+/// `field = v: must be in lo..=hi` unless `v` is in that range (NaN never is).
+fn within<T: PartialOrd + Copy + std::fmt::Display>(
+    field: &str,
+    v: T,
+    lo: T,
+    hi: T,
+) -> Result<(), String> {
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(format!("{field} = {v}: must be in {lo}..={hi}"))
+    }
+}
+
 /// The names of a camera's classes, in class order.
 fn class_names(view: &ViewSpec, bands: &[String]) -> Vec<String> {
     let bands: Vec<&str> = bands.iter().map(String::as_str).collect();
@@ -310,12 +324,7 @@ impl RealConfig {
             }
         }
         // Each straight candidate is searched for among up to 10^4 random starts.
-        if s.straight_candidates > 100_000 {
-            return Err(format!(
-                "situations.straight_candidates = {}: must be in 0..=100000",
-                s.straight_candidates
-            ));
-        }
+        within("situations.straight_candidates", s.straight_candidates, 0, 100_000)?;
         // Mean steps of a screening run lie in 0..=robot.max_steps (failures count
         // max_steps): a threshold outside it is "every candidate" or "none", NaN neither.
         if !(0.0..=r.max_steps as f64).contains(&s.hard_steps) {
@@ -359,15 +368,8 @@ impl RealConfig {
                 "situations.hard_gap = {g}: must be in -{m}..={m} (robot.max_steps)"
             ));
         }
-        if !(0.0..=1.0).contains(&s.min_success) {
-            return Err(format!("situations.min_success = {}: must be in 0..=1", s.min_success));
-        }
-        if !(0.0..=1.0).contains(&s.situation_share) {
-            return Err(format!(
-                "situations.situation_share = {}: must be in 0..=1",
-                s.situation_share
-            ));
-        }
+        within("situations.min_success", s.min_success, 0.0, 1.0)?;
+        within("situations.situation_share", s.situation_share, 0.0, 1.0)?;
         if self.run.methods.is_empty() {
             return Err("run.methods: at least one of \"gprl\", \"rlrl\"".into());
         }
@@ -387,18 +389,9 @@ impl RealConfig {
             rl.box_view.validate("rlrl.box_view")?;
             rl.goal_view.validate("rlrl.goal_view")?;
             // As rl.learn_steps and gp.max_steps: what a run can do in minutes.
-            if !(1..=10_000_000).contains(&rl.sim_steps) {
-                return Err(format!("rlrl.sim_steps = {}: must be in 1..=10000000", rl.sim_steps));
-            }
-            if !(1..=100_000).contains(&rl.sim_max_steps) {
-                return Err(format!(
-                    "rlrl.sim_max_steps = {}: must be in 1..=100000",
-                    rl.sim_max_steps
-                ));
-            }
-            if !(0.0..=1.0).contains(&rl.sim_epsilon) {
-                return Err(format!("rlrl.sim_epsilon = {}: must be in 0..=1", rl.sim_epsilon));
-            }
+            within("rlrl.sim_steps", rl.sim_steps, 1, 10_000_000)?;
+            within("rlrl.sim_max_steps", rl.sim_max_steps, 1, 100_000)?;
+            within("rlrl.sim_epsilon", rl.sim_epsilon, 0.0, 1.0)?;
             if let Some(moves) = &rl.sim_moves {
                 let n = r.params.actions.len();
                 if moves.len() != n {
