@@ -5,7 +5,7 @@
 //! (`[rlrl]`, seed 001 §2.4).
 
 use evojit_engine::rl::RlParams;
-use evojit_sim::boxpush::{RealParams, StartSpec, ViewSpec};
+use evojit_sim::boxpush::{RealParams, StartSpec, ViewSpec, check_length};
 use serde::{Deserialize, Serialize};
 
 use super::config::GpSection;
@@ -184,6 +184,20 @@ pub struct RealConfig {
     pub rlrl: Option<RlRlSection>,
 }
 
+/// `field = v: must be in lo..=hi` unless `v` is in that range (NaN never is).
+fn within<T: PartialOrd + Copy + std::fmt::Display>(
+    field: &str,
+    v: T,
+    lo: T,
+    hi: T,
+) -> Result<(), String> {
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(format!("{field} = {v}: must be in {lo}..={hi}"))
+    }
+}
+
 /// The names of a camera's classes, in class order.
 fn class_names(view: &ViewSpec, bands: &[String]) -> Vec<String> {
     let bands: Vec<&str> = bands.iter().map(String::as_str).collect();
@@ -212,8 +226,21 @@ impl RealConfig {
         if !(1..=10_000).contains(&r.max_steps) {
             return Err(format!("robot.max_steps = {}: must be in 1..=10000", r.max_steps));
         }
-        if !(r.field_radius.is_finite() && r.field_radius > 0.0) {
-            return Err(format!("robot.field_radius = {}: must be > 0", r.field_radius));
+        check_length("robot", "field_radius", r.field_radius, false)?;
+        // The robot must be able to touch the box, and reach the goal, inside the field.
+        let b = &r.params.body;
+        if b.robot_radius + b.box_radius >= r.field_radius {
+            return Err(format!(
+                "robot.body.robot_radius + box_radius = {}: must be below robot.field_radius = {}",
+                b.robot_radius + b.box_radius,
+                r.field_radius
+            ));
+        }
+        if b.goal_radius >= r.field_radius {
+            return Err(format!(
+                "robot.body.goal_radius = {}: must be below robot.field_radius = {}",
+                b.goal_radius, r.field_radius
+            ));
         }
         let n = &self.nodes;
         for (name, list) in [
@@ -296,6 +323,16 @@ impl RealConfig {
                 return Err(format!("situations.{name} = {v}: must be in 1..=100000"));
             }
         }
+        // Each straight candidate is searched for among up to 10^4 random starts.
+        within("situations.straight_candidates", s.straight_candidates, 0, 100_000)?;
+        // Mean steps of a screening run lie in 0..=robot.max_steps (failures count
+        // max_steps): a threshold outside it is "every candidate" or "none", NaN neither.
+        if !(0.0..=r.max_steps as f64).contains(&s.hard_steps) {
+            return Err(format!(
+                "situations.hard_steps = {}: must be in 0..=robot.max_steps ({})",
+                s.hard_steps, r.max_steps
+            ));
+        }
         if s.straight_situations > s.count {
             return Err(format!(
                 "situations.straight_situations = {}: more than situations.count = {}",
@@ -322,20 +359,17 @@ impl RealConfig {
                 s.count, s.candidates
             ));
         }
+        // A gap of two step counts, each in 0..=robot.max_steps.
+        let m = r.max_steps as f64;
         if let Some(g) = s.hard_gap
-            && !g.is_finite()
+            && !(-m..=m).contains(&g)
         {
-            return Err(format!("situations.hard_gap = {g}: must be finite"));
-        }
-        if !(0.0..=1.0).contains(&s.min_success) {
-            return Err(format!("situations.min_success = {}: must be in 0..=1", s.min_success));
-        }
-        if !(0.0..=1.0).contains(&s.situation_share) {
             return Err(format!(
-                "situations.situation_share = {}: must be in 0..=1",
-                s.situation_share
+                "situations.hard_gap = {g}: must be in -{m}..={m} (robot.max_steps)"
             ));
         }
+        within("situations.min_success", s.min_success, 0.0, 1.0)?;
+        within("situations.situation_share", s.situation_share, 0.0, 1.0)?;
         if self.run.methods.is_empty() {
             return Err("run.methods: at least one of \"gprl\", \"rlrl\"".into());
         }
@@ -354,12 +388,10 @@ impl RealConfig {
             };
             rl.box_view.validate("rlrl.box_view")?;
             rl.goal_view.validate("rlrl.goal_view")?;
-            if rl.sim_steps == 0 || rl.sim_max_steps == 0 {
-                return Err("rlrl.sim_steps, rlrl.sim_max_steps: must be at least 1".into());
-            }
-            if !(0.0..=1.0).contains(&rl.sim_epsilon) {
-                return Err(format!("rlrl.sim_epsilon = {}: must be in 0..=1", rl.sim_epsilon));
-            }
+            // As rl.learn_steps and gp.max_steps: what a run can do in minutes.
+            within("rlrl.sim_steps", rl.sim_steps, 1, 10_000_000)?;
+            within("rlrl.sim_max_steps", rl.sim_max_steps, 1, 100_000)?;
+            within("rlrl.sim_epsilon", rl.sim_epsilon, 0.0, 1.0)?;
             if let Some(moves) = &rl.sim_moves {
                 let n = r.params.actions.len();
                 if moves.len() != n {
