@@ -21,6 +21,7 @@
 
 pub mod backend;
 pub mod boxpush;
+pub mod config_check;
 pub mod error;
 pub mod families;
 pub mod khepera;

@@ -9,6 +9,8 @@ use evojit_engine::tree::{PrimitiveSet, TreeParams, TreeRunError};
 use evojit_sim::boxpush::{IdealParams, StartSpec};
 use serde::{Deserialize, Serialize};
 
+use crate::config_check::{within, within_because};
+
 pub const GP_KEY: &str = "boxpush-gp";
 
 /// `[gp]`: the ideal simulator, the trials and the tree GP.
@@ -54,27 +56,22 @@ impl GpSection {
         // A tournament draws this many members per selection: more than the population
         // only repeats them (and 10^11 draws per child never end).
         let t = &self.tree;
-        if !(1..=t.population).contains(&t.tournament_size) {
-            return Err(format!(
-                "gp.tree.tournament_size = {}: must be in 1..=gp.tree.population ({})",
-                t.tournament_size, t.population
-            ));
-        }
+        within_because(
+            "gp.tree.tournament_size",
+            t.tournament_size,
+            1,
+            t.population,
+            "gp.tree.population",
+        )?;
         if !(self.size_penalty.is_finite() && self.size_penalty >= 0.0) {
             return Err(format!(
                 "gp.size_penalty = {}: must be finite and >= 0",
                 self.size_penalty
             ));
         }
-        if !(1..=100_000).contains(&self.generations) {
-            return Err(format!("gp.generations = {}: must be in 1..=100000", self.generations));
-        }
-        if !(1..=100_000).contains(&self.trials) {
-            return Err(format!("gp.trials = {}: must be in 1..=100000", self.trials));
-        }
-        if !(1..=100_000).contains(&self.max_steps) {
-            return Err(format!("gp.max_steps = {}: must be in 1..=100000", self.max_steps));
-        }
+        within("gp.generations", self.generations, 1, 100_000)?;
+        within("gp.trials", self.trials, 1, 100_000)?;
+        within("gp.max_steps", self.max_steps, 1, 100_000)?;
         self.world.validate("gp.world")?;
         self.start.validate("gp.start")
     }
@@ -105,12 +102,7 @@ impl GpConfig {
         if self.run.checkpoint_every == 0 {
             return Err("run.checkpoint_every = 0: must be at least 1 generation".into());
         }
-        if !(1..=100_000).contains(&self.run.fresh_trials) {
-            return Err(format!(
-                "run.fresh_trials = {}: must be in 1..=100000",
-                self.run.fresh_trials
-            ));
-        }
+        within("run.fresh_trials", self.run.fresh_trials, 1, 100_000)?;
         self.gp.validate()
     }
 }

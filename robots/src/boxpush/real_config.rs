@@ -9,6 +9,7 @@ use evojit_sim::boxpush::{RealParams, StartSpec, ViewSpec, check_length};
 use serde::{Deserialize, Serialize};
 
 use super::config::GpSection;
+use crate::config_check::{within, within_because};
 
 pub const AIBO_KEY: &str = "aibo";
 pub const HOAP_KEY: &str = "hoap";
@@ -184,20 +185,6 @@ pub struct RealConfig {
     pub rlrl: Option<RlRlSection>,
 }
 
-/// `field = v: must be in lo..=hi` unless `v` is in that range (NaN never is).
-fn within<T: PartialOrd + Copy + std::fmt::Display>(
-    field: &str,
-    v: T,
-    lo: T,
-    hi: T,
-) -> Result<(), String> {
-    if (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(format!("{field} = {v}: must be in {lo}..={hi}"))
-    }
-}
-
 /// The names of a camera's classes, in class order.
 fn class_names(view: &ViewSpec, bands: &[String]) -> Vec<String> {
     let bands: Vec<&str> = bands.iter().map(String::as_str).collect();
@@ -223,9 +210,7 @@ impl RealConfig {
         let r = &self.robot;
         r.params.validate("robot")?;
         r.start.validate("robot.start")?;
-        if !(1..=10_000).contains(&r.max_steps) {
-            return Err(format!("robot.max_steps = {}: must be in 1..=10000", r.max_steps));
-        }
+        within("robot.max_steps", r.max_steps, 1, 10_000)?;
         check_length("robot", "field_radius", r.field_radius, false)?;
         // The robot must be able to touch the box, and reach the goal, inside the field.
         let b = &r.params.body;
@@ -275,13 +260,9 @@ impl RealConfig {
             return Err(format!("nodes.preferred_value = {}: must be finite", n.preferred_value));
         }
         self.rl.params.validate("rl")?;
-        if !(0.0..=1.0).contains(&self.rl.epsilon) {
-            return Err(format!("rl.epsilon = {}: must be in 0..=1", self.rl.epsilon));
-        }
-        if let Some(e) = self.rl.epsilon_end
-            && !(0.0..=1.0).contains(&e)
-        {
-            return Err(format!("rl.epsilon_end = {e}: must be in 0..=1"));
+        within("rl.epsilon", self.rl.epsilon, 0.0, 1.0)?;
+        if let Some(e) = self.rl.epsilon_end {
+            within("rl.epsilon_end", e, 0.0, 1.0)?;
         }
         if let Some(sc) = &r.success {
             let p = &r.params;
@@ -303,12 +284,7 @@ impl RealConfig {
                 }
             }
         }
-        if !(1..=10_000_000).contains(&self.rl.learn_steps) {
-            return Err(format!(
-                "rl.learn_steps = {}: must be in 1..=10000000",
-                self.rl.learn_steps
-            ));
-        }
+        within("rl.learn_steps", self.rl.learn_steps, 1, 10_000_000)?;
         if self.run.chunk_steps == 0 {
             return Err("run.chunk_steps = 0: must be at least 1".into());
         }
@@ -319,20 +295,19 @@ impl RealConfig {
             ("screen_repeats", s.screen_repeats),
             ("test_repeats", s.test_repeats),
         ] {
-            if !(1..=100_000).contains(&v) {
-                return Err(format!("situations.{name} = {v}: must be in 1..=100000"));
-            }
+            within(&format!("situations.{name}"), v, 1, 100_000)?;
         }
         // Each straight candidate is searched for among up to 10^4 random starts.
         within("situations.straight_candidates", s.straight_candidates, 0, 100_000)?;
         // Mean steps of a screening run lie in 0..=robot.max_steps (failures count
         // max_steps): a threshold outside it is "every candidate" or "none", NaN neither.
-        if !(0.0..=r.max_steps as f64).contains(&s.hard_steps) {
-            return Err(format!(
-                "situations.hard_steps = {}: must be in 0..=robot.max_steps ({})",
-                s.hard_steps, r.max_steps
-            ));
-        }
+        within_because(
+            "situations.hard_steps",
+            s.hard_steps,
+            0.0,
+            r.max_steps as f64,
+            "robot.max_steps",
+        )?;
         if s.straight_situations > s.count {
             return Err(format!(
                 "situations.straight_situations = {}: more than situations.count = {}",
@@ -361,12 +336,8 @@ impl RealConfig {
         }
         // A gap of two step counts, each in 0..=robot.max_steps.
         let m = r.max_steps as f64;
-        if let Some(g) = s.hard_gap
-            && !(-m..=m).contains(&g)
-        {
-            return Err(format!(
-                "situations.hard_gap = {g}: must be in -{m}..={m} (robot.max_steps)"
-            ));
+        if let Some(g) = s.hard_gap {
+            within_because("situations.hard_gap", g, -m, m, "± robot.max_steps")?;
         }
         within("situations.min_success", s.min_success, 0.0, 1.0)?;
         within("situations.situation_share", s.situation_share, 0.0, 1.0)?;

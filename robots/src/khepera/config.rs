@@ -12,6 +12,7 @@ use evojit_engine::{BackendKind, GpParams};
 use evojit_sim::ArenaConfig;
 use serde::{Deserialize, Serialize};
 
+use crate::config_check::{within, within_because};
 use crate::error::{self, Error};
 use crate::lifecycle::file;
 
@@ -199,70 +200,44 @@ fn bad(field: &str, value: impl std::fmt::Display, rule: &str) -> String {
     format!("{field} = {value}: {rule}")
 }
 
-fn range_f(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), String> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(bad(field, v, &format!("must be in [{lo}, {hi}]")))
-    }
-}
-
-fn range_u(field: &str, v: u64, lo: u64, hi: u64) -> Result<(), String> {
-    if (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(bad(field, v, &format!("must be in {lo}..={hi}")))
-    }
-}
-
 impl RunConfig {
     fn validate(&self) -> Result<(), String> {
-        range_f("run.duration_min", self.duration_min, 0.01, 10_000.0)?;
-        range_f("run.checkpoint_every_min", self.checkpoint_every_min, 0.05, 10_000.0)?;
-        range_f("run.log_every_s", self.log_every_s, 0.3, 3600.0)?;
-        range_u("run.record_every_periods", self.record_every_periods as u64, 1, 1000)?;
-        range_f("run.avoidance_window_s", self.avoidance_window_s, 3.0, 3600.0)?;
-        range_f("run.avoidance_min_speed", self.avoidance_min_speed, 0.0, 1.0)?;
-        range_f("run.view_min", self.view_min, 0.01, 600.0)
+        within("run.duration_min", self.duration_min, 0.01, 10_000.0)?;
+        within("run.checkpoint_every_min", self.checkpoint_every_min, 0.05, 10_000.0)?;
+        within("run.log_every_s", self.log_every_s, 0.3, 3600.0)?;
+        within("run.record_every_periods", self.record_every_periods as u64, 1, 1000)?;
+        within("run.avoidance_window_s", self.avoidance_window_s, 3.0, 3600.0)?;
+        within("run.avoidance_min_speed", self.avoidance_min_speed, 0.0, 1.0)?;
+        within("run.view_min", self.view_min, 0.01, 600.0)
     }
 }
 
 impl RobotConfig {
     fn validate(&self) -> Result<(), String> {
-        range_f("robot.ir_noise", self.ir_noise, 0.0, 500.0)?;
-        range_f("robot.motor_noise", self.motor_noise, 0.0, 1.0)?;
-        range_f("robot.start_clearance", self.start_clearance, 0.0, 0.2)?;
-        range_f("robot.speed_per_level", self.speed_per_level, 0.001, 0.1)?;
-        range_f("robot.ir_range", self.ir_range, 0.01, 0.2)
+        within("robot.ir_noise", self.ir_noise, 0.0, 500.0)?;
+        within("robot.motor_noise", self.motor_noise, 0.0, 1.0)?;
+        within("robot.start_clearance", self.start_clearance, 0.0, 0.2)?;
+        within("robot.speed_per_level", self.speed_per_level, 0.001, 0.1)?;
+        within("robot.ir_range", self.ir_range, 0.01, 0.2)
     }
 }
 
 impl FitnessConfig {
     fn validate(&self) -> Result<(), String> {
-        range_u("fitness.alpha", self.alpha as u64, 0, 1024)
-            .map_err(|_| bad("fitness.alpha", self.alpha, "must be in 0..=1024"))?;
-        range_u("fitness.beta", self.beta as u64, 0, 1024)
-            .map_err(|_| bad("fitness.beta", self.beta, "must be in 0..=1024"))
+        within("fitness.alpha", self.alpha, 0, 1024)?;
+        within("fitness.beta", self.beta, 0, 1024)
     }
 }
 
 impl MemoryConfig {
     fn validate(&self) -> Result<(), String> {
-        range_u("memory.size", self.size as u64, 4, 4096)?;
-        range_u("memory.protected", self.protected as u64, 0, self.size as u64 - 1).map_err(
-            |_| {
-                bad(
-                    "memory.protected",
-                    self.protected,
-                    &format!("must be in 0..={} (memory.size - 1)", self.size - 1),
-                )
-            },
-        )?;
-        range_f("memory.childhood_noise", self.childhood_noise, 0.0, 1.0)?;
-        range_u("memory.childhood_hold", self.childhood_hold as u64, 1, 1000)?;
-        range_u("memory.tournaments_per_period", self.tournaments_per_period, 1, 10_000_000)?;
-        range_u("memory.best_candidates", self.best_candidates as u64, 1, 10_000)?;
-        range_u("memory.horizon", self.horizon as u64, 1, 100)
+        within("memory.size", self.size as u64, 4, 4096)?;
+        within_because("memory.protected", self.protected, 0, self.size - 1, "memory.size - 1")?;
+        within("memory.childhood_noise", self.childhood_noise, 0.0, 1.0)?;
+        within("memory.childhood_hold", self.childhood_hold as u64, 1, 1000)?;
+        within("memory.tournaments_per_period", self.tournaments_per_period, 1, 10_000_000)?;
+        within("memory.best_candidates", self.best_candidates as u64, 1, 10_000)?;
+        within("memory.horizon", self.horizon as u64, 1, 100)
     }
 }
 
@@ -271,7 +246,7 @@ fn check_gp(gp: &GpParams, max_population: usize) -> Result<(), String> {
     if gp.selection != evojit_engine::SelectionKind::SteadyState {
         return Err(bad("gp.selection", gp.selection.name(), "these experiments use steady-state"));
     }
-    range_u("gp.population", gp.population as u64, 4, max_population as u64)
+    within("gp.population", gp.population as u64, 4, max_population as u64)
 }
 
 impl ControlConfig {

@@ -7,6 +7,7 @@ use evojit_engine::tree::PrimitiveSet;
 
 use super::level2::{self, Aggregate};
 use super::trial::Rules;
+use crate::config_check::within;
 use crate::lifecycle::Schedule;
 
 /// `experiment` key of evolutionary subsumption.
@@ -155,18 +156,6 @@ impl SubsumptionConfig {
 
     /// Range checks: `section.field = value: allowed range`.
     pub fn validate(&self) -> Result<(), String> {
-        fn range<T: PartialOrd + Copy + std::fmt::Display>(
-            field: &str,
-            v: T,
-            lo: T,
-            hi: T,
-        ) -> Result<(), String> {
-            // `contains` is false for NaN, which `v < lo || v > hi` would let through.
-            if !(lo..=hi).contains(&v) {
-                return Err(format!("{field} = {v}: must be in {lo}..={hi}"));
-            }
-            Ok(())
-        }
         if self.experiment != SUBSUMPTION && self.experiment != DIRECT {
             return Err(format!(
                 "experiment = \"{}\": must be \"{SUBSUMPTION}\" or \"{DIRECT}\"",
@@ -186,23 +175,21 @@ impl SubsumptionConfig {
             ));
         }
         let (l1, l2) = (&self.level1, &self.level2);
-        range("level1.population", l1.population, 2, 100_000)?;
-        range("level1.generations", l1.generations, 1, 10_000)?;
-        range("level1.maps", l1.maps, 1, 10_000)?;
-        range("level2.population", l2.population, 2, 100_000)?;
-        range("level2.generations", l2.generations, 1, 10_000)?;
-        range("level2.crossover", l2.crossover, 0.0, 1.0)?;
-        range("level2.mutation", l2.mutation, 0.0, 1.0)?;
-        range("level2.elite", l2.elite, 0.0, 0.5)?;
-        range("level2.max_depth", l2.max_depth, 2, 30)?;
-        range("level2.max_size", l2.max_size, 5, 2000)?;
-        range("level2.tournament", l2.tournament, 1, 100)?;
-        range("level2.max_cases", l2.max_cases, 1, 1000)?;
-        range("level2.ramp", l2.ramp, 0, 10_000)?;
-        range("level2.eye_steps", l2.eye_steps, 0, 100)?;
-        if !(l2.step_limit.is_finite() && (1.0..=20.0).contains(&l2.step_limit)) {
-            return Err(format!("level2.step_limit = {}: must be in 1..=20", l2.step_limit));
-        }
+        within("level1.population", l1.population, 2, 100_000)?;
+        within("level1.generations", l1.generations, 1, 10_000)?;
+        within("level1.maps", l1.maps, 1, 10_000)?;
+        within("level2.population", l2.population, 2, 100_000)?;
+        within("level2.generations", l2.generations, 1, 10_000)?;
+        within("level2.crossover", l2.crossover, 0.0, 1.0)?;
+        within("level2.mutation", l2.mutation, 0.0, 1.0)?;
+        within("level2.elite", l2.elite, 0.0, 0.5)?;
+        within("level2.max_depth", l2.max_depth, 2, 30)?;
+        within("level2.max_size", l2.max_size, 5, 2000)?;
+        within("level2.tournament", l2.tournament, 1, 100)?;
+        within("level2.max_cases", l2.max_cases, 1, 1000)?;
+        within("level2.ramp", l2.ramp, 0, 10_000)?;
+        within("level2.eye_steps", l2.eye_steps, 0, 100)?;
+        within("level2.step_limit", l2.step_limit, 1.0, 20.0)?;
         if l2.trial != "reach" && l2.trial != "deliver" {
             return Err(format!(
                 "level2.trial = \"{}\": must be \"reach\" or \"deliver\"",
@@ -215,7 +202,7 @@ impl SubsumptionConfig {
                 l2.fitness
             ));
         }
-        range("test.maps", self.test.maps, 1, 100_000)?;
+        within("test.maps", self.test.maps, 1, 100_000)?;
         Ok(())
     }
 
