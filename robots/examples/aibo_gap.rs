@@ -13,13 +13,12 @@
 //!
 //! `cargo run --release -p evojit-robots --example aibo_gap -- FILE.toml RUN_DIR... [--trace K]`
 
-use evojit_engine::rl::{Pair, QLearner};
-use evojit_engine::tree::control::{self, World};
+use evojit_engine::rl::QLearner;
 use evojit_engine::tree::{PrimitiveSet, Tree, TreeModel};
 use evojit_robots::boxpush::gp::stream;
-use evojit_robots::boxpush::learn::{self, Driver};
+use evojit_robots::boxpush::learn::{self, DQ_BINS, Driver, StepView};
 use evojit_robots::boxpush::real_config::RealConfig;
-use evojit_sim::boxpush::{RealRobot, Scene, Seen};
+use evojit_sim::boxpush::{Scene, Seen};
 
 /// The experiment's test-stream tag (`real_family::TAG_TEST`); checked by the steps match.
 const TAG_TEST: u64 = 3 << 40;
@@ -40,68 +39,12 @@ struct Step {
     goal_lost: bool,
 }
 
+/// A replayed run: the library's greedy episode, observed.
 struct Replay<'a> {
-    cfg: &'a RealConfig,
     driver: &'a Driver<'a>,
-    learner: &'a QLearner,
-    init: &'a QLearner,
-    rlrl: &'a QLearner,
-    robot: RealRobot,
-    rng: rand_xoshiro::Xoshiro256PlusPlus,
-    pending: Option<(Pair, usize)>,
     steps: Vec<Step>,
     reached: bool,
     lost_box: usize,
-}
-
-impl World for Replay<'_> {
-    fn sense(&self, sensor: usize) -> usize {
-        learn::program_sense(&self.robot, sensor)
-    }
-
-    fn act(&mut self, _action: usize, node: usize) {
-        let s = learn::real_state(self.cfg, &self.robot);
-        let t = self.driver.node_table[node];
-        let (col, repeated) = match self.pending {
-            Some((p, n)) if n == node && p.state == s => (p.action, true),
-            _ => {
-                let col = self.learner.best(t, s).0;
-                self.pending = Some((Pair { table: t, state: s, action: col }, node));
-                (col, false)
-            }
-        };
-        let row = |l: &QLearner| {
-            let tb = &l.tables[t];
-            tb.q[s * tb.actions..(s + 1) * tb.actions].to_vec()
-        };
-        let action = self.driver.columns[t][col];
-        let was_lost = matches!(self.robot.box_seen(), Seen::Lost { .. });
-        self.steps.push(Step {
-            state: s,
-            node,
-            col,
-            action,
-            repeated,
-            held: self.robot.held(),
-            untouched: row(self.learner) == row(self.init),
-            valued: self.learner.best(t, s).1 >= 1e-3,
-            rlrl_choice: self.rlrl.best(0, s).0,
-            term: match self.driver.tree {
-                Some((tree, _)) => tree.nodes[node].term_index(),
-                None => 0,
-            },
-            box_goal: self.robot.scene.box_at.minus(self.robot.scene.goal).norm(),
-            goal_lost: matches!(self.robot.goal_seen(), Seen::Lost { .. }),
-        });
-        self.robot.act(action, &mut self.rng);
-        self.lost_box +=
-            usize::from(!was_lost && matches!(self.robot.box_seen(), Seen::Lost { .. }));
-        self.reached = self.robot.reached();
-    }
-
-    fn done(&self) -> bool {
-        self.reached || learn::off_field(self.cfg, &self.robot.scene)
-    }
 }
 
 /// Sums over runs of one method on one situation.
@@ -219,42 +162,55 @@ fn tally(w: &Replay, max: usize) -> Tally {
     t
 }
 
+/// The experiment's greedy test run of `learner` from `scene` on stream `tag`
+/// (`learn::episode` itself), recording every step.
 #[allow(clippy::too_many_arguments)]
 fn replay<'a>(
-    cfg: &'a RealConfig,
+    cfg: &RealConfig,
     driver: &'a Driver<'a>,
-    learner: &'a QLearner,
-    init: &'a QLearner,
-    rlrl: &'a QLearner,
+    learner: &QLearner,
+    init: &QLearner,
+    rlrl: &QLearner,
     scene: Scene,
     seed: u64,
     tag: u64,
 ) -> Replay<'a> {
-    let mut w = Replay {
+    let row = |l: &QLearner, t: usize, s: usize| {
+        let tb = &l.tables[t];
+        tb.q[s * tb.actions..(s + 1) * tb.actions].to_vec()
+    };
+    let mut steps = Vec::new();
+    let mut observe = |v: &StepView| {
+        let (t, s) = (v.table, v.state);
+        let lost = |x: Seen| matches!(x, Seen::Lost { .. });
+        steps.push(Step {
+            state: s,
+            node: v.node,
+            col: v.column,
+            action: v.action,
+            repeated: !v.fresh,
+            held: v.robot.held(),
+            untouched: row(learner, t, s) == row(init, t, s),
+            valued: learner.best(t, s).1 >= 1e-3,
+            rlrl_choice: rlrl.best(0, s).0,
+            term: v.terminal,
+            box_goal: v.robot.scene.box_at.minus(v.robot.scene.goal).norm(),
+            goal_lost: lost(v.robot.goal_seen()),
+        });
+    };
+    let mut l = learner.clone();
+    let mut rng = stream(seed, tag);
+    let (e, _, _) = learn::episode_observed(
         cfg,
         driver,
-        learner,
-        init,
-        rlrl,
-        robot: RealRobot::new(&cfg.robot.params, scene),
-        rng: stream(seed, tag),
-        pending: None,
-        steps: Vec::new(),
-        reached: false,
-        lost_box: 0,
-    };
-    let max = cfg.robot.max_steps;
-    match driver.tree {
-        Some((tree, set)) => {
-            let _ = control::run_trial(tree, set, &mut w, max);
-        }
-        None => {
-            while w.steps.len() < max && !w.done() {
-                w.act(0, 0);
-            }
-        }
-    }
-    w
+        &mut l,
+        scene,
+        &mut rng,
+        None,
+        &mut [0; DQ_BINS],
+        &mut observe,
+    );
+    Replay { driver, steps, reached: e.reached, lost_box: e.lost_box }
 }
 
 fn by_terminal(c: &RealConfig) -> Vec<Vec<usize>> {
@@ -272,9 +228,7 @@ fn print_trace(cfg: &RealConfig, tree: Option<&Tree>, name: &str, w: &Replay) {
         let b = p.box_view.name(st.state / goals, &bands);
         let g = p.goal_view.name(st.state % goals, &bands);
         let node = match tree {
-            Some(t) => {
-                format!("n{:<3} {}", st.node, ["F", "L", "R"][t.nodes[st.node].term_index()])
-            }
+            Some(_) => format!("n{:<3} {}", st.node, ["F", "L", "R"][st.term]),
             None => String::new(),
         };
         println!(
@@ -285,19 +239,6 @@ fn print_trace(cfg: &RealConfig, tree: Option<&Tree>, name: &str, w: &Replay) {
             if st.held { " held" } else { "" },
             if tree.is_some() && st.untouched && !st.repeated { " untouched" } else { "" },
         );
-    }
-}
-
-trait TermIndex {
-    fn term_index(&self) -> usize;
-}
-
-impl TermIndex for evojit_engine::tree::Node {
-    fn term_index(&self) -> usize {
-        match *self {
-            evojit_engine::tree::Node::Term(t) => t as usize,
-            _ => 0,
-        }
     }
 }
 

@@ -15,14 +15,13 @@
 use std::path::Path;
 
 use evojit_engine::rl::QLearner;
-use evojit_engine::tree::control::{self, World};
+use evojit_engine::tree::control;
 use evojit_engine::tree::{Node, PrimitiveSet, Tree, TreeModel};
 use evojit_robots::boxpush::gp::{IdealWorld, stream};
-use evojit_robots::boxpush::learn::{self, DQ_BINS, Driver};
+use evojit_robots::boxpush::learn::{self, DQ_BINS, Driver, StepView};
 use evojit_robots::boxpush::real_config::RealConfig;
 use evojit_robots::boxpush::stats::mean_sd;
 use evojit_sim::boxpush::{IdealSim, LegPush, RealRobot, Scene, Seen};
-use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 use serde_json::Value as Json;
 
@@ -80,21 +79,16 @@ fn hoap(
     (steps / n, ok / n, tr / n)
 }
 
-/// A greedy run of tables `l` (the same choices and noise as `learn::episode`'s greedy
-/// tests) that prints every step if `print`, and counts the decisions taken in states whose
-/// row of `l` still holds `init`'s values (never updated while learning).
-struct Trace<'a> {
-    c: &'a RealConfig,
-    d: &'a Driver<'a>,
-    l: &'a QLearner,
-    init: &'a QLearner,
+/// A greedy run of tables `l` (`learn::episode`'s greedy test itself) that prints every
+/// step if asked, and counts the decisions taken in states whose row of `l` still holds
+/// `init`'s values (never updated while learning).
+struct Trace {
+    /// The robot as the run ended.
     r: RealRobot,
-    rng: Xoshiro256PlusPlus,
-    pending: Option<(usize, usize, usize)>,
     steps: usize,
+    /// Reached the goal; ended off the field.
     done: bool,
     out: bool,
-    print: bool,
     decisions: usize,
     untouched: usize,
     /// Decisions whose greedy column differs from `init`'s; of them, with the row's best value
@@ -103,7 +97,6 @@ struct Trace<'a> {
     changed_uninformed: usize,
     lost_box: usize,
     lost_goal: usize,
-    names: Vec<&'static str>,
 }
 
 fn name(c: &RealConfig, s: Seen, goal: bool) -> String {
@@ -116,126 +109,94 @@ fn name(c: &RealConfig, s: Seen, goal: bool) -> String {
     v.name(v.index(s), &bands)
 }
 
-impl World for Trace<'_> {
-    fn sense(&self, sensor: usize) -> usize {
-        learn::program_sense(&self.r, sensor)
-    }
-    fn act(&mut self, term: usize, node: usize) {
-        let s = learn::real_state(self.c, &self.r);
-        let t = self.d.node_table[node];
-        let col = match self.pending {
-            Some((n, st, col)) if n == node && st == s => col,
-            _ => self.l.best(t, s).0,
-        };
-        let fresh = !matches!(self.pending, Some((n, st, _)) if n == node && st == s);
-        if fresh {
-            self.decisions += 1;
-            let k = self.l.tables[t].actions;
-            let row = s * k..(s + 1) * k;
-            self.untouched +=
-                usize::from(self.l.tables[t].q[row.clone()] == self.init.tables[t].q[row]);
-            if col != self.init.best(t, s).0 {
-                self.changed += 1;
-                let best = self.l.best(t, s).1;
-                self.changed_uninformed += usize::from(best <= self.c.nodes.preferred_value);
+/// One greedy run of `l` from `scene` on noise stream `tag`; prints it if `print`.
+fn run(
+    c: &RealConfig,
+    d: &Driver,
+    l: &QLearner,
+    init: &QLearner,
+    scene: Scene,
+    tag: u64,
+    print: bool,
+) -> Trace {
+    const NAMES: [&str; 3] = ["move_forward", "turn_left", "turn_right"];
+    let (mut untouched, mut changed, mut changed_uninformed, mut k) = (0, 0, 0, 0);
+    let mut observe = |v: &StepView| {
+        let (t, s) = (v.table, v.state);
+        if v.fresh {
+            let n = l.tables[t].actions;
+            let row = s * n..(s + 1) * n;
+            untouched += usize::from(l.tables[t].q[row.clone()] == init.tables[t].q[row]);
+            if v.column != init.best(t, s).0 {
+                changed += 1;
+                changed_uninformed += usize::from(l.best(t, s).1 <= c.nodes.preferred_value);
             }
         }
-        self.pending = Some((node, s, col));
-        let a = self.d.columns[t][col];
-        let sc = self.r.scene;
-        let (ba, bl) = sc.local(sc.box_at);
-        let (ga, gl) = sc.local(sc.goal);
-        let lost = |x: Seen| matches!(x, Seen::Lost { .. });
-        let (box_was, goal_was) = (lost(self.r.box_seen()), lost(self.r.goal_seen()));
-        if self.print {
+        if print {
+            let r = v.robot;
+            let sc = r.scene;
+            let (ba, bl) = sc.local(sc.box_at);
+            let (ga, gl) = sc.local(sc.goal);
             println!(
                 "  {:2} {:26} {:18} node {:3} {:12} -> {:26} {} box ({:+.2},{:+.2}) goal ({:+.2},{:+.2}) d(box,goal) {:.2}{}",
-                self.steps,
-                name(self.c, self.r.box_seen(), false),
-                name(self.c, self.r.goal_seen(), true),
-                node,
-                self.names[term],
-                self.c.robot.params.actions[a].name,
-                if fresh { "new" } else { "rep" },
+                k,
+                name(c, r.box_seen(), false),
+                name(c, r.goal_seen(), true),
+                v.node,
+                NAMES[v.terminal],
+                c.robot.params.actions[v.action].name,
+                if v.fresh { "new" } else { "rep" },
                 ba,
                 bl,
                 ga,
                 gl,
-                self.r.box_goal_distance(),
-                if self.r.held() { " held" } else { "" }
+                r.box_goal_distance(),
+                if r.held() { " held" } else { "" }
             );
         }
-        self.r.act(a, &mut self.rng);
-        self.steps += 1;
-        self.lost_box += usize::from(!box_was && lost(self.r.box_seen()));
-        self.lost_goal += usize::from(!goal_was && lost(self.r.goal_seen()));
-        self.done = match self.c.success_classes() {
-            Some((boxes, goals)) => {
-                let p = &self.c.robot.params;
-                boxes[p.box_view.index(self.r.box_seen())]
-                    && goals[p.goal_view.index(self.r.goal_seen())]
-            }
-            None => self.r.reached(),
-        };
-        let r2 = self.c.robot.field_radius * self.c.robot.field_radius;
-        let sc = &self.r.scene;
-        self.out = sc.robot.minus(sc.goal).norm2() > r2 || sc.box_at.minus(sc.goal).norm2() > r2;
-    }
-    fn done(&self) -> bool {
-        self.done || self.out
-    }
-}
-
-/// One greedy run of `l` from `scene` on noise stream `tag`; prints it if `print`.
-#[allow(clippy::too_many_arguments)]
-fn run<'a>(
-    c: &'a RealConfig,
-    d: &'a Driver<'a>,
-    l: &'a QLearner,
-    init: &'a QLearner,
-    tree: &Tree,
-    set: &PrimitiveSet,
-    scene: Scene,
-    tag: u64,
-    print: bool,
-) -> Trace<'a> {
-    let mut w = Trace {
+        k += 1;
+    };
+    let mut rng = stream(c.run.seed, tag);
+    let mut learner = l.clone();
+    let (e, _, r) = learn::episode_observed(
         c,
         d,
-        l,
-        init,
-        r: RealRobot::new(&c.robot.params, scene),
-        rng: stream(c.run.seed, tag),
-        pending: None,
-        steps: 0,
-        done: false,
-        out: false,
-        print,
-        decisions: 0,
-        untouched: 0,
-        changed: 0,
-        changed_uninformed: 0,
-        lost_box: 0,
-        lost_goal: 0,
-        names: vec!["move_forward", "turn_left", "turn_right"],
-    };
-    let n = control::run_trial(tree, set, &mut w, c.robot.max_steps).unwrap();
+        &mut learner,
+        scene,
+        &mut rng,
+        None,
+        &mut [0; DQ_BINS],
+        &mut observe,
+    );
+    let out = learn::off_field(c, &r.scene);
     if print {
         println!(
-            "  end after {n}: {} / {} done {}",
-            name(c, w.r.box_seen(), false),
-            name(c, w.r.goal_seen(), true),
-            w.done
+            "  end after {}: {} / {} done {}",
+            e.steps,
+            name(c, r.box_seen(), false),
+            name(c, r.goal_seen(), true),
+            e.reached
         );
     }
-    w
+    Trace {
+        r,
+        steps: e.steps,
+        done: e.reached,
+        out,
+        decisions: e.transitions,
+        untouched,
+        changed,
+        changed_uninformed,
+        lost_box: e.lost_box,
+        lost_goal: e.lost_goal,
+    }
 }
 
 fn trace(c: &RealConfig, tree: &Tree, set: &PrimitiveSet, scene: Scene, tag: u64) {
     let by = by_terminal(c);
     let d = Driver::gprl(tree, set, &by);
     let l = QLearner::new(c.rl.params, learn::initial_tables(c, &d));
-    run(c, &d, &l, &l, tree, set, scene, tag, true);
+    run(c, &d, &l, &l, scene, tag, true);
 }
 
 /// The turn + sidestep actions sidestep as far as orbiting a touching box needs.
@@ -270,13 +231,10 @@ fn learnt(dir: &Path) -> anyhow::Result<QLearner> {
 
 /// Per situation and run, the greedy steps (a failure counts the step limit) and transitions
 /// of `l` over `reps` runs of the stream family `tag`.
-#[allow(clippy::too_many_arguments)]
 fn runs(
     c: &RealConfig,
     d: &Driver,
     l: &QLearner,
-    tree: &Tree,
-    set: &PrimitiveSet,
     sits: &[Scene],
     reps: usize,
     tag: u64,
@@ -287,7 +245,7 @@ fn runs(
             (0..reps)
                 .map(|rep| {
                     let tag = tag + (i * 100_000 + rep) as u64;
-                    let w = run(c, d, l, l, tree, set, scene, tag, false);
+                    let w = run(c, d, l, l, scene, tag, false);
                     let steps = if w.done { w.steps } else { c.robot.max_steps };
                     (steps as f64, w.decisions as f64)
                 })
@@ -429,8 +387,8 @@ fn retest(base: &RealConfig, dirs: &[String], reps: usize, losses: bool) -> anyh
         let init = QLearner::new(c.rl.params, learn::initial_tables(&c, &d));
         let mut line = format!("{}: seed {}", dir.display(), c.run.seed);
         for (k, (label, r, tag)) in families.iter().enumerate() {
-            let rb = runs(&c, &d, &init, &tree, &set, &sits, *r, *tag);
-            let ra = runs(&c, &d, &after, &tree, &set, &sits, *r, *tag);
+            let rb = runs(&c, &d, &init, &sits, *r, *tag);
+            let ra = runs(&c, &d, &after, &sits, *r, *tag);
             for (xb, xa) in rb.iter().zip(&ra) {
                 let diff: Vec<f64> = xb.iter().zip(xa).map(|(b, a)| a.0 - b.0).collect();
                 let (m, sd) = mean_sd(&diff);
@@ -459,8 +417,8 @@ fn retest(base: &RealConfig, dirs: &[String], reps: usize, losses: bool) -> anyh
             for (i, &scene) in sits.iter().enumerate() {
                 for rep in 0..n {
                     let tag = TAG_TEST + (i * 100_000 + rep) as u64;
-                    let wb = run(&c, &d, &init, &init, &tree, &set, scene, tag, false);
-                    let wa = run(&c, &d, &after, &init, &tree, &set, scene, tag, false);
+                    let wb = run(&c, &d, &init, &init, scene, tag, false);
+                    let wa = run(&c, &d, &after, &init, scene, tag, false);
                     b.add(&wb);
                     before_ends.add(&wb);
                     a.add(&wa);

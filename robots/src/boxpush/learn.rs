@@ -103,6 +103,23 @@ pub fn real_state(cfg: &RealConfig, r: &RealRobot) -> usize {
     p.box_view.index(r.box_seen()) * p.goal_view.classes() + p.goal_view.index(r.goal_seen())
 }
 
+/// One step of a real episode as an observer of [`episode_observed`] sees it: what was
+/// chosen, and the robot before it acts.
+pub struct StepView<'r> {
+    /// The action node (0 for the table driver) and its terminal (`move_forward`,
+    /// `turn_left`, `turn_right`: 0, 1, 2; 0 for the table driver).
+    pub node: usize,
+    pub terminal: usize,
+    pub table: usize,
+    pub state: usize,
+    pub column: usize,
+    /// The real action (`robot.actions` index).
+    pub action: usize,
+    /// A decision: the node or the state changed (else the deviation rule repeats `column`).
+    pub fresh: bool,
+    pub robot: &'r RealRobot,
+}
+
 struct RealWorld<'a, 'b> {
     cfg: &'a RealConfig,
     driver: &'a Driver<'b>,
@@ -117,6 +134,7 @@ struct RealWorld<'a, 'b> {
     ep: Episode,
     dq: &'a mut [u64; DQ_BINS],
     track: Vec<Scene>,
+    observe: &'a mut dyn FnMut(&StepView),
 }
 
 fn is_lost(s: Seen) -> bool {
@@ -143,9 +161,10 @@ impl World for RealWorld<'_, '_> {
         program_sense(&self.robot, sensor)
     }
 
-    fn act(&mut self, _action: usize, node: usize) {
+    fn act(&mut self, terminal: usize, node: usize) {
         let s = real_state(self.cfg, &self.robot);
         let t = self.driver.node_table[node];
+        let repeated = matches!(self.pending, Some((p, n)) if n == node && p.state == s);
         let col = match self.pending {
             Some((p, n)) if n == node && p.state == s => p.action,
             prev => {
@@ -163,9 +182,20 @@ impl World for RealWorld<'_, '_> {
                 col
             }
         };
+        let action = self.driver.columns[t][col];
+        (self.observe)(&StepView {
+            node,
+            terminal,
+            table: t,
+            state: s,
+            column: col,
+            action,
+            fresh: !repeated,
+            robot: &self.robot,
+        });
         let (box_lost, goal_lost) =
             (is_lost(self.robot.box_seen()), is_lost(self.robot.goal_seen()));
-        self.robot.act(self.driver.columns[t][col], self.rng);
+        self.robot.act(action, self.rng);
         self.ep.steps += 1;
         self.track.push(self.robot.scene);
         self.ep.lost_box += usize::from(!box_lost && is_lost(self.robot.box_seen()));
@@ -194,7 +224,6 @@ pub fn off_field(cfg: &RealConfig, sc: &Scene) -> bool {
 
 /// One real episode from `scene`; learns with exploration ε if `learn` is `Some(ε)`, else
 /// runs greedily. Returns what it did and the scene after every step (the start first).
-#[allow(clippy::too_many_arguments)]
 pub fn episode(
     cfg: &RealConfig,
     driver: &Driver,
@@ -204,6 +233,24 @@ pub fn episode(
     learn: Option<f64>,
     dq: &mut [u64; DQ_BINS],
 ) -> (Episode, Vec<Scene>) {
+    let (ep, track, _) = episode_observed(cfg, driver, learner, scene, rng, learn, dq, &mut |_| {});
+    (ep, track)
+}
+
+/// [`episode`], calling `observe` at every step before the robot acts, and returning the
+/// robot as it ends too: the diagnoses (`examples/aibo_gap.rs`, `hoap_trace.rs`) replay the
+/// experiment's own episodes through it.
+#[allow(clippy::too_many_arguments)]
+pub fn episode_observed(
+    cfg: &RealConfig,
+    driver: &Driver,
+    learner: &mut QLearner,
+    scene: Scene,
+    rng: &mut Xoshiro256PlusPlus,
+    learn: Option<f64>,
+    dq: &mut [u64; DQ_BINS],
+    observe: &mut dyn FnMut(&StepView),
+) -> (Episode, Vec<Scene>, RealRobot) {
     let max = cfg.robot.max_steps;
     let success = cfg.success_classes();
     let mut w = RealWorld {
@@ -218,6 +265,7 @@ pub fn episode(
         ep: Episode::default(),
         dq,
         track: vec![scene],
+        observe,
     };
     match driver.tree {
         Some((tree, set)) => {
@@ -237,7 +285,7 @@ pub fn episode(
         w.dq[dq_bin(w.learner.update(p, 0.0, None))] += 1;
     }
     w.learner.end_episode();
-    (w.ep, w.track)
+    (w.ep, w.track, w.robot)
 }
 
 /// The initial tables of a driver: the preferred column of each table's node (or the
