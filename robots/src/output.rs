@@ -120,6 +120,35 @@ pub fn is_scratch(name: &str) -> bool {
     temp || name.starts_with(PROBE)
 }
 
+/// What a results folder holds before a run writes into it, as far as every kind of run
+/// reads it alike (the run's own header decides the rest).
+pub enum Folder {
+    /// Nothing but our scratch files and lock: free to write.
+    Empty,
+    /// Other files and no `header.json`.
+    NoHeader,
+    /// A `header.json` that is not readable JSON.
+    BadHeader,
+    Header(serde_json::Value),
+}
+
+/// Reads `dir` (a missing folder is [`Folder::Empty`]).
+pub fn folder(dir: &Path) -> Folder {
+    let any = std::fs::read_dir(dir).into_iter().flatten().flatten().any(|e| {
+        let name = e.file_name().to_string_lossy().into_owned();
+        !is_scratch(&name) && name != LOCK_FILE
+    });
+    if !any {
+        return Folder::Empty;
+    }
+    let path = dir.join("header.json");
+    match std::fs::read_to_string(&path).ok().and_then(|t| serde_json::from_str(&t).ok()) {
+        Some(h) => Folder::Header(h),
+        None if path.exists() => Folder::BadHeader,
+        None => Folder::NoHeader,
+    }
+}
+
 /// Removes the scratch files a killed run left in `dir` (they are never read).
 pub fn remove_scratch(dir: &Path) {
     for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
@@ -154,6 +183,27 @@ mod tests {
         }
         drop(held);
         lock(&dir).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_folder_is_read_as_empty_foreign_or_headed() {
+        let dir = std::env::temp_dir().join(format!("evojit-folder-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        assert!(matches!(folder(&dir), Folder::Empty), "a missing folder");
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join(LOCK_FILE), "").unwrap();
+        std::fs::write(dir.join(".log.ndjson.tmp77"), "x").unwrap();
+        assert!(matches!(folder(&dir), Folder::Empty), "only our lock and scratch files");
+        std::fs::write(dir.join("notes.txt"), "x").unwrap();
+        assert!(matches!(folder(&dir), Folder::NoHeader));
+        std::fs::write(dir.join("header.json"), "{ not json").unwrap();
+        assert!(matches!(folder(&dir), Folder::BadHeader));
+        std::fs::write(dir.join("header.json"), r#"{"seed": 3}"#).unwrap();
+        match folder(&dir) {
+            Folder::Header(h) => assert_eq!(h["seed"], 3),
+            _ => panic!("a readable header"),
+        }
         let _ = std::fs::remove_dir_all(&dir);
     }
 

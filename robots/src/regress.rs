@@ -43,38 +43,32 @@ pub struct RegressRun {
 /// files of another kind. A folder holding an earlier regression is written over, as rerunning
 /// the same command (e.g. the default job) does.
 fn may_write_regress(dir: &Path) -> error::Result<()> {
-    let names: Vec<String> = std::fs::read_dir(dir)
-        .into_iter()
-        .flatten()
-        .flatten()
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| !output::is_scratch(n) && n != output::LOCK_FILE)
-        .collect();
-    if names.is_empty() {
-        return Ok(());
-    }
-    let header = std::fs::read_to_string(dir.join("header.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
     let refuse = |what: &str| {
         Err(Error::user(format!(
             "{}: {what}; a regression would overwrite it: choose another --out or an empty folder",
             dir.display()
         )))
     };
-    match header {
-        Some(h) if h.get("problem").is_some() && h.get("representation").is_some() => Ok(()),
-        Some(h) if h.get("format").and_then(|f| f.as_str()) == Some(run::HEADER_FORMAT) => {
+    match output::folder(dir) {
+        output::Folder::Empty => Ok(()),
+        output::Folder::Header(h)
+            if h.get("problem").is_some() && h.get("representation").is_some() =>
+        {
+            Ok(())
+        }
+        output::Folder::Header(h)
+            if h.get("format").and_then(|f| f.as_str()) == Some(run::HEADER_FORMAT) =>
+        {
             refuse(&format!(
                 "holds an experiment run ({})",
                 h.get("experiment").and_then(|e| e.as_str()).unwrap_or("?")
             ))
         }
-        Some(_) => refuse("holds a header.json that is not a regression's"),
-        None if names.iter().any(|n| n == "header.json") => {
-            refuse("holds a header.json that cannot be read")
+        output::Folder::Header(_) => refuse("holds a header.json that is not a regression's"),
+        output::Folder::BadHeader => refuse("holds a header.json that cannot be read"),
+        output::Folder::NoHeader => {
+            refuse("is not empty and holds no evojit results (no header.json)")
         }
-        None => refuse("is not empty and holds no evojit results (no header.json)"),
     }
 }
 

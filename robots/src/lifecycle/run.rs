@@ -143,22 +143,15 @@ pub enum Held {
 
 /// Reads what `dir` holds (see [`Held`]).
 pub fn held(dir: &Path, setup: &dyn Setup) -> Held {
-    let any = std::fs::read_dir(dir).into_iter().flatten().flatten().any(|e| {
-        let name = e.file_name().to_string_lossy().into_owned();
-        !output::is_scratch(&name) && name != output::LOCK_FILE
-    });
-    if !any {
-        return Held::Nothing;
-    }
-    let header = std::fs::read_to_string(dir.join("header.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<Json>(&t).ok());
-    let Some(header) = header else {
-        return Held::Other(if dir.join("header.json").exists() {
-            "holds a run whose header.json is unreadable".into()
-        } else {
-            "is not empty and holds no evojit run (no header.json)".into()
-        });
+    let header = match output::folder(dir) {
+        output::Folder::Empty => return Held::Nothing,
+        output::Folder::NoHeader => {
+            return Held::Other("is not empty and holds no evojit run (no header.json)".into());
+        }
+        output::Folder::BadHeader => {
+            return Held::Other("holds a run whose header.json is unreadable".into());
+        }
+        output::Folder::Header(h) => h,
     };
     let same = header["format"] == HEADER_FORMAT
         && header["experiment"] == setup.key()
