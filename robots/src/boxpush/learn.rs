@@ -166,7 +166,7 @@ impl World for RealWorld<'_, '_> {
         let t = self.driver.node_table[node];
         let repeated = matches!(self.pending, Some((p, n)) if n == node && p.state == s);
         let col = match self.pending {
-            Some((p, n)) if n == node && p.state == s => p.action,
+            Some((p, _)) if repeated => p.action,
             prev => {
                 if let Some((p, _)) = prev
                     && self.learn.is_some()
